@@ -1,0 +1,14 @@
+//! Scomber control daemon library.
+//!
+//! The daemon is a functional core wrapped in an imperative shell (see `../shared/DESIGN.md`):
+//!
+//! - [`sabertooth`]: the Sabertooth 2x32 motor-driver protocols as a sans-IO codec, the async
+//!   serial link that owns the port, and the driver's own side (used by the simulated plant).
+//! - [`bus`]: the vehicle bus contract: `#[repr(C)]` zero-copy message types and iceoryx2
+//!   service names shared by every process.
+//! - [`ngc`]: navigation, guidance, control and fin/tail-drive scheduling as plain structs
+//!   stepped with measurements and `dt`; no clocks, no I/O.
+
+pub mod bus;
+pub mod ngc;
+pub mod sabertooth;

@@ -1,0 +1,1 @@
+//! Navigation, guidance and control core. See issue 4, items 2-5.

@@ -1,0 +1,1 @@
+//! Scomber simulated plant: physics of the paper and emulated hardware.

@@ -1,0 +1,1 @@
+//! Root package: holds the closed-loop suites in `tests/`.
