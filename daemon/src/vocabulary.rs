@@ -1,0 +1,226 @@
+//! Shared vocabulary of the control core and the vehicle bus: operating modes, fault flags,
+//! command-rejection reasons, fin-drive direction and link state.
+//!
+//! These are plain `#[repr(u32)]` enums so that bus messages can carry them as `u32` and every
+//! process (daemon, plant, scomberctl, third-party tools) decodes them the same way.
+
+/// Operating mode of the vehicle.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Mode {
+    /// Motors stopped, fins parked feathered.
+    #[default]
+    Idle = 0,
+    /// Hold a commanded heading at a commanded speed.
+    HeadingHold = 1,
+    /// Follow an uploaded list of waypoints with line-of-sight guidance.
+    Mission = 2,
+    /// Operator sets fin-drive frequency/direction and tail frequency directly.
+    Manual = 3,
+    /// A failsafe stopped the vehicle; leaves only by an operator command.
+    Failsafe = 4,
+}
+
+impl Mode {
+    pub const ALL: [Mode; 5] = [
+        Mode::Idle,
+        Mode::HeadingHold,
+        Mode::Mission,
+        Mode::Manual,
+        Mode::Failsafe,
+    ];
+
+    pub fn from_u32(value: u32) -> Option<Mode> {
+        Self::ALL.into_iter().find(|m| *m as u32 == value)
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Idle => "idle",
+            Mode::HeadingHold => "heading-hold",
+            Mode::Mission => "mission",
+            Mode::Manual => "manual",
+            Mode::Failsafe => "failsafe",
+        }
+    }
+}
+
+/// One fault condition. Each is a bit in a [`FaultSet`].
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Fault {
+    /// No IMU sample newer than the configured staleness.
+    ImuStale = 1 << 0,
+    /// The IMU flagged its sample invalid, or a value was NaN/infinite/out of range.
+    ImuInvalid = 1 << 1,
+    /// The serial link to the motor driver is down.
+    LinkDown = 1 << 2,
+    /// Fin motor driven but its encoder count did not change.
+    FinEncoderFrozen = 1 << 3,
+    /// Tail motor driven but its encoder count did not change.
+    TailEncoderFrozen = 1 << 4,
+    /// The fin encoder could not be read.
+    FinEncoderRead = 1 << 5,
+    /// The tail encoder could not be read.
+    TailEncoderRead = 1 << 6,
+    /// Battery voltage read back from the driver is below the configured threshold.
+    BatteryLow = 1 << 7,
+    /// The control loop missed its deadline.
+    LoopOverrun = 1 << 8,
+    /// Driver temperature above the configured limit.
+    DriverOverTemperature = 1 << 9,
+}
+
+impl Fault {
+    pub const ALL: [Fault; 10] = [
+        Fault::ImuStale,
+        Fault::ImuInvalid,
+        Fault::LinkDown,
+        Fault::FinEncoderFrozen,
+        Fault::TailEncoderFrozen,
+        Fault::FinEncoderRead,
+        Fault::TailEncoderRead,
+        Fault::BatteryLow,
+        Fault::LoopOverrun,
+        Fault::DriverOverTemperature,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Fault::ImuStale => "imu-stale",
+            Fault::ImuInvalid => "imu-invalid",
+            Fault::LinkDown => "link-down",
+            Fault::FinEncoderFrozen => "fin-encoder-frozen",
+            Fault::TailEncoderFrozen => "tail-encoder-frozen",
+            Fault::FinEncoderRead => "fin-encoder-read",
+            Fault::TailEncoderRead => "tail-encoder-read",
+            Fault::BatteryLow => "battery-low",
+            Fault::LoopOverrun => "loop-overrun",
+            Fault::DriverOverTemperature => "driver-over-temperature",
+        }
+    }
+}
+
+/// A set of [`Fault`]s as a bit mask (`u32` on the bus).
+#[repr(transparent)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct FaultSet(pub u32);
+
+impl FaultSet {
+    pub const EMPTY: FaultSet = FaultSet(0);
+
+    pub fn contains(self, fault: Fault) -> bool {
+        self.0 & fault as u32 != 0
+    }
+    pub fn insert(&mut self, fault: Fault) {
+        self.0 |= fault as u32;
+    }
+    pub fn remove(&mut self, fault: Fault) {
+        self.0 &= !(fault as u32);
+    }
+    pub fn set(&mut self, fault: Fault, active: bool) {
+        if active {
+            self.insert(fault)
+        } else {
+            self.remove(fault)
+        }
+    }
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+    /// The faults in this set, in [`Fault::ALL`] order.
+    pub fn iter(self) -> impl Iterator<Item = Fault> {
+        Fault::ALL.into_iter().filter(move |f| self.contains(*f))
+    }
+    /// Faults present in `self` but not in `before`.
+    pub fn raised_since(self, before: FaultSet) -> FaultSet {
+        FaultSet(self.0 & !before.0)
+    }
+}
+
+/// Why a command was rejected.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RejectReason {
+    /// A value was NaN or infinite.
+    NotFinite = 1,
+    /// A value was outside its allowed range.
+    OutOfRange = 2,
+    /// The command is not allowed in the current mode.
+    WrongMode = 3,
+    /// A mission had no waypoints or too many.
+    BadMission = 4,
+    /// An active fault forbids it (e.g. leaving failsafe while the IMU is stale).
+    FaultActive = 5,
+    /// Unknown command kind or malformed request.
+    Malformed = 6,
+}
+
+impl RejectReason {
+    pub fn name(self) -> &'static str {
+        match self {
+            RejectReason::NotFinite => "not-finite",
+            RejectReason::OutOfRange => "out-of-range",
+            RejectReason::WrongMode => "wrong-mode",
+            RejectReason::BadMission => "bad-mission",
+            RejectReason::FaultActive => "fault-active",
+            RejectReason::Malformed => "malformed",
+        }
+    }
+}
+
+/// Direction the fin-drive motor spins. Positive turns the vehicle to port (counter-clockwise
+/// seen from above, positive yaw rate about a z-up axis); the reversed beat is the mirrored
+/// stroke and turns it to starboard.
+#[repr(i32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum FinDirection {
+    /// Fin drive disengaged, fins parked feathered.
+    #[default]
+    Parked = 0,
+    /// Motor forward: yaw moment positive (turn to port / counter-clockwise, z up).
+    Port = 1,
+    /// Motor reversed: yaw moment negative (turn to starboard / clockwise, z up).
+    Starboard = -1,
+}
+
+/// State of the serial link to the motor driver.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum LinkState {
+    #[default]
+    Connecting = 0,
+    Up = 1,
+    Down = 2,
+    ShutDown = 3,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fault_bits_are_distinct_and_round_trip() {
+        let mut set = FaultSet::EMPTY;
+        for f in Fault::ALL {
+            assert!(!set.contains(f));
+            set.insert(f);
+            assert!(set.contains(f));
+        }
+        assert_eq!(set.iter().count(), Fault::ALL.len());
+        set.remove(Fault::LinkDown);
+        assert!(!set.contains(Fault::LinkDown));
+        assert_eq!(
+            FaultSet(Fault::ImuStale as u32 | Fault::LinkDown as u32).raised_since(set),
+            FaultSet(Fault::LinkDown as u32)
+        );
+    }
+
+    #[test]
+    fn modes_round_trip_through_u32() {
+        for m in Mode::ALL {
+            assert_eq!(Mode::from_u32(m as u32), Some(m));
+        }
+        assert_eq!(Mode::from_u32(99), None);
+    }
+}
