@@ -1,0 +1,10 @@
+//! The imperative shell of scomberd: clocks, the real-time control thread, encoder files, the
+//! serial link, the bus, systemd and signals. Everything here is thin; decisions are made in
+//! [`crate::ngc`].
+
+pub mod clock;
+pub mod encoder_file;
+pub mod logging;
+pub mod loop_stats;
+pub mod notify;
+pub mod realtime;
