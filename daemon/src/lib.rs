@@ -6,12 +6,14 @@
 //!   serial link that owns the port, and the driver's own side (used by the simulated plant).
 //! - [`bus`]: the vehicle bus contract: `#[repr(C)]` zero-copy message types and iceoryx2
 //!   service names shared by every process.
+//! - [`mission_file`]: mission files (waypoints or heading legs), shared by scomberctl and the sim.
 //! - [`ngc`]: navigation, guidance, control and fin/tail-drive scheduling as plain structs
 //!   stepped with measurements and `dt`; no clocks, no I/O.
 //! - [`service`]: the imperative shell: clocks, control thread, encoder files, systemd.
 //! - [`vocabulary`]: modes, faults, rejection reasons shared by the core and the bus.
 
 pub mod bus;
+pub mod mission_file;
 pub mod ngc;
 pub mod sabertooth;
 pub mod service;
