@@ -327,6 +327,9 @@ mod shipped_missions {
                 count += 1;
             }
         }
-        assert!(count >= 3, "expected the demo, square and zig-zag missions, found {count}");
+        assert!(
+            count >= 3,
+            "expected the demo, square and zig-zag missions, found {count}"
+        );
     }
 }

@@ -1,1 +1,4 @@
-//! Scomber simulated plant: physics of the paper and emulated hardware.
+//! Scomber simulated plant: the paper's physics and the hardware it stands in for.
+
+pub mod imu;
+pub mod rng;

@@ -1,0 +1,173 @@
+//! The simulated IMU/AHRS: true heading and yaw rate plus a constant bias and white noise,
+//! sampled at the IMU rate, from a seeded random source so a run is reproducible.
+
+use serde::Deserialize;
+
+use crate::rng::SplitMix64;
+
+/// IMU error model (`[imu]` of sim.toml).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImuModel {
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Heading white-noise standard deviation, degrees.
+    pub heading_noise_deg: f64,
+    /// Constant heading bias, degrees.
+    pub heading_bias_deg: f64,
+    /// Yaw-rate white-noise standard deviation, degrees per second.
+    pub yaw_rate_noise_deg_s: f64,
+    /// Constant yaw-rate bias, degrees per second.
+    pub yaw_rate_bias_deg_s: f64,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+impl ImuModel {
+    /// Checks every value; the error names the key, the value and the allowed range.
+    pub fn validate(&self) -> Result<(), String> {
+        let check = |key: &str, v: f64, lo: f64, hi: f64| {
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("imu.{key} = {v} is outside [{lo}, {hi}]"))
+            }
+        };
+        check("rate_hz", self.rate_hz, 1.0, 1000.0)?;
+        check("heading_noise_deg", self.heading_noise_deg, 0.0, 20.0)?;
+        check("heading_bias_deg", self.heading_bias_deg, -30.0, 30.0)?;
+        check("yaw_rate_noise_deg_s", self.yaw_rate_noise_deg_s, 0.0, 50.0)?;
+        check("yaw_rate_bias_deg_s", self.yaw_rate_bias_deg_s, -10.0, 10.0)
+    }
+}
+
+/// One IMU reading (radians, CCW positive, heading wrapped to (-π, π]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuReading {
+    pub heading_rad: f64,
+    pub yaw_rate_rad_s: f64,
+}
+
+/// A sampling IMU.
+#[derive(Debug, Clone)]
+pub struct Imu {
+    model: ImuModel,
+    rng: SplitMix64,
+    next_sample_s: f64,
+}
+
+impl Imu {
+    pub fn new(model: ImuModel) -> Imu {
+        Imu {
+            model,
+            rng: SplitMix64::new(model.seed),
+            next_sample_s: 0.0,
+        }
+    }
+
+    pub fn period_s(&self) -> f64 {
+        1.0 / self.model.rate_hz
+    }
+
+    /// A sample if one is due at `time_s` (at most one per call), from the true state.
+    pub fn sample(
+        &mut self,
+        time_s: f64,
+        true_heading_rad: f64,
+        true_yaw_rate_rad_s: f64,
+    ) -> Option<ImuReading> {
+        if time_s + 1e-12 < self.next_sample_s {
+            return None;
+        }
+        self.next_sample_s += self.period_s();
+        if self.next_sample_s < time_s {
+            // Fell behind (a paused process): resynchronise instead of bursting.
+            self.next_sample_s = time_s + self.period_s();
+        }
+        let m = &self.model;
+        let heading = true_heading_rad
+            + m.heading_bias_deg.to_radians()
+            + m.heading_noise_deg.to_radians() * self.rng.normal();
+        let yaw_rate = true_yaw_rate_rad_s
+            + m.yaw_rate_bias_deg_s.to_radians()
+            + m.yaw_rate_noise_deg_s.to_radians() * self.rng.normal();
+        Some(ImuReading {
+            heading_rad: wrap_pi(heading),
+            yaw_rate_rad_s: yaw_rate,
+        })
+    }
+}
+
+/// Wraps an angle to (-π, π].
+pub fn wrap_pi(angle_rad: f64) -> f64 {
+    let wrapped =
+        (angle_rad + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    if wrapped <= -std::f64::consts::PI {
+        wrapped + std::f64::consts::TAU
+    } else {
+        wrapped
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model() -> ImuModel {
+        ImuModel {
+            rate_hz: 50.0,
+            heading_noise_deg: 0.5,
+            heading_bias_deg: 1.0,
+            yaw_rate_noise_deg_s: 0.2,
+            yaw_rate_bias_deg_s: 0.0,
+            seed: 3,
+        }
+    }
+
+    #[test]
+    fn samples_at_its_rate_with_bias_and_noise() {
+        let mut imu = Imu::new(model());
+        let mut count = 0;
+        let mut mean_error = 0.0;
+        for k in 0..10_000 {
+            let t = k as f64 * 0.001; // 10 s at 1 kHz
+            if let Some(r) = imu.sample(t, 0.3, 0.0) {
+                count += 1;
+                mean_error += r.heading_rad - 0.3;
+            }
+        }
+        assert!(
+            (499..=501).contains(&count),
+            "{count} samples in 10 s at 50 Hz"
+        );
+        let mean_error_deg = (mean_error / count as f64).to_degrees();
+        assert!((mean_error_deg - 1.0).abs() < 0.1, "bias {mean_error_deg}");
+    }
+
+    #[test]
+    fn same_seed_same_samples_and_validation_names_key() {
+        let mut a = Imu::new(model());
+        let mut b = Imu::new(model());
+        assert_eq!(a.sample(0.0, 1.0, 0.1), b.sample(0.0, 1.0, 0.1));
+        let bad = ImuModel {
+            rate_hz: f64::NAN,
+            ..model()
+        };
+        assert!(bad.validate().unwrap_err().contains("imu.rate_hz = NaN"));
+    }
+
+    #[test]
+    fn wrap_pi_range() {
+        for k in -20..20 {
+            let a = k as f64 * 0.7;
+            let w = wrap_pi(a);
+            assert!(w > -std::f64::consts::PI && w <= std::f64::consts::PI);
+            assert!(
+                ((a - w) / std::f64::consts::TAU - ((a - w) / std::f64::consts::TAU).round()).abs()
+                    < 1e-9
+            );
+        }
+        assert_eq!(wrap_pi(std::f64::consts::PI), std::f64::consts::PI);
+        assert_eq!(wrap_pi(-std::f64::consts::PI), std::f64::consts::PI);
+    }
+}
