@@ -1,1 +1,8 @@
 //! Scomber simulated plant: physics of the paper and emulated hardware.
+
+// PLANT-A: mechanism, fins, motors, fin drive, shared parameter errors.
+pub mod fin;
+pub mod fin_drive;
+pub mod mechanism;
+pub mod motor;
+pub mod params;

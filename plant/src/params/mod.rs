@@ -1,0 +1,11 @@
+//! Typed, validated vehicle parameters: the shared error type and range checks.
+//!
+//! Each `[section]` of `configs/vehicle.toml` deserialises (serde, `deny_unknown_fields`) into a
+//! params struct owned by the module that uses it; each struct has
+//! `validate(&self, section: &str) -> Result<(), ParamError>` built from the helpers here.
+
+pub mod error;
+pub mod water;
+
+pub use error::{ParamError, check_closed, check_open_closed};
+pub use water::WaterParams;
