@@ -339,3 +339,6 @@ impl Mechanism {
         ]
     }
 }
+
+#[cfg(test)]
+mod tests;
