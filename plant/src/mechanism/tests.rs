@@ -102,7 +102,7 @@ fn yaw_rate_matches_numerical_derivative_and_eq9_with_c_equal_s() {
     let m = mech();
     let g = *m.glyph();
     let d = 1e-6;
-    for omega in [-18.85, -2.0, 6.283, 18.85] {
+    for omega in [-18.85, -2.0, 6.0, 18.85] {
         for i in 0..360 {
             let th = (i as f64 + 0.37).to_radians();
             let k = m.kinematics(th, omega, 0.0);
@@ -125,7 +125,7 @@ fn yaw_rate_matches_numerical_derivative_and_eq9_with_c_equal_s() {
 fn yaw_acceleration_matches_numerical_second_derivative_in_time() {
     let m = mech();
     let dt = 1e-4;
-    for (omega, accel) in [(6.283, 0.0), (18.85, -40.0), (-9.0, 25.0)] {
+    for (omega, accel) in [(6.0, 0.0), (18.85, -40.0), (-9.0, 25.0)] {
         for i in 0..72 {
             let th0 = (5.0 * i as f64 + 1.3).to_radians();
             let th = |t: f64| th0 + omega * t + 0.5 * accel * t * t;
