@@ -234,3 +234,6 @@ impl Fins {
         out
     }
 }
+
+#[cfg(test)]
+pub(crate) mod tests;

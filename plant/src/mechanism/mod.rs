@@ -341,4 +341,4 @@ impl Mechanism {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
