@@ -154,3 +154,142 @@ impl FinDrive {
         self.fins.loads(&kin, surge_m_s, yaw_rate_rad_s)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::TAU;
+
+    use super::*;
+
+    fn drive() -> FinDrive {
+        let motor = GearmotorParams {
+            supply_voltage_v: 12.0,
+            winding_resistance_ohm: 2.2,
+            torque_constant_nm_a: 0.0112,
+            gear_ratio: 30.0,
+            rotor_inertia_kg_m2: 6.0e-6,
+            coulomb_friction_nm: 0.04,
+            viscous_friction_nm_s_rad: 0.0005,
+            gearbox_efficiency: 0.75,
+            counts_per_rev: 64,
+        };
+        FinDrive::new(
+            &crate::mechanism::tests::paper_params(),
+            &crate::fin::tests::paper_fin(),
+            &motor,
+            &WaterParams {
+                density_kg_m3: 998.0,
+            },
+        )
+        .expect("paper drive builds")
+    }
+
+    /// RK4 on (θ, ω) at constant duty; returns per-step (θ, ω, yaw moment) after `settle_s`.
+    fn run(d: &FinDrive, duty: f64, surge: f64, settle_s: f64, record_s: f64) -> Vec<[f64; 3]> {
+        let dt = 2e-4;
+        let (mut th, mut w) = (1.0_f64, 0.0_f64);
+        let acc = |th: f64, w: f64| d.crank_acceleration_rad_s2(th, w, duty, surge, 0.0);
+        let mut out = Vec::new();
+        let n_settle = (settle_s / dt) as usize;
+        for i in 0..n_settle + (record_s / dt) as usize {
+            let (k1t, k1w) = (w, acc(th, w));
+            let (k2t, k2w) = (
+                w + 0.5 * dt * k1w,
+                acc(th + 0.5 * dt * k1t, w + 0.5 * dt * k1w),
+            );
+            let (k3t, k3w) = (
+                w + 0.5 * dt * k2w,
+                acc(th + 0.5 * dt * k2t, w + 0.5 * dt * k2w),
+            );
+            let (k4t, k4w) = (w + dt * k3w, acc(th + dt * k3t, w + dt * k3w));
+            th += dt / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
+            w += dt / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
+            if i >= n_settle {
+                let e = d.evaluate(th, w, duty, surge, 0.0);
+                out.push([th, w, e.loads.yaw_moment_nm]);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn crank_equation_conserves_energy_in_the_inertia_terms() {
+        let d = drive();
+        let [p1, _, p3, _] = d.mechanism.phase_boundaries_crank_rad();
+        let h = 1e-6;
+        // Phase 3 (flat fin, no hydrodynamics) and phase 1 (perpendicular, constant added
+        // mass): motor power = d/dt(½ J_eff ω²) + drag power, J_eff' from a numerical derivative.
+        for (th, w, duty) in [
+            (p3 + 0.3, 7.0, 0.6),
+            (p3 + 1.2, -12.0, -0.2),
+            (p1 + 0.4, 9.0, 0.8),
+            (p1 + 1.1, -15.0, 0.3),
+        ] {
+            let e = d.evaluate(th, w, duty, 0.0, 0.0);
+            let dj =
+                (d.effective_inertia_kg_m2(th + h) - d.effective_inertia_kg_m2(th - h)) / (2.0 * h);
+            let mut kin = d.mechanism.kinematics(th, w, 0.0);
+            kin.yaw_accel_rad_s2 = 0.0;
+            let drag = d.fins.loads(&kin, 0.0, 0.0).crank_load_torque_nm;
+            let lhs = e.motor_torque_nm * w;
+            let rhs = e.effective_inertia_kg_m2 * w * e.crank_accel_rad_s2
+                + 0.5 * dj * w * w * w
+                + drag * w;
+            assert!(
+                (lhs - rhs).abs() < 1e-6 * (1.0 + lhs.abs()),
+                "θ={th}: {lhs} vs {rhs}"
+            );
+        }
+    }
+
+    #[test]
+    fn full_duty_reaches_3_hz_in_still_water_and_speed_ripples_over_a_beat() {
+        let d = drive();
+        let rec = run(&d, 1.0, 0.0, 3.0, 1.0);
+        let mean_hz = (rec[rec.len() - 1][0] - rec[0][0]) / TAU / 1.0;
+        assert!(
+            mean_hz > 3.0,
+            "mean crank frequency {mean_hz} Hz at full duty"
+        );
+        let (lo, hi) = rec
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), r| (l.min(r[1]), h.max(r[1])));
+        let ripple = (hi - lo) / (TAU * mean_hz);
+        println!("full duty: {mean_hz:.3} Hz, ω {lo:.2}..{hi:.2} rad/s, ripple {ripple:.3}");
+        assert!(ripple > 0.1 && lo > 0.0, "ripple {ripple}, min ω {lo}");
+        assert!(
+            mean_hz < d.motor.no_load_speed_rad_s() / TAU,
+            "loaded below no-load speed"
+        );
+    }
+
+    #[test]
+    fn reversed_duty_runs_backwards_and_turns_the_other_way() {
+        let d = drive();
+        for duty in [0.35, 1.0] {
+            let fwd = run(&d, duty, 0.0, 2.0, 2.0);
+            let rev = run(&d, -duty, 0.0, 2.0, 2.0);
+            let mean =
+                |r: &[[f64; 3]], k: usize| r.iter().map(|x| x[k]).sum::<f64>() / r.len() as f64;
+            let (wf, wr) = (mean(&fwd, 1), mean(&rev, 1));
+            let (mf, mr) = (mean(&fwd, 2), mean(&rev, 2));
+            println!("duty ±{duty}: ω {wf:.3} / {wr:.3} rad/s, moment {mf:.5} / {mr:.5} N m");
+            assert!(wf > 0.0 && wr < 0.0);
+            assert!(
+                mf > 0.0 && mr < 0.0,
+                "forward duty = positive (port) yaw moment"
+            );
+            // Not exactly mirrored dynamically (the ω² inertia terms are even in ω), but close.
+            assert!(((wf + wr) / wf).abs() < 0.02 && ((mf + mr) / mf).abs() < 0.05);
+        }
+    }
+
+    #[test]
+    fn nan_duty_is_treated_as_zero() {
+        let d = drive();
+        assert_eq!(
+            d.crank_acceleration_rad_s2(0.3, 2.0, f64::NAN, 0.1, 0.0),
+            d.crank_acceleration_rad_s2(0.3, 2.0, 0.0, 0.1, 0.0)
+        );
+    }
+}

@@ -224,3 +224,99 @@ impl Gearmotor {
         (output_angle_rad / TAU * self.counts_per_output_rev()).floor() as i64
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fin_motor() -> GearmotorParams {
+        GearmotorParams {
+            supply_voltage_v: 12.0,
+            winding_resistance_ohm: 2.2,
+            torque_constant_nm_a: 0.0112,
+            gear_ratio: 30.0,
+            rotor_inertia_kg_m2: 6.0e-6,
+            coulomb_friction_nm: 0.04,
+            viscous_friction_nm_s_rad: 0.0005,
+            gearbox_efficiency: 0.75,
+            counts_per_rev: 64,
+        }
+    }
+
+    #[test]
+    fn stall_torque_and_no_load_speed_match_the_params() {
+        let p = fin_motor();
+        let m = Gearmotor::new(&p, "fin_motor").expect("builds");
+        let stall = 0.75 * 30.0 * 0.0112 * 12.0 / 2.2;
+        assert!((m.output_torque_nm(1.0, 0.0) - stall).abs() < 1e-12);
+        assert!((m.stall_torque_nm() - stall).abs() < 1e-12);
+        assert!((m.current_a(1.0, 0.0) - 12.0 / 2.2).abs() < 1e-12);
+        // No load: spin the bare rotor up with RK4 and compare with the closed form.
+        let j = m.reflected_inertia_kg_m2();
+        assert!((j - 6.0e-6 * 900.0).abs() < 1e-15);
+        let (mut w, dt) = (0.0_f64, 1e-4);
+        for _ in 0..20_000 {
+            let f = |w: f64| m.output_torque_nm(1.0, w) / j;
+            let k1 = f(w);
+            let k2 = f(w + 0.5 * dt * k1);
+            let k3 = f(w + 0.5 * dt * k2);
+            let k4 = f(w + dt * k3);
+            w += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+        let k = 30.0 * 0.0112;
+        let closed = (stall - 0.04) / (0.75 * k * k / 2.2 + 0.0005);
+        assert!((m.no_load_speed_rad_s() - closed).abs() < 1e-9);
+        assert!(
+            (w - closed).abs() < 1e-6 * closed,
+            "spun up to {w}, expected {closed}"
+        );
+        assert!(m.output_torque_nm(1.0, closed).abs() < 1e-9);
+        // Half duty: roughly half the speed (friction makes it a little less).
+        assert!(m.output_torque_nm(0.5, 0.5 * closed) < 0.0);
+    }
+
+    #[test]
+    fn duty_is_clamped_nan_is_zero_and_directions_are_symmetric() {
+        let m = Gearmotor::new(&fin_motor(), "fin_motor").expect("builds");
+        assert_eq!(m.output_torque_nm(3.0, 5.0), m.output_torque_nm(1.0, 5.0));
+        assert_eq!(m.output_torque_nm(f64::NAN, 0.0), 0.0);
+        assert_eq!(m.current_a(f64::NAN, 0.0), 0.0);
+        assert!((m.output_torque_nm(-0.7, -4.0) + m.output_torque_nm(0.7, 4.0)).abs() < 1e-12);
+        // Power: V·d·i, negative when the load drives the motor faster than the applied voltage.
+        let p = m.electrical_power_w(0.5, 1.0);
+        assert!((p - 0.5 * 12.0 * m.current_a(0.5, 1.0)).abs() < 1e-12 && p > 0.0);
+        assert!(m.electrical_power_w(0.2, 30.0) < 0.0);
+    }
+
+    #[test]
+    fn encoder_counts_64_times_gear_ratio_per_output_revolution() {
+        let m = Gearmotor::new(&fin_motor(), "fin_motor").expect("builds");
+        assert_eq!(m.encoder_count(TAU), 64 * 30);
+        assert_eq!(m.encoder_count(-TAU), -64 * 30);
+        assert_eq!(m.encoder_count(3.0 * TAU + 1e-9), 3 * 64 * 30);
+        assert_eq!(m.encoder_count(TAU / 1920.0 * 0.999), 0);
+        assert_eq!(m.encoder_count(TAU / 1920.0 * 1.001), 1);
+        assert_eq!(m.encoder_count(f64::NAN), 0);
+    }
+
+    #[test]
+    fn bad_motor_params_name_key_value_and_range() {
+        let mut p = fin_motor();
+        p.gearbox_efficiency = 1.5;
+        let e = Gearmotor::new(&p, "fin_motor").unwrap_err().to_string();
+        assert!(
+            e.contains("fin_motor.gearbox_efficiency") && e.contains("1.5") && e.contains("(0, 1]"),
+            "{e}"
+        );
+        let mut p = fin_motor();
+        p.counts_per_rev = 0;
+        let e = Gearmotor::new(&p, "tail_motor").unwrap_err().to_string();
+        assert!(e.contains("tail_motor.counts_per_rev"), "{e}");
+        let mut p = fin_motor();
+        p.coulomb_friction_nm = 5.0;
+        assert!(matches!(
+            Gearmotor::new(&p, "fin_motor"),
+            Err(MotorError::CannotTurn { .. })
+        ));
+    }
+}

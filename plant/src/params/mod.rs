@@ -9,3 +9,6 @@ pub mod water;
 
 pub use error::{ParamError, check_closed, check_open_closed};
 pub use water::WaterParams;
+
+#[cfg(test)]
+mod config_file_tests;
