@@ -207,6 +207,15 @@ fn reversed_motor_flips_the_beat_mean_moment_with_equal_magnitude_at_rest() {
     let (_, swim) = beat_mean(&f, &m, TAU, 0.4);
     let (_, swim_rev) = beat_mean(&f, &m, -TAU, 0.4);
     assert!(swim > 0.0 && swim_rev < 0.0, "{swim} vs {swim_rev}");
+    // At a constant crank rate the left/right mirror makes the reversed beat exactly opposite.
+    assert!(
+        ((swim + swim_rev) / swim).abs() < 1e-9,
+        "{swim} vs {swim_rev}"
+    );
+    assert!(
+        swim > one,
+        "Eq. 8: the forward-moving fin gains more than the other loses"
+    );
 }
 
 #[test]
