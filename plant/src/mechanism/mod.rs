@@ -19,7 +19,7 @@
 //! same beat backwards: phases 4, 3, 2, 1, with the fast stroke sweeping γ 135° → 45° — the
 //! mirrored stroke.
 //!
-//! π = 90° pitch means the fin plate is perpendicular to the horizontal plane (power), 0 means
+//! Pitch φ = 90° means the fin plate is perpendicular to the horizontal plane (power), 0 means
 //! feathered flat.
 
 pub mod geneva;
