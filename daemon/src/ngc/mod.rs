@@ -1,1 +1,42 @@
-//! Navigation, guidance and control core. See issue 4, items 2-5.
+//! Navigation, guidance and control core (issue 4, items 2-5): plain structs stepped with
+//! measurements and `dt`; no clocks, no I/O.
+//!
+//! - [`config`]: typed, validated configuration ([`NgcConfig`]).
+//! - [`navigation`]: tail-beat-synchronous heading filter, IMU checks, speed estimate, dead
+//!   reckoning.
+//! - [`guidance`]: line-of-sight waypoint following; [`mission`]: waypoint lists.
+//! - [`heading_control`]: heading error and yaw rate -> signed fin frequency (map
+//!   feed-forward, rate feedback, braking curve).
+//! - [`fin_scheduler`]: engage/release with hysteresis and dwell; parking feathered.
+//! - [`tail`]: speed -> tail-beat frequency.
+//! - [`speed_loop`]: PI motor speed loops with anti-windup; [`encoder`]: counts -> angle/speed.
+//! - [`failsafe`]: faults and their configured reactions.
+//! - [`core`]: [`Core`], the whole pipeline, with [`Command`]s and [`Telemetry`].
+//! - [`sim_test`]: a deliberately simple yaw/motor plant for closed-loop tests (not the
+//!   physics plant of `scomber-plant`).
+//!
+//! Conventions: world x, y in metres; heading counter-clockwise from +x (z up), rad; yaw rate
+//! positive counter-clockwise; fin motor forward (positive duty) = [`FinDirection::Port`] =
+//! positive yaw moment.
+//!
+//! [`FinDirection::Port`]: crate::vocabulary::FinDirection::Port
+
+pub mod config;
+pub mod core;
+pub mod encoder;
+pub mod failsafe;
+pub mod fin_scheduler;
+pub mod guidance;
+pub mod heading_control;
+pub mod mission;
+pub mod navigation;
+pub mod sim_test;
+pub mod speed_loop;
+pub mod table;
+pub mod tail;
+
+pub use self::config::{ConfigError, NgcConfig};
+pub use self::core::{BODY_LENGTH_M, Command, Core, CoreInput, CoreOutput, Rejection, Telemetry};
+pub use self::encoder::EncoderReading;
+pub use self::mission::Waypoint;
+pub use self::navigation::ImuMeasurement;

@@ -1,0 +1,462 @@
+//! Typed configuration of the NGC core (the `[ngc.*]` tables of the daemon configs).
+//!
+//! Read from TOML with serde (`deny_unknown_fields` everywhere), then checked once by
+//! [`NgcConfig::validate`]; every error names the key, the value and the allowed range.
+//! Units are in the field names. Physical values and their provenance live in
+//! `configs/ngc.example.toml`.
+
+use serde::Deserialize;
+
+/// A configuration value was missing, malformed or out of range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// The TOML text could not be parsed into the typed structure.
+    #[error("ngc config: {0}")]
+    Parse(String),
+    /// A value is outside its allowed range or inconsistent with another.
+    #[error("ngc config: `{key}` = {value} is out of range: allowed {allowed}")]
+    OutOfRange {
+        key: String,
+        value: String,
+        allowed: String,
+    },
+}
+
+/// Whole NGC configuration.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct NgcConfig {
+    pub rates: RatesConfig,
+    pub navigation: NavigationConfig,
+    pub guidance: GuidanceConfig,
+    pub heading_control: HeadingControlConfig,
+    pub fin_drive: FinDriveConfig,
+    pub tail: TailConfig,
+    pub speed_loops: SpeedLoopsConfig,
+    pub encoders: EncodersConfig,
+    pub failsafe: FailsafeConfig,
+}
+
+/// Task rates. The core never reads a clock; these size buffers and bound `dt`.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RatesConfig {
+    /// Control-loop rate the shell steps the core at, Hz (>= 100).
+    pub control_hz: f64,
+    /// Highest IMU sample rate expected, Hz; sizes the heading filter buffer.
+    pub imu_max_hz: f64,
+    /// Longest `dt` one step integrates, s; a longer gap (a stalled loop) is clamped to this.
+    pub max_step_s: f64,
+}
+
+/// Piecewise-linear map `x -> y`, both strictly increasing.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CruiseMap {
+    /// Tail-beat frequency, Hz.
+    pub tail_hz: Vec<f64>,
+    /// Steady cruising speed at that tail frequency, m/s.
+    pub speed_m_s: Vec<f64>,
+}
+
+/// Navigation: heading filter, IMU checks, speed estimate.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct NavigationConfig {
+    /// An IMU sample older than this is stale, s.
+    pub imu_stale_s: f64,
+    /// Shortest moving-average window of the heading filter (tail stopped), s.
+    pub filter_min_window_s: f64,
+    /// Longest moving-average window (slowest tail beat), s.
+    pub filter_max_window_s: f64,
+    /// First-order lag of the speed estimate behind the cruise map, s.
+    pub speed_lag_s: f64,
+    /// Tail frequency -> steady speed.
+    pub cruise_map: CruiseMap,
+}
+
+/// What to do after the last waypoint is reached.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum EndOfMission {
+    /// Stop the tail, park the fins, mode Idle.
+    Idle,
+    /// Keep swimming on the heading of the last leg (mode HeadingHold).
+    HoldHeading,
+}
+
+/// Line-of-sight waypoint guidance.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GuidanceConfig {
+    /// Lookahead distance along the leg, m.
+    pub lookahead_m: f64,
+    /// A waypoint is reached within this distance, m.
+    pub acceptance_radius_m: f64,
+    /// Action after the last waypoint.
+    pub end_of_mission: EndOfMission,
+    /// Largest mission accepted, waypoints.
+    pub max_waypoints: usize,
+    /// Largest |x| or |y| of a waypoint, m.
+    pub max_abs_coord_m: f64,
+}
+
+/// Turn-rate map of the mechanism: steady yaw rate for each (speed, motor frequency).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ManoeuvringMap {
+    /// Fin motor (crank) frequency columns, Hz, strictly increasing.
+    pub motor_hz: Vec<f64>,
+    /// Swimming speed rows, m/s, strictly increasing.
+    pub speed_m_s: Vec<f64>,
+    /// `turn_rate_rad_s[row][col]`: steady yaw rate, rad/s, strictly increasing along a row.
+    pub turn_rate_rad_s: Vec<Vec<f64>>,
+}
+
+/// Heading controller and fin engagement.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HeadingControlConfig {
+    /// Engage the fin drive when |heading error| exceeds this, deg.
+    pub engage_deg: f64,
+    /// Release only when |heading error| is below this, deg (< engage_deg: hysteresis).
+    pub release_deg: f64,
+    /// ... and |yaw rate| is below this, deg/s.
+    pub release_rate_deg_s: f64,
+    /// Minimum time between engage/release transitions, s.
+    pub min_dwell_s: f64,
+    /// Feedback gain from yaw-rate error to fin frequency, Hz per rad/s.
+    pub rate_gain_hz_per_rad_s: f64,
+    /// Yaw angular acceleration available at `fin_drive.max_hz` from rest, rad/s^2.
+    pub yaw_accel_max_rad_s2: f64,
+    /// Fraction of `yaw_accel_max_rad_s2` the braking profile plans with (margin), 0..1.
+    pub brake_accel_fraction: f64,
+    /// Time to reverse the fin motor, added to the stopping angle as `|r| * lead`, s.
+    pub brake_lead_s: f64,
+    /// Cap on the commanded turn rate as a fraction of the map's rate at max_hz, 0..1.
+    pub turn_rate_fraction: f64,
+    /// Steady turn rate per (speed, motor frequency).
+    pub manoeuvring_map: ManoeuvringMap,
+}
+
+/// Fin drive (pectoral-fin mechanism motor).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FinDriveConfig {
+    /// Lowest crank frequency while engaged, Hz.
+    pub min_hz: f64,
+    /// Highest crank frequency, Hz.
+    pub max_hz: f64,
+    /// Crank angle at which the fins are feathered (flat), rad in [0, 2 pi).
+    pub park_crank_rad: f64,
+    /// Parked when within this of `park_crank_rad`, rad.
+    pub park_tolerance_rad: f64,
+    /// Fastest crank frequency used to reach the park angle, Hz.
+    pub park_max_hz: f64,
+    /// Parking approach gain, Hz per rad of crank-angle error.
+    pub park_gain_hz_per_rad: f64,
+}
+
+/// Tail-beat drive: speed setpoint -> tail frequency.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TailConfig {
+    /// Speed setpoint breakpoints, m/s.
+    pub speed_m_s: Vec<f64>,
+    /// Tail frequency for that speed, Hz.
+    pub tail_hz: Vec<f64>,
+    /// Highest tail frequency ever commanded, Hz.
+    pub max_hz: f64,
+}
+
+/// One motor speed loop (PI + feed-forward, anti-windup, setpoint slew).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SpeedLoopConfig {
+    /// Motor constant: steady crank frequency at duty 1, Hz (feed-forward duty = sp / this).
+    pub hz_per_duty: f64,
+    /// Proportional gain, duty per Hz.
+    pub kp_duty_per_hz: f64,
+    /// Integral gain, duty per (Hz s).
+    pub ki_duty_per_hz_s: f64,
+    /// |integral term| limit, duty.
+    pub integral_limit_duty: f64,
+    /// Setpoint slew-rate limit, Hz/s.
+    pub setpoint_rate_hz_s: f64,
+}
+
+/// Both speed loops.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SpeedLoopsConfig {
+    pub fin: SpeedLoopConfig,
+    pub tail: SpeedLoopConfig,
+}
+
+/// One encoder channel.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EncoderConfig {
+    /// Encoder counts per motor revolution (before the gearbox).
+    pub counts_per_rev: u32,
+    /// Gearbox ratio N: motor revolutions per crank revolution.
+    pub gear_ratio: f64,
+    /// The counter wraps modulo this many counts (0: never wraps).
+    pub counter_modulus: i64,
+    /// Low-pass time constant of the speed estimate, s.
+    pub speed_filter_s: f64,
+    /// Driven means |duty| above this.
+    pub frozen_duty: f64,
+    /// Frozen when driven with no count change for this long, s.
+    pub frozen_s: f64,
+}
+
+/// Both encoders.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EncodersConfig {
+    pub fin: EncoderConfig,
+    pub tail: EncoderConfig,
+}
+
+/// Reaction to a vehicle-level fault.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Reaction {
+    /// Flag it only.
+    Warn,
+    /// Enter mode Failsafe: fins parked, tail stopped.
+    Failsafe,
+}
+
+/// Reaction to an encoder fault.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum EncoderReaction {
+    /// Stop that motor only.
+    StopMotor,
+    /// Stop that motor and enter mode Failsafe.
+    Failsafe,
+}
+
+/// Failsafe thresholds and reactions.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FailsafeConfig {
+    /// IMU stale or invalid (heading modes only).
+    pub imu: Reaction,
+    /// Encoder frozen while driven, or unreadable.
+    pub encoder: EncoderReaction,
+    /// Serial link down (the shell retries).
+    pub link_down: Reaction,
+    /// Battery below this is low, V.
+    pub battery_low_v: f64,
+    /// Battery clears above `battery_low_v + this`, V.
+    pub battery_hysteresis_v: f64,
+    /// Reaction to a low battery.
+    pub battery_low: Reaction,
+}
+
+fn range_err(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> ConfigError {
+    ConfigError::OutOfRange {
+        key: key.to_string(),
+        value: value.to_string(),
+        allowed: allowed.into(),
+    }
+}
+
+/// `lo <= v <= hi` and finite.
+fn check(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(range_err(key, v, format!("[{lo}, {hi}]")))
+    }
+}
+
+/// Strictly increasing finite values within [lo, hi], at least two.
+fn check_increasing(key: &str, xs: &[f64], lo: f64, hi: f64) -> Result<(), ConfigError> {
+    if xs.len() < 2 {
+        return Err(range_err(
+            key,
+            format!("{xs:?}"),
+            "at least 2 strictly increasing values",
+        ));
+    }
+    for (i, x) in xs.iter().enumerate() {
+        check(&format!("{key}[{i}]"), *x, lo, hi)?;
+        if i > 0 && *x <= xs[i - 1] {
+            return Err(range_err(
+                &format!("{key}[{i}]"),
+                x,
+                format!("> {} (strictly increasing)", xs[i - 1]),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn check_same_len(key: &str, a: usize, b: usize) -> Result<(), ConfigError> {
+    if a == b {
+        Ok(())
+    } else {
+        Err(range_err(key, format!("{b} entries"), format!("{a} entries")))
+    }
+}
+
+impl NgcConfig {
+    /// Parse TOML text (the `[ngc]` table's contents) and validate it.
+    pub fn from_toml_str(text: &str) -> Result<NgcConfig, ConfigError> {
+        let cfg: NgcConfig = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Check every value against its allowed range and the cross-field constraints.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        use std::f64::consts::TAU;
+        let r = &self.rates;
+        check("rates.control_hz", r.control_hz, 100.0, 10_000.0)?;
+        check("rates.imu_max_hz", r.imu_max_hz, 1.0, 10_000.0)?;
+        check("rates.max_step_s", r.max_step_s, 1e-4, 1.0)?;
+
+        let n = &self.navigation;
+        check("navigation.imu_stale_s", n.imu_stale_s, 1e-3, 10.0)?;
+        check("navigation.filter_min_window_s", n.filter_min_window_s, 0.0, 10.0)?;
+        check(
+            "navigation.filter_max_window_s",
+            n.filter_max_window_s,
+            n.filter_min_window_s.max(1e-3),
+            10.0,
+        )?;
+        check("navigation.speed_lag_s", n.speed_lag_s, 0.0, 60.0)?;
+        check_increasing("navigation.cruise_map.tail_hz", &n.cruise_map.tail_hz, 0.0, 50.0)?;
+        check_increasing(
+            "navigation.cruise_map.speed_m_s",
+            &n.cruise_map.speed_m_s,
+            0.0,
+            10.0,
+        )?;
+        check_same_len(
+            "navigation.cruise_map.speed_m_s",
+            n.cruise_map.tail_hz.len(),
+            n.cruise_map.speed_m_s.len(),
+        )?;
+
+        let g = &self.guidance;
+        check("guidance.lookahead_m", g.lookahead_m, 0.05, 1000.0)?;
+        check("guidance.acceptance_radius_m", g.acceptance_radius_m, 0.01, 1000.0)?;
+        if g.max_waypoints == 0 || g.max_waypoints > 100_000 {
+            return Err(range_err("guidance.max_waypoints", g.max_waypoints, "[1, 100000]"));
+        }
+        check("guidance.max_abs_coord_m", g.max_abs_coord_m, 1.0, 1e7)?;
+
+        let f = &self.fin_drive;
+        check("fin_drive.min_hz", f.min_hz, 0.05, 20.0)?;
+        check("fin_drive.max_hz", f.max_hz, f.min_hz, 20.0)?;
+        check("fin_drive.park_crank_rad", f.park_crank_rad, 0.0, TAU)?;
+        check("fin_drive.park_tolerance_rad", f.park_tolerance_rad, 1e-3, 1.0)?;
+        check("fin_drive.park_max_hz", f.park_max_hz, 0.01, f.max_hz)?;
+        check("fin_drive.park_gain_hz_per_rad", f.park_gain_hz_per_rad, 0.01, 100.0)?;
+
+        let h = &self.heading_control;
+        check("heading_control.engage_deg", h.engage_deg, 0.1, 90.0)?;
+        check("heading_control.release_deg", h.release_deg, 0.0, h.engage_deg)?;
+        check("heading_control.release_rate_deg_s", h.release_rate_deg_s, 0.0, 90.0)?;
+        check("heading_control.min_dwell_s", h.min_dwell_s, 0.0, 60.0)?;
+        check(
+            "heading_control.rate_gain_hz_per_rad_s",
+            h.rate_gain_hz_per_rad_s,
+            0.0,
+            1000.0,
+        )?;
+        check(
+            "heading_control.yaw_accel_max_rad_s2",
+            h.yaw_accel_max_rad_s2,
+            1e-3,
+            100.0,
+        )?;
+        check(
+            "heading_control.brake_accel_fraction",
+            h.brake_accel_fraction,
+            0.05,
+            1.0,
+        )?;
+        check("heading_control.brake_lead_s", h.brake_lead_s, 0.0, 10.0)?;
+        check(
+            "heading_control.turn_rate_fraction",
+            h.turn_rate_fraction,
+            0.05,
+            1.0,
+        )?;
+        let m = &h.manoeuvring_map;
+        check_increasing(
+            "heading_control.manoeuvring_map.motor_hz",
+            &m.motor_hz,
+            0.01,
+            50.0,
+        )?;
+        check_increasing(
+            "heading_control.manoeuvring_map.speed_m_s",
+            &m.speed_m_s,
+            0.0,
+            10.0,
+        )?;
+        if m.motor_hz[0] > f.min_hz || m.motor_hz[m.motor_hz.len() - 1] < f.max_hz {
+            return Err(range_err(
+                "heading_control.manoeuvring_map.motor_hz",
+                format!("{:?}", m.motor_hz),
+                format!("covering fin_drive [{}, {}] Hz", f.min_hz, f.max_hz),
+            ));
+        }
+        check_same_len(
+            "heading_control.manoeuvring_map.turn_rate_rad_s",
+            m.speed_m_s.len(),
+            m.turn_rate_rad_s.len(),
+        )?;
+        for (i, row) in m.turn_rate_rad_s.iter().enumerate() {
+            let key = format!("heading_control.manoeuvring_map.turn_rate_rad_s[{i}]");
+            check_same_len(&key, m.motor_hz.len(), row.len())?;
+            check_increasing(&key, row, 1e-6, 20.0)?;
+        }
+
+        let t = &self.tail;
+        check("tail.max_hz", t.max_hz, 0.1, 50.0)?;
+        check_increasing("tail.speed_m_s", &t.speed_m_s, 0.0, 10.0)?;
+        check_increasing("tail.tail_hz", &t.tail_hz, 0.0, t.max_hz)?;
+        check_same_len("tail.tail_hz", t.speed_m_s.len(), t.tail_hz.len())?;
+
+        for (name, l) in [("fin", &self.speed_loops.fin), ("tail", &self.speed_loops.tail)] {
+            let k = |s: &str| format!("speed_loops.{name}.{s}");
+            check(&k("hz_per_duty"), l.hz_per_duty, 0.1, 1000.0)?;
+            check(&k("kp_duty_per_hz"), l.kp_duty_per_hz, 0.0, 100.0)?;
+            check(&k("ki_duty_per_hz_s"), l.ki_duty_per_hz_s, 0.0, 1000.0)?;
+            check(&k("integral_limit_duty"), l.integral_limit_duty, 0.0, 1.0)?;
+            check(&k("setpoint_rate_hz_s"), l.setpoint_rate_hz_s, 0.01, 1e4)?;
+        }
+
+        for (name, e) in [("fin", &self.encoders.fin), ("tail", &self.encoders.tail)] {
+            let k = |s: &str| format!("encoders.{name}.{s}");
+            if e.counts_per_rev == 0 || e.counts_per_rev > 1_000_000 {
+                return Err(range_err(&k("counts_per_rev"), e.counts_per_rev, "[1, 1000000]"));
+            }
+            check(&k("gear_ratio"), e.gear_ratio, 0.01, 10_000.0)?;
+            let per_crank = f64::from(e.counts_per_rev) * e.gear_ratio;
+            if e.counter_modulus < 0 || (e.counter_modulus > 0 && (e.counter_modulus as f64) < 4.0 * per_crank) {
+                return Err(range_err(
+                    &k("counter_modulus"),
+                    e.counter_modulus,
+                    format!("0 (no wrap) or >= 4 crank revolutions = {}", 4.0 * per_crank),
+                ));
+            }
+            check(&k("speed_filter_s"), e.speed_filter_s, 0.0, 5.0)?;
+            check(&k("frozen_duty"), e.frozen_duty, 0.0, 1.0)?;
+            check(&k("frozen_s"), e.frozen_s, 0.01, 60.0)?;
+        }
+
+        let s = &self.failsafe;
+        check("failsafe.battery_low_v", s.battery_low_v, 0.0, 100.0)?;
+        check("failsafe.battery_hysteresis_v", s.battery_hysteresis_v, 0.0, 10.0)?;
+        Ok(())
+    }
+}

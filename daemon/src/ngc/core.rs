@@ -1,0 +1,598 @@
+//! The NGC core: one struct stepped with measurements and `dt`, taking operator commands.
+//!
+//! Per step: encoders -> IMU checks and heading filter -> speed estimate and dead reckoning
+//! -> faults and reactions -> guidance (by mode) -> heading control and fin scheduling ->
+//! tail frequency -> motor speed loops -> duties and telemetry. No clock, no I/O, and no
+//! allocation in [`Core::step`] (the heading-filter buffer is sized in [`Core::new`]; a
+//! mission's waypoints are allocated by [`Core::command`] at upload).
+//!
+//! Frames: world x, y in metres; heading counter-clockwise from +x (z up), rad.
+
+use super::config::{ConfigError, EndOfMission, NgcConfig};
+use super::encoder::{Encoder, EncoderReading};
+use super::failsafe::{self, BatteryMonitor, Observations, Reactions};
+use super::fin_scheduler::{FinCommand, FinScheduler};
+use super::guidance::LosGuidance;
+use super::heading_control::turn_demand;
+use super::mission::{Waypoint, check_mission};
+use super::navigation::{
+    DeadReckoning, HeadingFilter, ImuMeasurement, SpeedEstimator, check_imu, window_for_tail_hz,
+};
+use super::speed_loop::SpeedLoop;
+use super::tail::{max_speed_m_s, tail_hz_for_speed};
+use super::table::wrap_pi;
+use crate::vocabulary::{FaultSet, FinDirection, Mode, RejectReason};
+
+/// Vehicle body length, m (paper §2: the robot is 800 mm long). Speeds in commands are in
+/// body lengths per second (BL/s).
+pub const BODY_LENGTH_M: f64 = 0.8;
+
+/// Measurements handed to one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoreInput {
+    /// Monotonic time of this step, s (same clock as the IMU stamps).
+    pub now_s: f64,
+    /// Latest IMU sample received (repeated samples are ignored by stamp).
+    pub imu: Option<ImuMeasurement>,
+    pub fin_encoder: EncoderReading,
+    pub tail_encoder: EncoderReading,
+    /// Serial link to the motor driver is up.
+    pub link_up: bool,
+    /// Battery voltage read back from the driver, V.
+    pub battery_v: Option<f64>,
+}
+
+/// Operator commands.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Command {
+    SetMode(Mode),
+    /// Hold this heading (rad, CCW from +x); switches to HeadingHold.
+    SetHeading { heading_rad: f64 },
+    /// Cruise speed, BL/s.
+    SetSpeed { speed_bl_s: f64 },
+    /// Replace the mission (does not start it unless a mission is running: then restarts).
+    UploadMission { waypoints: Vec<Waypoint> },
+    /// Direct drive: signed fin crank frequency (0 or `min_hz..=max_hz` in magnitude) and tail
+    /// frequency (`0..=tail.max_hz`), Hz; switches to Manual.
+    Manual { fin_hz_signed: f64, tail_hz: f64 },
+    /// Motors stopped, fins parked, mode Idle. Always accepted.
+    Stop,
+}
+
+/// Why a command was refused; nothing was changed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rejection {
+    pub reason: RejectReason,
+    pub message: String,
+}
+
+impl Rejection {
+    fn new(reason: RejectReason, message: impl Into<String>) -> Rejection {
+        Rejection {
+            reason,
+            message: message.into(),
+        }
+    }
+}
+
+/// Everything the core knows after a step (self-contained, `Copy`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Telemetry {
+    /// `now_s` of the step that produced this.
+    pub stamp_s: f64,
+    pub mode: Mode,
+    pub heading_est_rad: f64,
+    pub yaw_rate_est_rad_s: f64,
+    pub speed_est_m_s: f64,
+    pub x_m: f64,
+    pub y_m: f64,
+    pub heading_setpoint_rad: f64,
+    /// Setpoint minus estimate, wrapped, rad.
+    pub heading_error_rad: f64,
+    pub speed_setpoint_m_s: f64,
+    pub fin_direction: FinDirection,
+    pub fin_engaged: bool,
+    /// Crank at the feathered angle, motor unpowered.
+    pub fin_parked: bool,
+    /// Fin-drive engagements since start.
+    pub fin_engagements: u32,
+    /// Signed crank frequency asked of the fin speed loop, Hz.
+    pub fin_hz_commanded: f64,
+    pub fin_hz_measured: f64,
+    pub fin_crank_rad: f64,
+    pub tail_hz_commanded: f64,
+    pub tail_hz_measured: f64,
+    pub fin_duty: f64,
+    pub tail_duty: f64,
+    pub faults: FaultSet,
+    pub waypoint_index: u32,
+    pub waypoints_total: u32,
+    pub mission_complete: bool,
+    /// Cross-track error of the active leg, m (0 outside missions).
+    pub cross_track_m: f64,
+}
+
+/// Duties for the motor driver plus telemetry.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CoreOutput {
+    /// Fin motor duty, [-1, 1] (positive: forward = port turn).
+    pub fin_duty: f64,
+    /// Tail motor duty, [-1, 1].
+    pub tail_duty: f64,
+    pub telemetry: Telemetry,
+}
+
+/// The navigation, guidance and control core.
+#[derive(Debug, Clone)]
+pub struct Core {
+    cfg: NgcConfig,
+    mode: Mode,
+    filter: HeadingFilter,
+    speed: SpeedEstimator,
+    dr: DeadReckoning,
+    fin_enc: Encoder,
+    tail_enc: Encoder,
+    fin_loop: SpeedLoop,
+    tail_loop: SpeedLoop,
+    fin: FinScheduler,
+    battery: BatteryMonitor,
+    heading_sp_rad: f64,
+    /// Take the heading setpoint from the first estimate (HeadingHold before any IMU sample).
+    hold_pending: bool,
+    speed_sp_m_s: f64,
+    manual_fin_hz: f64,
+    manual_tail_hz: f64,
+    mission: Vec<Waypoint>,
+    los: LosGuidance,
+    mission_complete: bool,
+    cross_track_m: f64,
+    reactions: Reactions,
+    out: CoreOutput,
+}
+
+impl Core {
+    /// Validate the configuration and build a core in mode Idle.
+    pub fn new(cfg: &NgcConfig) -> Result<Core, ConfigError> {
+        cfg.validate()?;
+        Ok(Core {
+            filter: HeadingFilter::new(cfg.navigation.filter_max_window_s, cfg.rates.imu_max_hz),
+            fin_enc: Encoder::new(&cfg.encoders.fin),
+            tail_enc: Encoder::new(&cfg.encoders.tail),
+            cfg: cfg.clone(),
+            mode: Mode::Idle,
+            speed: SpeedEstimator::default(),
+            dr: DeadReckoning::default(),
+            fin_loop: SpeedLoop::new(),
+            tail_loop: SpeedLoop::new(),
+            fin: FinScheduler::new(),
+            battery: BatteryMonitor::default(),
+            heading_sp_rad: 0.0,
+            hold_pending: true,
+            speed_sp_m_s: 0.0,
+            manual_fin_hz: 0.0,
+            manual_tail_hz: 0.0,
+            mission: Vec::new(),
+            los: LosGuidance::default(),
+            mission_complete: false,
+            cross_track_m: 0.0,
+            reactions: Reactions::default(),
+            out: CoreOutput::default(),
+        })
+    }
+
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    pub fn config(&self) -> &NgcConfig {
+        &self.cfg
+    }
+
+    /// Output of the last step.
+    pub fn last_output(&self) -> CoreOutput {
+        self.out
+    }
+
+    fn heading_faults_active(&self) -> bool {
+        self.reactions.enter_failsafe_heading_modes
+    }
+
+    /// Reject leaving Idle/Failsafe for a moving mode while a failsafe cause is active.
+    fn check_can_move(&self, heading_mode: bool) -> Result<(), Rejection> {
+        if self.reactions.enter_failsafe {
+            return Err(Rejection::new(
+                RejectReason::FaultActive,
+                format!("active faults forbid moving: {:?}", self.out.telemetry.faults),
+            ));
+        }
+        if heading_mode && self.heading_faults_active() {
+            return Err(Rejection::new(
+                RejectReason::FaultActive,
+                "IMU stale or invalid: no heading to control",
+            ));
+        }
+        Ok(())
+    }
+
+    fn enter_heading_hold(&mut self, heading_rad: Option<f64>) {
+        if self.mode != Mode::HeadingHold {
+            self.fin.force_release();
+        }
+        self.mode = Mode::HeadingHold;
+        match heading_rad {
+            Some(h) => {
+                self.heading_sp_rad = wrap_pi(h);
+                self.hold_pending = false;
+            }
+            None => {
+                self.hold_pending = !self.filter.initialised();
+                self.heading_sp_rad = self.filter.heading_rad();
+            }
+        }
+    }
+
+    fn clear_latched(&mut self) {
+        self.fin_enc.clear_frozen();
+        self.tail_enc.clear_frozen();
+    }
+
+    /// Apply an operator command. NaN, infinities and out-of-range values are rejected and
+    /// nothing changes.
+    pub fn command(&mut self, cmd: Command) -> Result<(), Rejection> {
+        match cmd {
+            Command::Stop => {
+                self.mode = Mode::Idle;
+                self.speed_sp_m_s = 0.0;
+                self.manual_fin_hz = 0.0;
+                self.manual_tail_hz = 0.0;
+                self.fin.force_release();
+                self.clear_latched();
+                Ok(())
+            }
+            Command::SetMode(m) => {
+                match m {
+                    Mode::Idle | Mode::Failsafe => {
+                        self.fin.force_release();
+                        self.mode = m;
+                    }
+                    Mode::HeadingHold => {
+                        self.check_can_move(true)?;
+                        self.enter_heading_hold(None);
+                    }
+                    Mode::Mission => {
+                        self.check_can_move(true)?;
+                        if self.mission.is_empty() {
+                            return Err(Rejection::new(
+                                RejectReason::BadMission,
+                                "no mission uploaded",
+                            ));
+                        }
+                        self.start_mission();
+                    }
+                    Mode::Manual => {
+                        self.check_can_move(false)?;
+                        self.fin.force_release();
+                        self.mode = Mode::Manual;
+                        self.manual_fin_hz = 0.0;
+                        self.manual_tail_hz = 0.0;
+                    }
+                }
+                self.clear_latched();
+                Ok(())
+            }
+            Command::SetHeading { heading_rad } => {
+                if !heading_rad.is_finite() {
+                    return Err(Rejection::new(
+                        RejectReason::NotFinite,
+                        format!("heading_rad = {heading_rad}"),
+                    ));
+                }
+                if heading_rad.abs() > 100.0 {
+                    return Err(Rejection::new(
+                        RejectReason::OutOfRange,
+                        format!("heading_rad = {heading_rad}, allowed [-100, 100]"),
+                    ));
+                }
+                if matches!(self.mode, Mode::Manual | Mode::Failsafe) {
+                    return Err(Rejection::new(
+                        RejectReason::WrongMode,
+                        format!("set-heading not allowed in {}", self.mode.name()),
+                    ));
+                }
+                self.check_can_move(true)?;
+                self.enter_heading_hold(Some(heading_rad));
+                Ok(())
+            }
+            Command::SetSpeed { speed_bl_s } => {
+                if !speed_bl_s.is_finite() {
+                    return Err(Rejection::new(
+                        RejectReason::NotFinite,
+                        format!("speed_bl_s = {speed_bl_s}"),
+                    ));
+                }
+                let max_bl_s = max_speed_m_s(&self.cfg.tail) / BODY_LENGTH_M;
+                if !(0.0..=max_bl_s).contains(&speed_bl_s) {
+                    return Err(Rejection::new(
+                        RejectReason::OutOfRange,
+                        format!("speed_bl_s = {speed_bl_s}, allowed [0, {max_bl_s}]"),
+                    ));
+                }
+                self.speed_sp_m_s = speed_bl_s * BODY_LENGTH_M;
+                Ok(())
+            }
+            Command::UploadMission { waypoints } => {
+                check_mission(&self.cfg.guidance, &waypoints)
+                    .map_err(|(reason, msg)| Rejection::new(reason, msg))?;
+                self.mission = waypoints;
+                self.mission_complete = false;
+                if self.mode == Mode::Mission {
+                    self.start_mission();
+                }
+                Ok(())
+            }
+            Command::Manual {
+                fin_hz_signed,
+                tail_hz,
+            } => {
+                if !fin_hz_signed.is_finite() || !tail_hz.is_finite() {
+                    return Err(Rejection::new(
+                        RejectReason::NotFinite,
+                        format!("fin_hz_signed = {fin_hz_signed}, tail_hz = {tail_hz}"),
+                    ));
+                }
+                let fd = &self.cfg.fin_drive;
+                let f = fin_hz_signed.abs();
+                if f != 0.0 && !(fd.min_hz..=fd.max_hz).contains(&f) {
+                    return Err(Rejection::new(
+                        RejectReason::OutOfRange,
+                        format!(
+                            "|fin_hz_signed| = {f}, allowed 0 or [{}, {}]",
+                            fd.min_hz, fd.max_hz
+                        ),
+                    ));
+                }
+                if !(0.0..=self.cfg.tail.max_hz).contains(&tail_hz) {
+                    return Err(Rejection::new(
+                        RejectReason::OutOfRange,
+                        format!("tail_hz = {tail_hz}, allowed [0, {}]", self.cfg.tail.max_hz),
+                    ));
+                }
+                if self.mode == Mode::Failsafe {
+                    return Err(Rejection::new(
+                        RejectReason::WrongMode,
+                        "manual drive not allowed in failsafe: stop or change mode first",
+                    ));
+                }
+                self.check_can_move(false)?;
+                if self.mode != Mode::Manual {
+                    self.fin.force_release();
+                }
+                self.mode = Mode::Manual;
+                self.manual_fin_hz = fin_hz_signed;
+                self.manual_tail_hz = tail_hz;
+                Ok(())
+            }
+        }
+    }
+
+    fn start_mission(&mut self) {
+        self.fin.force_release();
+        self.mode = Mode::Mission;
+        self.los = LosGuidance::start(self.dr.x_m, self.dr.y_m);
+        self.mission_complete = false;
+    }
+
+    /// One control step of `dt_s` seconds. A `dt_s` that is not a positive finite number
+    /// changes nothing and repeats the last output; a `dt_s` longer than
+    /// `rates.max_step_s` is clamped to it.
+    pub fn step(&mut self, input: &CoreInput, dt_s: f64) -> CoreOutput {
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return self.out;
+        }
+        let dt = dt_s.min(self.cfg.rates.max_step_s);
+        let cfg = &self.cfg;
+
+        // Encoders: the duty applied since the last step (none while the link is down).
+        let (applied_fin, applied_tail) = if input.link_up {
+            (self.out.fin_duty, self.out.tail_duty)
+        } else {
+            (0.0, 0.0)
+        };
+        self.fin_enc.update(input.fin_encoder, applied_fin, dt);
+        self.tail_enc.update(input.tail_encoder, applied_tail, dt);
+        let fin_hz_meas = if self.fin_enc.valid() { self.fin_enc.speed_hz() } else { 0.0 };
+        let tail_hz_meas = if self.tail_enc.valid() { self.tail_enc.speed_hz() } else { 0.0 };
+        let tail_hz_for_nav = if self.tail_enc.valid() {
+            tail_hz_meas
+        } else {
+            self.out.telemetry.tail_hz_commanded
+        };
+
+        // IMU and heading filter.
+        let imu = check_imu(&cfg.navigation, input.imu.as_ref(), input.now_s);
+        match input.imu {
+            Some(m) if !imu.stale && !imu.invalid => {
+                let window = window_for_tail_hz(&cfg.navigation, tail_hz_for_nav);
+                self.filter.push(&m, window);
+            }
+            _ => self.filter.reset(),
+        }
+        let heading = self.filter.heading_rad();
+        let rate = self.filter.yaw_rate_rad_s();
+        let speed = self.speed.update(&cfg.navigation, tail_hz_for_nav, dt);
+        self.dr.update(heading, speed, dt);
+
+        // Faults and reactions.
+        let obs = Observations {
+            imu_stale: imu.stale,
+            imu_invalid: imu.invalid,
+            link_down: !input.link_up,
+            fin_frozen: self.fin_enc.frozen(),
+            tail_frozen: self.tail_enc.frozen(),
+            fin_read_error: self.fin_enc.read_error(),
+            tail_read_error: self.tail_enc.read_error(),
+            battery_v: input.battery_v,
+        };
+        let (faults, reactions) = failsafe::evaluate(&cfg.failsafe, &mut self.battery, &obs);
+        self.reactions = reactions;
+        let heading_mode = matches!(self.mode, Mode::HeadingHold | Mode::Mission);
+        let moving = heading_mode || self.mode == Mode::Manual;
+        if moving
+            && (reactions.enter_failsafe || (heading_mode && reactions.enter_failsafe_heading_modes))
+        {
+            self.mode = Mode::Failsafe;
+            self.fin.force_release();
+        }
+
+        // Guidance.
+        self.cross_track_m = 0.0;
+        match self.mode {
+            Mode::Idle | Mode::Failsafe | Mode::Manual => {
+                self.heading_sp_rad = heading;
+            }
+            Mode::HeadingHold => {
+                if self.hold_pending && self.filter.initialised() {
+                    self.heading_sp_rad = heading;
+                    self.hold_pending = false;
+                }
+            }
+            Mode::Mission => {
+                match self
+                    .los
+                    .step(&cfg.guidance, &self.mission, self.dr.x_m, self.dr.y_m)
+                {
+                    Some(o) => {
+                        self.heading_sp_rad = wrap_pi(o.heading_rad);
+                        self.cross_track_m = o.cross_track_m;
+                    }
+                    None => {
+                        self.mission_complete = true;
+                        match cfg.guidance.end_of_mission {
+                            EndOfMission::Idle => {
+                                self.mode = Mode::Idle;
+                                self.speed_sp_m_s = 0.0;
+                                self.fin.force_release();
+                            }
+                            EndOfMission::HoldHeading => {
+                                self.mode = Mode::HeadingHold;
+                                self.heading_sp_rad = wrap_pi(self.los.last_leg_rad());
+                                self.hold_pending = false;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let cfg = &self.cfg;
+        let err = wrap_pi(self.heading_sp_rad - heading);
+
+        // Fin drive.
+        let crank = self.fin_enc.valid().then(|| self.fin_enc.crank_rad());
+        let fin_cmd = match self.mode {
+            Mode::HeadingHold | Mode::Mission => {
+                let d = turn_demand(&cfg.heading_control, cfg.fin_drive.max_hz, err, rate, speed);
+                match self.fin.schedule(
+                    &cfg.heading_control,
+                    &cfg.fin_drive,
+                    err,
+                    rate,
+                    d.fin_hz_signed,
+                    dt,
+                ) {
+                    Some(hz) => FinCommand::Run { hz_signed: hz },
+                    None => self.fin.park(&cfg.fin_drive, crank),
+                }
+            }
+            Mode::Manual if self.manual_fin_hz != 0.0 => FinCommand::Run {
+                hz_signed: self.manual_fin_hz,
+            },
+            _ => {
+                self.fin.force_release();
+                self.fin.park(&cfg.fin_drive, crank)
+            }
+        };
+
+        // Tail drive.
+        let tail_target_hz = match self.mode {
+            Mode::HeadingHold | Mode::Mission => tail_hz_for_speed(&cfg.tail, self.speed_sp_m_s),
+            Mode::Manual => self.manual_tail_hz,
+            Mode::Idle | Mode::Failsafe => 0.0,
+        };
+
+        // Speed loops.
+        let fin_ok = input.link_up && !reactions.stop_fin && self.fin_enc.valid();
+        let (fin_hz_cmd, fin_duty) = match fin_cmd {
+            FinCommand::Run { hz_signed } if fin_ok => (
+                hz_signed,
+                self.fin_loop
+                    .step(&cfg.speed_loops.fin, hz_signed, fin_hz_meas, dt),
+            ),
+            FinCommand::Run { hz_signed } => {
+                self.fin_loop.reset(0.0);
+                (hz_signed, 0.0)
+            }
+            FinCommand::Hold => {
+                self.fin_loop.reset(fin_hz_meas);
+                (0.0, 0.0)
+            }
+        };
+        let tail_ok = input.link_up
+            && !reactions.stop_tail
+            && self.tail_enc.valid()
+            && self.mode != Mode::Failsafe;
+        let tail_duty = if !tail_ok
+            || (tail_target_hz == 0.0 && self.tail_loop.setpoint_hz() == 0.0)
+        {
+            self.tail_loop.reset(0.0);
+            0.0
+        } else {
+            self.tail_loop
+                .step(&cfg.speed_loops.tail, tail_target_hz, tail_hz_meas, dt)
+        };
+
+        let fin_engaged = match self.mode {
+            Mode::Manual => self.manual_fin_hz != 0.0,
+            _ => self.fin.engaged(),
+        };
+        let fin_direction = if !fin_engaged {
+            FinDirection::Parked
+        } else if fin_hz_cmd >= 0.0 {
+            FinDirection::Port
+        } else {
+            FinDirection::Starboard
+        };
+        self.out = CoreOutput {
+            fin_duty,
+            tail_duty,
+            telemetry: Telemetry {
+                stamp_s: input.now_s,
+                mode: self.mode,
+                heading_est_rad: heading,
+                yaw_rate_est_rad_s: rate,
+                speed_est_m_s: speed,
+                x_m: self.dr.x_m,
+                y_m: self.dr.y_m,
+                heading_setpoint_rad: self.heading_sp_rad,
+                heading_error_rad: err,
+                speed_setpoint_m_s: self.speed_sp_m_s,
+                fin_direction,
+                fin_engaged,
+                fin_parked: self.fin.parked() && !fin_engaged,
+                fin_engagements: self.fin.engagements(),
+                fin_hz_commanded: fin_hz_cmd,
+                fin_hz_measured: fin_hz_meas,
+                fin_crank_rad: self.fin_enc.crank_rad(),
+                tail_hz_commanded: tail_target_hz,
+                tail_hz_measured: tail_hz_meas,
+                fin_duty,
+                tail_duty,
+                faults,
+                waypoint_index: self.los.index.min(u32::MAX as usize) as u32,
+                waypoints_total: self.mission.len().min(u32::MAX as usize) as u32,
+                mission_complete: self.mission_complete,
+                cross_track_m: self.cross_track_m,
+            },
+        };
+        self.out
+    }
+}

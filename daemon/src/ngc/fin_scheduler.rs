@@ -1,0 +1,239 @@
+//! Fin-drive scheduling: when to engage the pectoral-fin drive, at what signed frequency, and
+//! how to park it feathered when it is not needed.
+//!
+//! The fins only help while they beat; a resting fin should be flat (feathered, paper §2.2
+//! phase 3: the fin lies in the horizontal plane, the low-drag part of the beat). So:
+//! - Engage when |heading error| > `engage_deg`; release when |error| < `release_deg` and
+//!   |yaw rate| < `release_rate_deg_s`. Both transitions wait `min_dwell_s` after the previous
+//!   one: hysteresis plus dwell means the drive never chatters.
+//! - Engaged: the motor runs at the demand's sign (direction) and magnitude clamped to
+//!   `[min_hz, max_hz]`, the mechanism's design range.
+//! - Released: drive the crank to `park_crank_rad` by the shortest way, at a frequency
+//!   proportional to the angle error and at most `park_max_hz` (slow approach), then duty 0.
+//!   Parked is latched until the crank drifts beyond 3x the tolerance.
+
+use super::config::{FinDriveConfig, HeadingControlConfig};
+use super::table::wrap_pi;
+use crate::vocabulary::FinDirection;
+
+/// What the fin motor should do this step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FinCommand {
+    /// Run the speed loop at this signed crank frequency, Hz.
+    Run { hz_signed: f64 },
+    /// Parked: duty 0, speed loop reset.
+    Hold,
+}
+
+/// Engagement state of the fin drive.
+#[derive(Debug, Clone, Default)]
+pub struct FinScheduler {
+    engaged: bool,
+    since_change_s: f64,
+    direction: FinDirection,
+    parked: bool,
+    engagements: u32,
+}
+
+impl FinScheduler {
+    pub fn new() -> FinScheduler {
+        FinScheduler {
+            since_change_s: f64::INFINITY,
+            ..FinScheduler::default()
+        }
+    }
+
+    pub fn engaged(&self) -> bool {
+        self.engaged
+    }
+    /// Direction of the drive (Parked while disengaged).
+    pub fn direction(&self) -> FinDirection {
+        if self.engaged {
+            self.direction
+        } else {
+            FinDirection::Parked
+        }
+    }
+    /// Crank at the feathered angle and motor unpowered.
+    pub fn parked(&self) -> bool {
+        !self.engaged && self.parked
+    }
+    /// Number of engagements since start.
+    pub fn engagements(&self) -> u32 {
+        self.engagements
+    }
+
+    /// Release at once (mode change, failsafe): no dwell.
+    pub fn force_release(&mut self) {
+        if self.engaged {
+            self.engaged = false;
+            self.since_change_s = 0.0;
+        }
+    }
+
+    /// Decide engagement from heading error and yaw rate; `demand_hz_signed` is the heading
+    /// controller's signed frequency. Returns the signed frequency to run at, or `None` when
+    /// disengaged (the caller then parks with [`FinScheduler::park`]).
+    pub fn schedule(
+        &mut self,
+        hc: &HeadingControlConfig,
+        fd: &FinDriveConfig,
+        err_rad: f64,
+        rate_rad_s: f64,
+        demand_hz_signed: f64,
+        dt_s: f64,
+    ) -> Option<f64> {
+        self.since_change_s += dt_s;
+        let dwell_ok = self.since_change_s >= hc.min_dwell_s;
+        let e = err_rad.abs();
+        if self.engaged {
+            let settled = e < hc.release_deg.to_radians()
+                && rate_rad_s.abs() < hc.release_rate_deg_s.to_radians();
+            if settled && dwell_ok {
+                self.engaged = false;
+                self.since_change_s = 0.0;
+            }
+        } else if e > hc.engage_deg.to_radians() && dwell_ok {
+            self.engaged = true;
+            self.parked = false;
+            self.since_change_s = 0.0;
+            self.engagements = self.engagements.saturating_add(1);
+            // Seed the direction with the error's sign for a zero demand.
+            self.direction = if err_rad >= 0.0 {
+                FinDirection::Port
+            } else {
+                FinDirection::Starboard
+            };
+        }
+        if !self.engaged {
+            return None;
+        }
+        if demand_hz_signed > 0.0 {
+            self.direction = FinDirection::Port;
+        } else if demand_hz_signed < 0.0 {
+            self.direction = FinDirection::Starboard;
+        }
+        let sign = f64::from(self.direction as i32);
+        Some(sign * demand_hz_signed.abs().clamp(fd.min_hz, fd.max_hz))
+    }
+
+    /// Parking command from the crank angle (rad), or `Hold` when the crank is unknown.
+    pub fn park(&mut self, fd: &FinDriveConfig, crank_rad: Option<f64>) -> FinCommand {
+        let Some(crank) = crank_rad else {
+            self.parked = false;
+            return FinCommand::Hold;
+        };
+        let err = wrap_pi(fd.park_crank_rad - crank);
+        if self.parked && err.abs() <= 3.0 * fd.park_tolerance_rad {
+            return FinCommand::Hold;
+        }
+        if err.abs() <= fd.park_tolerance_rad {
+            self.parked = true;
+            return FinCommand::Hold;
+        }
+        self.parked = false;
+        FinCommand::Run {
+            hz_signed: (fd.park_gain_hz_per_rad * err).clamp(-fd.park_max_hz, fd.park_max_hz),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ngc::config::ManoeuvringMap;
+
+    fn hc() -> HeadingControlConfig {
+        HeadingControlConfig {
+            engage_deg: 3.0,
+            release_deg: 1.0,
+            release_rate_deg_s: 1.0,
+            min_dwell_s: 1.0,
+            rate_gain_hz_per_rad_s: 20.0,
+            yaw_accel_max_rad_s2: 0.3,
+            brake_accel_fraction: 0.8,
+            brake_lead_s: 0.2,
+            turn_rate_fraction: 1.0,
+            manoeuvring_map: ManoeuvringMap {
+                motor_hz: vec![0.5, 3.0],
+                speed_m_s: vec![0.1, 0.8],
+                turn_rate_rad_s: vec![vec![0.04, 0.24], vec![0.02, 0.12]],
+            },
+        }
+    }
+    fn fd() -> FinDriveConfig {
+        FinDriveConfig {
+            min_hz: 0.5,
+            max_hz: 3.0,
+            park_crank_rad: 3.9,
+            park_tolerance_rad: 0.05,
+            park_max_hz: 0.5,
+            park_gain_hz_per_rad: 1.0,
+        }
+    }
+
+    #[test]
+    fn hysteresis_and_dwell_prevent_chatter() {
+        let (h, f) = (hc(), fd());
+        let mut s = FinScheduler::new();
+        let dt = 0.01;
+        // 2 deg: inside the engage threshold, stays released.
+        assert_eq!(s.schedule(&h, &f, 2f64.to_radians(), 0.0, 1.0, dt), None);
+        // 4 deg: engages, frequency clamped up to min_hz, direction from the demand.
+        let hz = s.schedule(&h, &f, 4f64.to_radians(), 0.0, 0.1, dt).unwrap();
+        assert_eq!(hz, 0.5);
+        assert_eq!(s.direction(), FinDirection::Port);
+        assert_eq!(s.engagements(), 1);
+        // Settled at once, but the dwell holds it engaged for 1 s.
+        let mut released_at = None;
+        for k in 0..200 {
+            if s.schedule(&h, &f, 0.0, 0.0, -5.0, dt).is_none() {
+                released_at = Some(k);
+                break;
+            }
+            assert_eq!(s.direction(), FinDirection::Starboard);
+        }
+        let k = released_at.unwrap();
+        assert!((98..=101).contains(&k), "released after {k} steps");
+        // Error jumps back: no re-engagement until the dwell has passed again.
+        let mut engaged_at = None;
+        for k in 0..200 {
+            if s.schedule(&h, &f, 5f64.to_radians(), 0.0, 3.5, dt).is_some() {
+                engaged_at = Some(k);
+                break;
+            }
+        }
+        assert!((98..=101).contains(&engaged_at.unwrap()));
+        assert_eq!(s.engagements(), 2);
+        // Between release and engage thresholds while engaged: stays engaged.
+        for _ in 0..300 {
+            assert_eq!(s.schedule(&h, &f, 2f64.to_radians(), 0.0, 4.0, dt), Some(3.0));
+        }
+    }
+
+    #[test]
+    fn parks_shortest_way_slowly_then_holds() {
+        let f = fd();
+        let mut s = FinScheduler::new();
+        match s.park(&f, Some(3.0)) {
+            FinCommand::Run { hz_signed } => assert!((hz_signed - 0.5).abs() < 1e-12),
+            c => panic!("{c:?}"),
+        }
+        match s.park(&f, Some(3.8)) {
+            FinCommand::Run { hz_signed } => assert!((hz_signed - 0.1).abs() < 1e-9),
+            c => panic!("{c:?}"),
+        }
+        // From just past the park angle, go backwards.
+        match s.park(&f, Some(4.3)) {
+            FinCommand::Run { hz_signed } => assert!(hz_signed < 0.0),
+            c => panic!("{c:?}"),
+        }
+        assert_eq!(s.park(&f, Some(3.92)), FinCommand::Hold);
+        assert!(s.parked());
+        // Small drift inside 3x tolerance stays parked; more re-parks.
+        assert_eq!(s.park(&f, Some(3.9 + 0.12)), FinCommand::Hold);
+        assert!(matches!(s.park(&f, Some(3.9 + 0.2)), FinCommand::Run { .. }));
+        assert_eq!(s.park(&f, None), FinCommand::Hold);
+        assert!(!s.parked());
+    }
+}
