@@ -135,6 +135,8 @@ pub struct HeadingControlConfig {
     pub brake_lead_s: f64,
     /// Cap on the commanded turn rate as a fraction of the map's rate at max_hz, 0..1.
     pub turn_rate_fraction: f64,
+    /// Near the target the desired rate is at most |error| / this (exponential end game), s.
+    pub approach_time_s: f64,
     /// Steady turn rate per (speed, motor frequency).
     pub manoeuvring_map: ManoeuvringMap,
 }
@@ -389,6 +391,7 @@ impl NgcConfig {
             0.05,
             1.0,
         )?;
+        check("heading_control.approach_time_s", h.approach_time_s, 1e-3, 60.0)?;
         let m = &h.manoeuvring_map;
         check_increasing(
             "heading_control.manoeuvring_map.motor_hz",

@@ -413,7 +413,7 @@ impl Core {
         match input.imu {
             Some(m) if !imu.stale && !imu.invalid => {
                 let window = window_for_tail_hz(&cfg.navigation, tail_hz_for_nav);
-                self.filter.push(&m, window);
+                self.filter.push(&m, window, tail_hz_for_nav);
             }
             _ => self.filter.reset(),
         }

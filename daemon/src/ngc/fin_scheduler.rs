@@ -7,7 +7,8 @@
 //!   |yaw rate| < `release_rate_deg_s`. Both transitions wait `min_dwell_s` after the previous
 //!   one: hysteresis plus dwell means the drive never chatters.
 //! - Engaged: the motor runs at the demand's sign (direction) and magnitude clamped to
-//!   `[min_hz, max_hz]`, the mechanism's design range.
+//!   `[min_hz, max_hz]`, the mechanism's design range; a demand below `min_hz / 2` idles the
+//!   motor (0 Hz, still engaged) rather than beating.
 //! - Released: drive the crank to `park_crank_rad` by the shortest way, at a frequency
 //!   proportional to the angle error and at most `park_max_hz` (slow approach), then duty 0.
 //!   Parked is latched until the crank drifts beyond 3x the tolerance.
@@ -114,7 +115,13 @@ impl FinScheduler {
             self.direction = FinDirection::Starboard;
         }
         let sign = f64::from(self.direction as i32);
-        Some(sign * demand_hz_signed.abs().clamp(fd.min_hz, fd.max_hz))
+        let f = demand_hz_signed.abs();
+        // Below half the mechanism's minimum the motor idles (engaged, crank still): the
+        // smallest beat at min_hz is already a sizeable correction.
+        if f < 0.5 * fd.min_hz {
+            return Some(0.0);
+        }
+        Some(sign * f.clamp(fd.min_hz, fd.max_hz))
     }
 
     /// Parking command from the crank angle (rad), or `Hold` when the crank is unknown.
@@ -154,6 +161,7 @@ mod tests {
             brake_accel_fraction: 0.8,
             brake_lead_s: 0.2,
             turn_rate_fraction: 1.0,
+            approach_time_s: 1.0,
             manoeuvring_map: ManoeuvringMap {
                 motor_hz: vec![0.5, 3.0],
                 speed_m_s: vec![0.1, 0.8],
@@ -180,8 +188,9 @@ mod tests {
         // 2 deg: inside the engage threshold, stays released.
         assert_eq!(s.schedule(&h, &f, 2f64.to_radians(), 0.0, 1.0, dt), None);
         // 4 deg: engages, frequency clamped up to min_hz, direction from the demand.
-        let hz = s.schedule(&h, &f, 4f64.to_radians(), 0.0, 0.1, dt).unwrap();
+        let hz = s.schedule(&h, &f, 4f64.to_radians(), 0.0, 0.3, dt).unwrap();
         assert_eq!(hz, 0.5);
+        assert_eq!(s.schedule(&h, &f, 4f64.to_radians(), 0.0, 0.2, dt), Some(0.0));
         assert_eq!(s.direction(), FinDirection::Port);
         assert_eq!(s.engagements(), 1);
         // Settled at once, but the dwell holds it engaged for 1 s.

@@ -16,7 +16,8 @@
 //! 2. The desired turn rate is the rate whose stopping angle equals the remaining error:
 //!    `r_d = sign(e) min(k r_m, r_m sqrt(exp(2 a |e'| / r_m^2) - 1))`, `|e'| = |e| - |r| t_lead`.
 //!    Far from the target this is the full rate; braking starts when the remaining angle
-//!    equals the stopping angle.
+//!    equals the stopping angle. Close to the target the rate is further capped to
+//!    `|e| / approach_time_s` (an exponential end game, no bang-bang chatter).
 //! 3. Frequency: feed-forward from the inverted manoeuvring map at `r_d`, plus feedback
 //!    `k_r (r_d - r)`; a rate above `r_d` reverses the motor (braking an overshoot).
 
@@ -131,7 +132,10 @@ pub fn turn_demand(
     } else {
         r_m * arg.exp_m1().sqrt()
     };
-    let rate_des = err_rad.signum() * profile.min(cap);
+    // Near the target, an exponential approach (`|e| / approach_time_s`) instead of the
+    // braking curve's infinite slope at zero error: no bang-bang chatter in the end game.
+    let linear = err_rad.abs() / cfg.approach_time_s;
+    let rate_des = err_rad.signum() * profile.min(cap).min(linear);
     let ff = rate_des.signum() * motor_hz_for_rate(map, rate_des, speed_m_s);
     let fb = cfg.rate_gain_hz_per_rad_s * (rate_des - rate_rad_s);
     TurnDemand {
@@ -163,6 +167,7 @@ mod tests {
             brake_accel_fraction: 0.8,
             brake_lead_s: 0.2,
             turn_rate_fraction: 1.0,
+            approach_time_s: 1e-3,
             manoeuvring_map: map(),
         }
     }

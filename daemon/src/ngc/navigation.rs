@@ -2,15 +2,19 @@
 //!
 //! **Heading filter.** The tail makes the forebody yaw-oscillate at the tail-beat frequency
 //! (paper eq. 13: the caudal-fin lateral force and moment go as `sin(2 pi f t + phi)`), so the
-//! measured heading and yaw rate carry a zero-mean periodic ripple that the controller must
-//! not chase. A moving average over exactly one tail-beat period `T = 1/f_tail` nulls that
-//! fundamental and all its harmonics. It lags a ramp by `T/2`, so the estimate adds back the
-//! (equally averaged) yaw rate times `T/2`:
-//! `psi_hat = mean_T(psi) + (T/2) mean_T(r)`, `r_hat = mean_T(r)`,
-//! which is exact for a steady turn and leaves only an acceleration-dependent error during
-//! spin-up and braking. The window follows the measured tail frequency (commanded while
-//! the encoder is unusable), clamped to `[filter_min_window_s, filter_max_window_s]`.
-//! Samples live in a ring buffer sized once at construction (no allocation when stepping).
+//! measured heading carries a periodic ripple that the controller must not chase. A plain
+//! moving average over one tail period nulls it but lags a turn by half a period (0.5 s at
+//! 1 Hz), which makes braking late and the loop limit-cycle. Instead, over a sliding window of
+//! one tail period `T` (clamped to `[filter_min_window_s, filter_max_window_s]`) the filter
+//! fits by least squares
+//! `psi(t) = a + b tau + c tau^2 + d sin(w dt) + e cos(w dt)`, `dt = t - now`, `tau = dt/T`,
+//! `w = 2 pi f_tail`, and reports `a` (heading now, ripple removed) and `b/T` (yaw rate now).
+//! A quadratic is exact for a turn at constant angular acceleration, so the estimate does not
+//! lag spin-up or braking; the sinusoid at the (measured) tail frequency absorbs the ripple.
+//! With the tail stopped the sinusoid is dropped (pure quadratic smoothing). The gyro is used
+//! only as a fallback before enough samples are buffered. Samples live in a ring buffer sized
+//! once at construction (no allocation when stepping); each fit is a 5x5 solve over at most
+//! `filter_max_window_s * imu_max_hz` samples.
 //!
 //! **Speed.** There is no speed sensor: the speed estimate is the cruise map evaluated at the
 //! measured tail frequency, through a first-order lag for the body's surge inertia. Limits:
@@ -127,9 +131,43 @@ impl HeadingFilter {
         self.yaw_rate_rad_s
     }
 
-    /// Add a sample if it is newer than the last one, then re-average over `window_s`.
-    /// The caller passes only checked (fresh, valid) samples.
-    pub fn push(&mut self, m: &ImuMeasurement, window_s: f64) {
+    /// Least-squares fit over the buffered window of
+    /// `psi(t) = a + b tau + c tau^2 + d sin(w dt) + e cos(w dt)`, `tau = (t - now)/T`,
+    /// `dt = t - now`; returns the ripple-free heading `a` and rate `b / T` at `now`.
+    /// The sinusoid is left out when the window holds less than half a ripple period.
+    fn fit(&self, now_s: f64, window_s: f64, ripple_hz: f64) -> Option<(f64, f64)> {
+        let cap = self.buf.len();
+        let span = (now_s - self.buf[self.head].stamp_s).max(1e-6);
+        let w = std::f64::consts::TAU * ripple_hz.abs();
+        let with_ripple = ripple_hz.is_finite() && ripple_hz.abs() * span >= 0.5;
+        let n = if with_ripple { 5 } else { 3 };
+        if self.len < n + 2 {
+            return None;
+        }
+        let scale = span.max(window_s.min(span * 2.0));
+        let mut ata = [[0.0f64; 5]; 5];
+        let mut atb = [0.0f64; 5];
+        for k in 0..self.len {
+            let s = &self.buf[(self.head + k) % cap];
+            let dt = s.stamp_s - now_s;
+            let tau = dt / scale;
+            let phi = [1.0, tau, tau * tau, (w * dt).sin(), (w * dt).cos()];
+            let y = s.heading_unwrapped_rad - self.unwrapped_rad;
+            for i in 0..n {
+                atb[i] += phi[i] * y;
+                for j in 0..n {
+                    ata[i][j] += phi[i] * phi[j];
+                }
+            }
+        }
+        let x = solve(&mut ata, &mut atb, n)?;
+        Some((self.unwrapped_rad + x[0], x[1] / scale))
+    }
+
+    /// Add a sample if it is newer than the last one, then re-fit over `window_s` with the
+    /// ripple at `ripple_hz` (the tail-beat frequency). The caller passes only checked
+    /// (fresh, valid) samples.
+    pub fn push(&mut self, m: &ImuMeasurement, window_s: f64, ripple_hz: f64) {
         if m.stamp_s <= self.last_stamp_s {
             return; // repeated sample
         }
@@ -158,21 +196,16 @@ impl HeadingFilter {
             self.head = (self.head + 1) % cap;
             self.len -= 1;
         }
-        let (mut sum_h, mut sum_r) = (0.0, 0.0);
-        // Average relative to the newest heading to keep the sum well conditioned.
-        for k in 0..self.len {
-            let s = &self.buf[(self.head + k) % cap];
-            sum_h += s.heading_unwrapped_rad - self.unwrapped_rad;
-            sum_r += s.yaw_rate_rad_s;
+        match self.fit(m.stamp_s, window_s, ripple_hz) {
+            Some((h, r)) => {
+                self.heading_rad = h;
+                self.yaw_rate_rad_s = r;
+            }
+            None => {
+                self.heading_rad = self.unwrapped_rad;
+                self.yaw_rate_rad_s = m.yaw_rate_rad_s;
+            }
         }
-        let n = self.len as f64;
-        let mean_h = self.unwrapped_rad + sum_h / n;
-        let mean_r = sum_r / n;
-        // Lag of the average: half the time span actually covered.
-        let oldest = self.buf[self.head].stamp_s;
-        let half_span = 0.5 * (m.stamp_s - oldest);
-        self.yaw_rate_rad_s = mean_r;
-        self.heading_rad = mean_h + half_span * mean_r;
         // Re-base the unwrapped accumulator if it ever grows large (many turns).
         if self.unwrapped_rad.abs() > 1e6 {
             self.reset();
@@ -180,7 +213,38 @@ impl HeadingFilter {
     }
 }
 
-/// Averaging window for a tail-beat frequency, s.
+/// Solve the `n x n` (n <= 5) normal equations by Gaussian elimination with partial
+/// pivoting; `None` when singular.
+fn solve(a: &mut [[f64; 5]; 5], b: &mut [f64; 5], n: usize) -> Option<[f64; 5]> {
+    let trace: f64 = (0..n).map(|i| a[i][i].abs()).sum();
+    let eps = 1e-12 * trace.max(1e-300);
+    for col in 0..n {
+        let piv = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[piv][col].abs() <= eps {
+            return None;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        for row in col + 1..n {
+            let f = a[row][col] / a[col][col];
+            for k in col..n {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; 5];
+    for i in (0..n).rev() {
+        let mut acc = b[i];
+        for k in i + 1..n {
+            acc -= a[i][k] * x[k];
+        }
+        x[i] = acc / a[i][i];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// Fit window for a tail-beat frequency (one ripple period, clamped), s.
 pub fn window_for_tail_hz(cfg: &NavigationConfig, tail_hz: f64) -> f64 {
     let t = if tail_hz.is_finite() && tail_hz.abs() > 1e-6 {
         1.0 / tail_hz.abs()
@@ -259,7 +323,7 @@ mod tests {
             let w = TAU * f_tail;
             let h = h0 + amp * (w * t).sin();
             let r = r0 + amp * w * (w * t).cos();
-            filt.push(&sample(t, h, r), 1.0 / f_tail);
+            filt.push(&sample(t, h, r), 1.0 / f_tail, f_tail);
             let e = wrap_pi(filt.heading_rad() - h0).abs();
             if (1.5..5.0).contains(&t) {
                 worst_hold = worst_hold.max(e);
@@ -279,7 +343,7 @@ mod tests {
         let mut filt = HeadingFilter::new(1.0, 100.0);
         for k in 0..200 {
             let t = f64::from(k) * 0.01;
-            filt.push(&sample(t, PI - 0.5 + 0.5 * t, 0.5), 0.5);
+            filt.push(&sample(t, PI - 0.5 + 0.5 * t, 0.5), 0.5, 0.0);
         }
         // True heading at t=1.99 is pi + 0.495 -> wrapped -pi + 0.495.
         assert!(wrap_pi(filt.heading_rad() - (PI + 0.495)).abs() < 1e-6);

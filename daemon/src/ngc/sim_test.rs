@@ -243,3 +243,41 @@ impl SimPlant {
         sim(hi).1
     }
 }
+
+/// The core and the test plant stepped in lockstep at a fixed `dt`.
+#[derive(Debug, Clone)]
+pub struct Harness {
+    pub core: super::core::Core,
+    pub plant: SimPlant,
+    pub dt_s: f64,
+    pub last: super::core::CoreOutput,
+}
+
+impl Harness {
+    pub fn new(core: super::core::Core, plant: SimPlant, dt_s: f64) -> Harness {
+        Harness {
+            core,
+            plant,
+            dt_s,
+            last: super::core::CoreOutput::default(),
+        }
+    }
+
+    /// One lockstep step: measure, step the core, apply its duties to the plant.
+    pub fn step(&mut self) -> super::core::CoreOutput {
+        let input = self.plant.input();
+        self.last = self.core.step(&input, self.dt_s);
+        self.plant
+            .step(self.last.fin_duty, self.last.tail_duty, self.dt_s);
+        self.last
+    }
+
+    /// Step for `secs` of simulated time, calling `f` after each step.
+    pub fn run_for(&mut self, secs: f64, mut f: impl FnMut(&SimPlant, &super::core::CoreOutput)) {
+        let n = (secs / self.dt_s).round() as usize;
+        for _ in 0..n {
+            let out = self.step();
+            f(&self.plant, &out);
+        }
+    }
+}

@@ -1,0 +1,245 @@
+//! Closed-loop tests of the NGC core against the simple test plant (`ngc::sim_test`):
+//! heading steps over a grid of speeds, heading hold under the tail-beat ripple, waypoints.
+
+use scomber_daemon::ngc::sim_test::{Harness, SimPlant, SimPlantParams};
+use scomber_daemon::ngc::table::wrap_pi;
+use scomber_daemon::ngc::{BODY_LENGTH_M, Command, Core, NgcConfig, Waypoint};
+use scomber_daemon::vocabulary::Mode;
+
+#[derive(serde::Deserialize)]
+struct File {
+    ngc: NgcConfig,
+}
+
+fn config() -> NgcConfig {
+    let text = include_str!("../../configs/ngc.example.toml");
+    let f: File = toml::from_str(text).expect("example config parses");
+    f.ngc.validate().expect("example config valid");
+    f.ngc
+}
+
+const DT: f64 = 0.01;
+
+/// Cruise at `speed_bl_s` holding heading 0 until steady.
+fn cruising(params: SimPlantParams, speed_bl_s: f64) -> Harness {
+    let core = Core::new(&config()).unwrap();
+    let mut h = Harness::new(core, SimPlant::new(params, 0.0), DT);
+    h.step();
+    h.core.command(Command::SetSpeed { speed_bl_s }).unwrap();
+    h.core
+        .command(Command::SetHeading { heading_rad: 0.0 })
+        .unwrap();
+    h.run_for(20.0, |_, _| {});
+    h
+}
+
+#[derive(Debug)]
+#[allow(dead_code)] // fields are read through Debug in failure messages
+struct StepResult {
+    settle_s: Option<f64>,
+    overshoot_deg: f64,
+    engagements: u32,
+    final_err_deg: f64,
+    min_time_s: f64,
+}
+
+fn heading_step(params: SimPlantParams, speed_bl_s: f64, delta_deg: f64) -> StepResult {
+    let mut h = cruising(params, speed_bl_s);
+    let min_time_s =
+        h.plant
+            .min_turn_time_s(delta_deg.to_radians(), h.core.config().fin_drive.max_hz, DT);
+    let psi0 = h.plant.psi_rad;
+    let target = psi0 + delta_deg.to_radians();
+    let e0 = h.last.telemetry.fin_engagements;
+    h.core
+        .command(Command::SetHeading {
+            heading_rad: wrap_pi(target),
+        })
+        .unwrap();
+    let sgn = delta_deg.signum();
+    let mut overshoot: f64 = 0.0;
+    let mut last_outside = 0.0;
+    let mut t = 0.0;
+    let horizon = 30.0 + 4.0 * min_time_s;
+    h.run_for(horizon, |p, _| {
+        t += DT;
+        let err = wrap_pi(p.psi_rad - target);
+        overshoot = overshoot.max(sgn * err);
+        if err.abs() > 5f64.to_radians() {
+            last_outside = t;
+        }
+    });
+    let final_err = wrap_pi(h.plant.psi_rad - target).to_degrees();
+    StepResult {
+        settle_s: (last_outside < horizon - 10.0).then_some(last_outside),
+        overshoot_deg: overshoot.to_degrees(),
+        engagements: h.last.telemetry.fin_engagements - e0,
+        final_err_deg: final_err,
+        min_time_s,
+    }
+}
+
+#[test]
+fn heading_steps_converge_without_chatter_over_speeds() {
+    for speed in [0.125, 0.25, 0.5, 1.0] {
+        for delta in [30.0, -30.0, 90.0, -90.0, 170.0, -170.0] {
+            let r = heading_step(SimPlantParams::default(), speed, delta);
+            println!("speed {speed} BL/s step {delta} deg: {r:?}");
+            let settle = r
+                .settle_s
+                .unwrap_or_else(|| panic!("did not settle: {speed} {delta} {r:?}"));
+            assert!(r.final_err_deg.abs() < 3.0, "{speed} {delta} {r:?}");
+            assert!(r.overshoot_deg < 5.0, "{speed} {delta} {r:?}");
+            assert!(r.engagements <= 3, "chatter: {speed} {delta} {r:?}");
+            assert!(settle < 3.0 * r.min_time_s + 5.0, "{speed} {delta} {r:?}");
+        }
+    }
+}
+
+#[test]
+fn ninety_degree_step_at_quarter_bl_s_is_near_the_physical_minimum() {
+    for delta in [90.0, -90.0] {
+        let r = heading_step(SimPlantParams::default(), 0.25, delta);
+        println!(
+            "90 deg at 0.25 BL/s: {r:?}, ratio {:?}",
+            r.settle_s.map(|s| s / r.min_time_s)
+        );
+        let settle = r.settle_s.expect("settles");
+        assert!(settle <= 1.5 * r.min_time_s, "{r:?}");
+        assert!(r.overshoot_deg <= 5.0, "{r:?}");
+    }
+}
+
+#[test]
+fn heading_hold_under_tail_ripple_rarely_engages() {
+    for speed in [0.125, 0.25, 1.0] {
+        let params = SimPlantParams {
+            ripple_deg: 4.0,
+            // A small steady yaw disturbance (e.g. an asymmetric tail) needing occasional trims.
+            disturbance_n_m: 0.002,
+            ..SimPlantParams::default()
+        };
+        let mut h = cruising(params, speed);
+        let (mut n, mut engaged, mut sq) = (0usize, 0usize, 0.0);
+        let e0 = h.last.telemetry.fin_engagements;
+        h.run_for(120.0, |p, out| {
+            n += 1;
+            if out.telemetry.fin_engaged {
+                engaged += 1;
+            }
+            sq += wrap_pi(p.psi_rad).powi(2);
+        });
+        let rms_deg = (sq / n as f64).sqrt().to_degrees();
+        let frac = engaged as f64 / n as f64;
+        let engagements = h.last.telemetry.fin_engagements - e0;
+        println!(
+            "hold at {speed} BL/s: rms {rms_deg:.2} deg, engaged {frac:.3}, {engagements} engagements"
+        );
+        assert!(rms_deg < 2.0, "rms {rms_deg}");
+        assert!(frac < 0.2, "engaged fraction {frac}");
+        assert!(engagements < 40, "engagements {engagements}");
+    }
+}
+
+#[test]
+fn heading_hold_without_disturbance_never_engages() {
+    let params = SimPlantParams {
+        ripple_deg: 5.0,
+        ..SimPlantParams::default()
+    };
+    let mut h = cruising(params, 0.25);
+    let e0 = h.last.telemetry.fin_engagements;
+    let mut parked_at_end = false;
+    h.run_for(60.0, |_, out| parked_at_end = out.telemetry.fin_parked);
+    assert_eq!(
+        h.last.telemetry.fin_engagements, e0,
+        "chased the tail ripple"
+    );
+    assert!(parked_at_end);
+    assert_eq!(h.last.fin_duty, 0.0);
+}
+
+#[test]
+fn square_mission_completes() {
+    let core = Core::new(&config()).unwrap();
+    let mut h = Harness::new(core, SimPlant::new(SimPlantParams::default(), 0.0), DT);
+    h.step();
+    let side = 10.0;
+    let wps = vec![
+        Waypoint { x_m: side, y_m: 0.0 },
+        Waypoint {
+            x_m: side,
+            y_m: side,
+        },
+        Waypoint { x_m: 0.0, y_m: side },
+        Waypoint { x_m: 0.0, y_m: 0.0 },
+    ];
+    h.core
+        .command(Command::UploadMission { waypoints: wps })
+        .unwrap();
+    h.core
+        .command(Command::SetSpeed { speed_bl_s: 0.25 })
+        .unwrap();
+    h.core.command(Command::SetMode(Mode::Mission)).unwrap();
+    let mut max_index = 0;
+    let mut t_done = None;
+    let mut t = 0.0;
+    h.run_for(900.0, |_, out| {
+        t += DT;
+        max_index = max_index.max(out.telemetry.waypoint_index);
+        if out.telemetry.mission_complete && t_done.is_none() {
+            t_done = Some(t);
+        }
+    });
+    let tel = h.last.telemetry;
+    println!(
+        "square: done at {t_done:?} s, plant at ({:.2}, {:.2}), estimate ({:.2}, {:.2})",
+        h.plant.x_m, h.plant.y_m, tel.x_m, tel.y_m
+    );
+    assert!(tel.mission_complete, "index {max_index}");
+    assert_eq!(tel.mode, Mode::Idle, "end of mission action idle");
+    // The estimate ended within the acceptance radius of the last waypoint (0, 0)
+    // (plus the coasting distance after the tail stops).
+    assert!(tel.x_m.hypot(tel.y_m) < 2.0, "{tel:?}");
+    // Dead reckoning with a 5 % speed-map error: the plant is within a few BL of it.
+    assert!(
+        (h.plant.x_m - tel.x_m).hypot(h.plant.y_m - tel.y_m) < 4.0 * BODY_LENGTH_M,
+        "dead-reckoning error"
+    );
+}
+
+#[test]
+#[ignore = "diagnostic trace"]
+fn trace_step() {
+    let speed: f64 = std::env::var("SPEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0.25);
+    let delta: f64 = std::env::var("DELTA").ok().and_then(|s| s.parse().ok()).unwrap_or(90.0);
+    let mut h = cruising(SimPlantParams::default(), speed);
+    let target = h.plant.psi_rad + delta.to_radians();
+    h.core
+        .command(Command::SetHeading {
+            heading_rad: wrap_pi(target),
+        })
+        .unwrap();
+    let mut k = 0;
+    h.run_for(40.0, |p, out| {
+        k += 1;
+        if k % 20 == 0 {
+            let t = out.telemetry;
+            println!(
+                "{:6.2} psi {:7.2} est {:7.2} err {:6.2} r {:6.3} rest {:6.3} eng {} fcmd {:5.2} fmeas {:5.2} crank {:4.2} duty {:5.2} park {}",
+                k as f64 * DT,
+                wrap_pi(p.psi_rad - target).to_degrees(),
+                wrap_pi(t.heading_est_rad - target).to_degrees(),
+                t.heading_error_rad.to_degrees(),
+                p.r_rad_s,
+                t.yaw_rate_est_rad_s,
+                t.fin_engaged as u8,
+                t.fin_hz_commanded,
+                t.fin_hz_measured,
+                t.fin_crank_rad,
+                t.fin_duty,
+                t.fin_parked as u8
+            );
+        }
+    });
+}
