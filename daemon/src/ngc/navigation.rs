@@ -1,0 +1,393 @@
+//! Navigation: heading and yaw-rate estimate, IMU checks, speed estimate, dead reckoning.
+//!
+//! **Heading filter.** The tail makes the forebody yaw-oscillate at the tail-beat frequency
+//! (paper eq. 13: the caudal-fin lateral force and moment go as `sin(2 pi f t + phi)`), so the
+//! measured heading carries a periodic ripple that the controller must not chase. A plain
+//! moving average over one tail period nulls it but lags a turn by half a period (0.5 s at
+//! 1 Hz), which makes braking late and the loop limit-cycle. Instead, over a sliding window of
+//! one tail period `T` (clamped to `[filter_min_window_s, filter_max_window_s]`) the filter
+//! fits by least squares
+//! `psi(t) = a + b tau + c tau^2 + d sin(w dt) + e cos(w dt)`, `dt = t - now`, `tau = dt/T`,
+//! `w = 2 pi f_tail`, and reports `a` (heading now, ripple removed) and `b/T` (yaw rate now).
+//! A quadratic is exact for a turn at constant angular acceleration, so the estimate does not
+//! lag spin-up or braking; the sinusoid at the (measured) tail frequency absorbs the ripple.
+//! With the tail stopped the sinusoid is dropped (pure quadratic smoothing). The gyro is used
+//! only as a fallback before enough samples are buffered. Samples live in a ring buffer sized
+//! once at construction (no allocation when stepping); each fit is a 5x5 solve over at most
+//! `filter_max_window_s * imu_max_hz` samples.
+//!
+//! **Speed.** There is no speed sensor: the speed estimate is the cruise map evaluated at the
+//! measured tail frequency, through a first-order lag for the body's surge inertia. Limits:
+//! steady straight swimming only; no water current; the drag of engaged fins and the speed
+//! lost in a tight turn are ignored; the map itself is an assumption until calibrated.
+//!
+//! **Position.** Dead reckoning `x' = V cos psi`, `y' = V sin psi` from the filtered heading
+//! and speed estimate, starting at (0, 0). No side-slip, no current: the error grows without
+//! bound with distance (a few % of distance travelled at best); good for short missions and
+//! relative patterns, not for absolute navigation.
+
+use super::config::NavigationConfig;
+use super::table::{interp, wrap_pi};
+
+/// One IMU/AHRS sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuMeasurement {
+    /// Monotonic timestamp of the sample, s (same clock as `CoreInput::now_s`).
+    pub stamp_s: f64,
+    /// Heading, rad, counter-clockwise from +x (z up).
+    pub heading_rad: f64,
+    /// Yaw rate, rad/s, counter-clockwise positive.
+    pub yaw_rate_rad_s: f64,
+    /// The sensor's own validity flag.
+    pub valid: bool,
+}
+
+/// Result of checking the latest IMU sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ImuStatus {
+    /// No sample, or the newest is older than `imu_stale_s` (or from the future by more).
+    pub stale: bool,
+    /// Flagged invalid by the sensor, or a value not finite / out of range.
+    pub invalid: bool,
+}
+
+/// Largest yaw rate an IMU sample may report before it is called invalid, rad/s.
+pub const MAX_PLAUSIBLE_YAW_RATE_RAD_S: f64 = 20.0;
+
+/// Check staleness and validity of `imu` at time `now_s`.
+pub fn check_imu(cfg: &NavigationConfig, imu: Option<&ImuMeasurement>, now_s: f64) -> ImuStatus {
+    let Some(m) = imu else {
+        return ImuStatus {
+            stale: true,
+            invalid: false,
+        };
+    };
+    let age = now_s - m.stamp_s;
+    let stale = !(age.is_finite() && age <= cfg.imu_stale_s && age >= -cfg.imu_stale_s);
+    let invalid = !m.valid
+        || !m.heading_rad.is_finite()
+        || !m.yaw_rate_rad_s.is_finite()
+        || m.heading_rad.abs() > 100.0
+        || m.yaw_rate_rad_s.abs() > MAX_PLAUSIBLE_YAW_RATE_RAD_S;
+    ImuStatus { stale, invalid }
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Sample {
+    stamp_s: f64,
+    heading_unwrapped_rad: f64,
+    yaw_rate_rad_s: f64,
+}
+
+/// Tail-beat-synchronous moving-average heading filter (see module docs).
+#[derive(Debug, Clone)]
+pub struct HeadingFilter {
+    buf: Vec<Sample>,
+    head: usize,
+    len: usize,
+    last_stamp_s: f64,
+    last_wrapped_rad: f64,
+    unwrapped_rad: f64,
+    heading_rad: f64,
+    yaw_rate_rad_s: f64,
+    initialised: bool,
+}
+
+impl HeadingFilter {
+    /// Buffer for `max_window_s` of samples at `imu_max_hz` (allocated here, once).
+    pub fn new(max_window_s: f64, imu_max_hz: f64) -> HeadingFilter {
+        let cap = ((max_window_s * imu_max_hz).ceil() as usize).clamp(1, 1 << 20) + 2;
+        HeadingFilter {
+            buf: vec![Sample::default(); cap],
+            head: 0,
+            len: 0,
+            last_stamp_s: f64::NEG_INFINITY,
+            last_wrapped_rad: 0.0,
+            unwrapped_rad: 0.0,
+            heading_rad: 0.0,
+            yaw_rate_rad_s: 0.0,
+            initialised: false,
+        }
+    }
+
+    /// Forget all samples (after an IMU outage: restart from the next sample).
+    pub fn reset(&mut self) {
+        self.len = 0;
+        self.initialised = false;
+        self.last_stamp_s = f64::NEG_INFINITY;
+    }
+
+    pub fn initialised(&self) -> bool {
+        self.initialised
+    }
+
+    /// Filtered heading, rad in (-pi, pi].
+    pub fn heading_rad(&self) -> f64 {
+        wrap_pi(self.heading_rad)
+    }
+
+    /// Filtered yaw rate, rad/s.
+    pub fn yaw_rate_rad_s(&self) -> f64 {
+        self.yaw_rate_rad_s
+    }
+
+    /// Least-squares fit over the buffered window of
+    /// `psi(t) = a + b tau + c tau^2 + d sin(w dt) + e cos(w dt)`, `tau = (t - now)/T`,
+    /// `dt = t - now`; returns the ripple-free heading `a` and rate `b / T` at `now`.
+    /// The sinusoid is left out when the window holds less than half a ripple period.
+    fn fit(&self, now_s: f64, window_s: f64, ripple_hz: f64) -> Option<(f64, f64)> {
+        let cap = self.buf.len();
+        let span = (now_s - self.buf[self.head].stamp_s).max(1e-6);
+        let w = std::f64::consts::TAU * ripple_hz.abs();
+        let with_ripple = ripple_hz.is_finite() && ripple_hz.abs() * span >= 0.5;
+        let n = if with_ripple { 5 } else { 3 };
+        if self.len < n + 2 {
+            return None;
+        }
+        let scale = span.max(window_s.min(span * 2.0));
+        let mut ata = [[0.0f64; 5]; 5];
+        let mut atb = [0.0f64; 5];
+        for k in 0..self.len {
+            let s = &self.buf[(self.head + k) % cap];
+            let dt = s.stamp_s - now_s;
+            let tau = dt / scale;
+            let phi = [1.0, tau, tau * tau, (w * dt).sin(), (w * dt).cos()];
+            let y = s.heading_unwrapped_rad - self.unwrapped_rad;
+            for i in 0..n {
+                atb[i] += phi[i] * y;
+                for j in 0..n {
+                    ata[i][j] += phi[i] * phi[j];
+                }
+            }
+        }
+        let x = solve(&mut ata, &mut atb, n)?;
+        Some((self.unwrapped_rad + x[0], x[1] / scale))
+    }
+
+    /// Add a sample if it is newer than the last one, then re-fit over `window_s` with the
+    /// ripple at `ripple_hz` (the tail-beat frequency). The caller passes only checked
+    /// (fresh, valid) samples.
+    pub fn push(&mut self, m: &ImuMeasurement, window_s: f64, ripple_hz: f64) {
+        if m.stamp_s <= self.last_stamp_s {
+            return; // repeated sample
+        }
+        if self.initialised {
+            self.unwrapped_rad += wrap_pi(m.heading_rad - self.last_wrapped_rad);
+        } else {
+            self.unwrapped_rad = wrap_pi(m.heading_rad);
+            self.initialised = true;
+        }
+        self.last_wrapped_rad = m.heading_rad;
+        self.last_stamp_s = m.stamp_s;
+        let cap = self.buf.len();
+        let idx = (self.head + self.len) % cap;
+        self.buf[idx] = Sample {
+            stamp_s: m.stamp_s,
+            heading_unwrapped_rad: self.unwrapped_rad,
+            yaw_rate_rad_s: m.yaw_rate_rad_s,
+        };
+        if self.len < cap {
+            self.len += 1;
+        } else {
+            self.head = (self.head + 1) % cap;
+        }
+        // Drop samples older than the window (keep at least the newest).
+        while self.len > 1 && self.buf[self.head].stamp_s <= m.stamp_s - window_s {
+            self.head = (self.head + 1) % cap;
+            self.len -= 1;
+        }
+        match self.fit(m.stamp_s, window_s, ripple_hz) {
+            Some((h, r)) => {
+                self.heading_rad = h;
+                self.yaw_rate_rad_s = r;
+            }
+            None => {
+                self.heading_rad = self.unwrapped_rad;
+                self.yaw_rate_rad_s = m.yaw_rate_rad_s;
+            }
+        }
+        // Re-base the unwrapped accumulator if it ever grows large (many turns).
+        if self.unwrapped_rad.abs() > 1e6 {
+            self.reset();
+        }
+    }
+}
+
+/// Solve the `n x n` (n <= 5) normal equations by Gaussian elimination with partial
+/// pivoting; `None` when singular.
+fn solve(a: &mut [[f64; 5]; 5], b: &mut [f64; 5], n: usize) -> Option<[f64; 5]> {
+    let trace: f64 = (0..n).map(|i| a[i][i].abs()).sum();
+    let eps = 1e-12 * trace.max(1e-300);
+    for col in 0..n {
+        let piv = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[piv][col].abs() <= eps {
+            return None;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        for row in col + 1..n {
+            let f = a[row][col] / a[col][col];
+            for k in col..n {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; 5];
+    for i in (0..n).rev() {
+        let mut acc = b[i];
+        for k in i + 1..n {
+            acc -= a[i][k] * x[k];
+        }
+        x[i] = acc / a[i][i];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// Fit window for a tail-beat frequency (one ripple period, clamped), s.
+pub fn window_for_tail_hz(cfg: &NavigationConfig, tail_hz: f64) -> f64 {
+    let t = if tail_hz.is_finite() && tail_hz.abs() > 1e-6 {
+        1.0 / tail_hz.abs()
+    } else {
+        cfg.filter_min_window_s
+    };
+    t.clamp(cfg.filter_min_window_s, cfg.filter_max_window_s)
+}
+
+/// Speed estimate from the tail frequency through the cruise map, with a first-order lag.
+#[derive(Debug, Clone, Default)]
+pub struct SpeedEstimator {
+    speed_m_s: f64,
+}
+
+impl SpeedEstimator {
+    pub fn speed_m_s(&self) -> f64 {
+        self.speed_m_s
+    }
+
+    pub fn update(&mut self, cfg: &NavigationConfig, tail_hz: f64, dt_s: f64) -> f64 {
+        let m = &cfg.cruise_map;
+        let target = interp(&m.tail_hz, &m.speed_m_s, tail_hz.abs());
+        let alpha = if cfg.speed_lag_s > 0.0 {
+            dt_s / (cfg.speed_lag_s + dt_s)
+        } else {
+            1.0
+        };
+        self.speed_m_s += alpha * (target - self.speed_m_s);
+        self.speed_m_s
+    }
+}
+
+/// Dead-reckoned plane position, m.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DeadReckoning {
+    pub x_m: f64,
+    pub y_m: f64,
+}
+
+impl DeadReckoning {
+    pub fn update(&mut self, heading_rad: f64, speed_m_s: f64, dt_s: f64) {
+        if heading_rad.is_finite() && speed_m_s.is_finite() {
+            self.x_m += speed_m_s * heading_rad.cos() * dt_s;
+            self.y_m += speed_m_s * heading_rad.sin() * dt_s;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{PI, TAU};
+
+    fn sample(t: f64, h: f64, r: f64) -> ImuMeasurement {
+        ImuMeasurement {
+            stamp_s: t,
+            heading_rad: wrap_pi(h),
+            yaw_rate_rad_s: r,
+            valid: true,
+        }
+    }
+
+    #[test]
+    fn rejects_tail_oscillation_and_tracks_a_steady_turn() {
+        let f_tail = 1.0;
+        let amp = 3.0_f64.to_radians();
+        let turn = 0.2; // rad/s
+        let mut filt = HeadingFilter::new(2.5, 100.0);
+        let mut worst_hold: f64 = 0.0;
+        let mut worst_turn: f64 = 0.0;
+        for k in 0..1000 {
+            let t = f64::from(k) * 0.01;
+            // First 5 s straight at heading 1 rad, then a steady turn.
+            let (h0, r0) = if t < 5.0 { (1.0, 0.0) } else { (1.0 + turn * (t - 5.0), turn) };
+            let w = TAU * f_tail;
+            let h = h0 + amp * (w * t).sin();
+            let r = r0 + amp * w * (w * t).cos();
+            filt.push(&sample(t, h, r), 1.0 / f_tail, f_tail);
+            let e = wrap_pi(filt.heading_rad() - h0).abs();
+            if (1.5..5.0).contains(&t) {
+                worst_hold = worst_hold.max(e);
+            }
+            if t > 6.5 {
+                worst_turn = worst_turn.max(e);
+                assert!((filt.yaw_rate_rad_s() - turn).abs() < 0.01);
+            }
+        }
+        // Raw ripple is 3 deg; the estimate is within a small fraction of it.
+        assert!(worst_hold < 0.2_f64.to_radians(), "hold {}", worst_hold.to_degrees());
+        assert!(worst_turn < 0.3_f64.to_radians(), "turn {}", worst_turn.to_degrees());
+    }
+
+    #[test]
+    fn unwraps_across_pi() {
+        let mut filt = HeadingFilter::new(1.0, 100.0);
+        for k in 0..200 {
+            let t = f64::from(k) * 0.01;
+            filt.push(&sample(t, PI - 0.5 + 0.5 * t, 0.5), 0.5, 0.0);
+        }
+        // True heading at t=1.99 is pi + 0.495 -> wrapped -pi + 0.495.
+        assert!(wrap_pi(filt.heading_rad() - (PI + 0.495)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn imu_checks() {
+        let cfg = NavigationConfig {
+            imu_stale_s: 0.1,
+            filter_min_window_s: 0.05,
+            filter_max_window_s: 2.0,
+            speed_lag_s: 1.0,
+            cruise_map: super::super::config::CruiseMap {
+                tail_hz: vec![0.0, 4.0],
+                speed_m_s: vec![0.0, 0.8],
+            },
+        };
+        let ok = sample(1.0, 0.0, 0.0);
+        assert_eq!(check_imu(&cfg, Some(&ok), 1.05), ImuStatus { stale: false, invalid: false });
+        assert!(check_imu(&cfg, Some(&ok), 1.2).stale);
+        assert!(check_imu(&cfg, None, 1.0).stale);
+        assert!(check_imu(&cfg, Some(&ok), f64::NAN).stale);
+        let mut bad = ok;
+        bad.valid = false;
+        assert!(check_imu(&cfg, Some(&bad), 1.0).invalid);
+        bad = ok;
+        bad.yaw_rate_rad_s = f64::INFINITY;
+        assert!(check_imu(&cfg, Some(&bad), 1.0).invalid);
+        assert!((window_for_tail_hz(&cfg, 1.0) - 1.0).abs() < 1e-12);
+        assert!((window_for_tail_hz(&cfg, 0.0) - 0.05).abs() < 1e-12);
+        assert!((window_for_tail_hz(&cfg, 0.1) - 2.0).abs() < 1e-12);
+        let mut sp = SpeedEstimator::default();
+        for _ in 0..2000 {
+            sp.update(&cfg, 2.0, 0.01);
+        }
+        assert!((sp.speed_m_s() - 0.4).abs() < 1e-6);
+    }
+
+    #[test]
+    fn dead_reckoning_integrates_heading_and_speed() {
+        let mut dr = DeadReckoning::default();
+        for _ in 0..100 {
+            dr.update(PI / 2.0, 0.5, 0.01);
+        }
+        assert!(dr.x_m.abs() < 1e-9 && (dr.y_m - 0.5).abs() < 1e-9);
+    }
+}
