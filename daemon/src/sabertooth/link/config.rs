@@ -1,0 +1,325 @@
+//! Configuration of the host's link to the Sabertooth 2x32: TOML via serde, validated once.
+//!
+//! Every key has a default except `device_path`. Durations are in milliseconds (`_ms`).
+//! A bad value is an error naming the key, the value and the allowed range.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use serde::Deserialize;
+use thiserror::Error;
+
+use crate::sabertooth::legacy::BaudRate;
+use crate::sabertooth::types::{Address, Framing};
+
+/// Which protocol the link speaks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Protocol {
+    /// Legacy 4-byte packetized serial: 8-bit motor resolution, no read-back, no keep-alive
+    /// command (the motor command is re-sent instead).
+    Legacy,
+    /// 2x32 packet serial Set/Get with checksum framing.
+    #[default]
+    Packet,
+    /// 2x32 packet serial Set/Get with CRC framing.
+    PacketCrc,
+}
+
+impl Protocol {
+    /// Framing of packet frames; `None` for legacy.
+    pub fn framing(self) -> Option<Framing> {
+        match self {
+            Protocol::Legacy => None,
+            Protocol::Packet => Some(Framing::Checksum),
+            Protocol::PacketCrc => Some(Framing::Crc),
+        }
+    }
+}
+
+/// A configuration value outside its allowed range.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("link config: {key} = {value} is not allowed (allowed: {allowed})")]
+pub struct ConfigError {
+    pub key: &'static str,
+    pub value: String,
+    pub allowed: String,
+}
+
+/// Configuration of [`super::LinkHandle`].
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LinkConfig {
+    /// Serial device, e.g. `/dev/ttyUSB0` or a stable `/dev/serial/by-id/..` symlink. Required.
+    pub device_path: PathBuf,
+    /// Line rate in bit/s, 8N1: one of 2400, 9600, 19200, 38400, 115200 (driver default 9600).
+    pub baud: u32,
+    /// `"legacy"`, `"packet"` or `"packet-crc"`.
+    pub protocol: Protocol,
+    /// Driver address, 128..=135 (DIP switches).
+    pub address: u8,
+    /// Driver serial timeout set on every connect, ms, 100..=12700 (legacy sends it in 100 ms
+    /// units, rounded up). Motors stop if the daemon goes silent this long.
+    pub serial_timeout_ms: u32,
+    /// Ramping setting 1..=80 (legacy command 16; sent as the 'R' value with packet serial,
+    /// assumed to use the same scale). 1 = 0.256 s from full forward to full reverse.
+    pub ramp: u8,
+    /// A keep-alive (packet) or a re-send of the motor command (legacy) when nothing was sent
+    /// for this long, ms, 10..=60000 and below `serial_timeout_ms`.
+    pub keepalive_interval_ms: u32,
+    /// Battery/current/temperature poll period, ms, 20..=60000 (packet protocols only; the
+    /// legacy protocol has no read-back).
+    pub telemetry_interval_ms: u32,
+    /// A Get not answered within this is a lost line, ms, 10..=10000.
+    pub reply_timeout_ms: u32,
+    /// A motor command older than this is never sent: stop is sent instead, ms, 10..=60000.
+    pub command_staleness_ms: u32,
+    /// First reconnect delay, ms, 10..=60000; doubles up to `reconnect_backoff_max_ms`.
+    pub reconnect_backoff_min_ms: u32,
+    /// Longest reconnect delay, ms, `reconnect_backoff_min_ms`..=600000.
+    pub reconnect_backoff_max_ms: u32,
+    /// Amperes per unit of a Get-current reply (sources disagree: 0.1 or 1), (0, 10].
+    pub current_scale_a_per_unit: f64,
+}
+
+impl Default for LinkConfig {
+    fn default() -> Self {
+        LinkConfig {
+            device_path: PathBuf::new(),
+            baud: 9600,
+            protocol: Protocol::Packet,
+            address: 128,
+            serial_timeout_ms: 500,
+            ramp: 1,
+            keepalive_interval_ms: 100,
+            telemetry_interval_ms: 500,
+            reply_timeout_ms: 200,
+            command_staleness_ms: 250,
+            reconnect_backoff_min_ms: 100,
+            reconnect_backoff_max_ms: 5000,
+            current_scale_a_per_unit: 0.1,
+        }
+    }
+}
+
+fn in_range(key: &'static str, value: u32, min: u32, max: u32) -> Result<(), ConfigError> {
+    if (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(ConfigError {
+            key,
+            value: value.to_string(),
+            allowed: format!("{min}..={max}"),
+        })
+    }
+}
+
+impl LinkConfig {
+    /// Parse and validate a `[link]`-style TOML table.
+    pub fn from_toml_str(text: &str) -> Result<LinkConfig, super::LinkError> {
+        let cfg: LinkConfig =
+            toml::from_str(text).map_err(|e| super::LinkError::Toml(e.to_string()))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Check every value; the first bad one is named.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.device_path.as_os_str().is_empty() {
+            return Err(ConfigError {
+                key: "device_path",
+                value: "\"\"".into(),
+                allowed: "a serial device path".into(),
+            });
+        }
+        if BaudRate::from_bits_per_s(self.baud).is_none() {
+            return Err(ConfigError {
+                key: "baud",
+                value: self.baud.to_string(),
+                allowed: "2400, 9600, 19200, 38400, 115200".into(),
+            });
+        }
+        in_range("address", self.address.into(), 128, 135)?;
+        in_range("serial_timeout_ms", self.serial_timeout_ms, 100, 12_700)?;
+        in_range("ramp", self.ramp.into(), 1, 80)?;
+        in_range(
+            "keepalive_interval_ms",
+            self.keepalive_interval_ms,
+            10,
+            60_000,
+        )?;
+        if self.keepalive_interval_ms >= self.serial_timeout_ms {
+            return Err(ConfigError {
+                key: "keepalive_interval_ms",
+                value: self.keepalive_interval_ms.to_string(),
+                allowed: format!("below serial_timeout_ms = {}", self.serial_timeout_ms),
+            });
+        }
+        in_range(
+            "telemetry_interval_ms",
+            self.telemetry_interval_ms,
+            20,
+            60_000,
+        )?;
+        in_range("reply_timeout_ms", self.reply_timeout_ms, 10, 10_000)?;
+        in_range(
+            "command_staleness_ms",
+            self.command_staleness_ms,
+            10,
+            60_000,
+        )?;
+        in_range(
+            "reconnect_backoff_min_ms",
+            self.reconnect_backoff_min_ms,
+            10,
+            60_000,
+        )?;
+        in_range(
+            "reconnect_backoff_max_ms",
+            self.reconnect_backoff_max_ms,
+            self.reconnect_backoff_min_ms,
+            600_000,
+        )?;
+        let s = self.current_scale_a_per_unit;
+        if !(s.is_finite() && s > 0.0 && s <= 10.0) {
+            return Err(ConfigError {
+                key: "current_scale_a_per_unit",
+                value: s.to_string(),
+                allowed: "(0, 10]".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The validated address (falls back to 128 if `validate` was skipped).
+    pub fn driver_address(&self) -> Address {
+        Address::new(self.address).unwrap_or_default()
+    }
+
+    pub fn serial_timeout(&self) -> Duration {
+        ms(self.serial_timeout_ms)
+    }
+    pub fn keepalive_interval(&self) -> Duration {
+        ms(self.keepalive_interval_ms)
+    }
+    pub fn telemetry_interval(&self) -> Duration {
+        ms(self.telemetry_interval_ms)
+    }
+    pub fn reply_timeout(&self) -> Duration {
+        ms(self.reply_timeout_ms)
+    }
+    pub fn command_staleness(&self) -> Duration {
+        ms(self.command_staleness_ms)
+    }
+    pub fn reconnect_backoff_min(&self) -> Duration {
+        ms(self.reconnect_backoff_min_ms)
+    }
+    pub fn reconnect_backoff_max(&self) -> Duration {
+        ms(self.reconnect_backoff_max_ms)
+    }
+}
+
+fn ms(v: u32) -> Duration {
+    Duration::from_millis(v.into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn toml_with_defaults_parses() {
+        let cfg = LinkConfig::from_toml_str(
+            "device_path = \"/dev/ttyUSB0\"\nprotocol = \"packet-crc\"\n",
+        );
+        let cfg = match cfg {
+            Ok(c) => c,
+            Err(e) => panic!("{e}"),
+        };
+        assert_eq!(cfg.protocol, Protocol::PacketCrc);
+        assert_eq!(cfg.baud, 9600);
+    }
+
+    #[test]
+    fn unknown_keys_are_refused() {
+        let e = LinkConfig::from_toml_str("device_path = \"/dev/x\"\nbaudrate = 9600\n");
+        assert!(matches!(e, Err(crate::sabertooth::LinkError::Toml(m)) if m.contains("baudrate")));
+    }
+
+    #[test]
+    fn bad_values_name_key_value_and_range() {
+        let base = LinkConfig {
+            device_path: "/dev/x".into(),
+            ..LinkConfig::default()
+        };
+        assert_eq!(base.validate(), Ok(()));
+        let cases: Vec<(LinkConfig, &str, &str)> = vec![
+            (
+                LinkConfig {
+                    address: 136,
+                    ..base.clone()
+                },
+                "address",
+                "128..=135",
+            ),
+            (
+                LinkConfig {
+                    baud: 9601,
+                    ..base.clone()
+                },
+                "baud",
+                "9600",
+            ),
+            (
+                LinkConfig {
+                    ramp: 0,
+                    ..base.clone()
+                },
+                "ramp",
+                "1..=80",
+            ),
+            (
+                LinkConfig {
+                    keepalive_interval_ms: 500,
+                    ..base.clone()
+                },
+                "keepalive_interval_ms",
+                "below",
+            ),
+            (
+                LinkConfig {
+                    current_scale_a_per_unit: f64::NAN,
+                    ..base.clone()
+                },
+                "current_scale_a_per_unit",
+                "(0, 10]",
+            ),
+            (
+                LinkConfig {
+                    reconnect_backoff_max_ms: 50,
+                    ..base.clone()
+                },
+                "reconnect_backoff_max_ms",
+                "100..=600000",
+            ),
+            (
+                LinkConfig {
+                    device_path: PathBuf::new(),
+                    ..base.clone()
+                },
+                "device_path",
+                "path",
+            ),
+        ];
+        for (cfg, key, allowed) in cases {
+            match cfg.validate() {
+                Err(e) => {
+                    assert_eq!(e.key, key);
+                    assert!(e.allowed.contains(allowed), "{e}");
+                    assert!(e.to_string().contains(&e.value));
+                }
+                Ok(()) => panic!("{key} accepted"),
+            }
+        }
+    }
+}

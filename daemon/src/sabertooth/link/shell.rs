@@ -1,0 +1,451 @@
+//! The imperative shell of the link: owns the serial port, drives [`LinkCore`] with the real
+//! clock, publishes [`LinkStatus`], reconnects with backoff.
+//!
+//! Why a dedicated thread and not `tokio-serial`: the port is used through `serialport`'s
+//! blocking API (already a dependency, `default-features = false`), whose `flush` is a real
+//! `tcdrain`, so "stop written and flushed" at shutdown means the bytes left the UART, and
+//! blocking in it cannot stall the daemon's runtime; the link's timing does not depend on how
+//! busy the runtime is; `set_duties` from the control loop's own std thread is a mutex slot
+//! plus a channel wake-up, no runtime needed; and it adds no crates (tokio-serial pulls in
+//! mio-serial). The cost: two OS threads per link (the core thread, which writes, and a
+//! reader thread that blocks in `read` with a short timeout and forwards bytes).
+//!
+//! Loss of the line is detected three ways: the reader's `read` fails (port vanished: the
+//! kernel reports hang-up), a write fails, or the core reports a reply timeout (packet
+//! protocols only: the legacy protocol has no read-back, so a driver that silently stops
+//! answering cannot be seen there). Each ends the session; the port is reopened by path after
+//! a backoff that doubles from `reconnect_backoff_min_ms` to `reconnect_backoff_max_ms`.
+
+use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use serialport::SerialPort;
+use tokio::sync::{oneshot, watch};
+
+use super::core::{LinkCore, LinkEvent, MotorDuties};
+use super::{LinkConfig, LinkError, LinkStatus};
+use crate::vocabulary::LinkState;
+
+/// Read timeout of the reader thread; bounds how long it takes to notice a session end.
+const READ_POLL: Duration = Duration::from_millis(20);
+/// Write timeout: a port that cannot take a frame within this is a lost line.
+const WRITE_TIMEOUT: Duration = Duration::from_millis(500);
+/// Longest wait without a deadline (the core always has one while connected).
+const IDLE_WAIT: Duration = Duration::from_millis(200);
+
+type ShutdownReply = oneshot::Sender<Result<(), LinkError>>;
+
+enum Msg {
+    Duties,
+    Bytes { session: u64, bytes: Vec<u8> },
+    ReadFailed { session: u64, error: String },
+    Shutdown(Option<ShutdownReply>),
+}
+
+#[derive(Default)]
+struct Slot {
+    latest: Mutex<Option<(MotorDuties, Instant)>>,
+}
+
+/// Hands motor duties to the link from any thread (clone it into the control loop).
+#[derive(Clone)]
+pub struct DutySender {
+    slot: Arc<Slot>,
+    tx: mpsc::Sender<Msg>,
+}
+
+impl DutySender {
+    /// Non-blocking; the latest duties win; timestamped here.
+    pub fn set_duties(&self, duties: MotorDuties) {
+        let at = Instant::now();
+        let previous = {
+            let mut latest = self.slot.latest.lock().unwrap_or_else(|p| p.into_inner());
+            latest.replace((duties, at))
+        };
+        if previous.is_none() {
+            // The link thread gone means the link is shut down: nothing to do.
+            let _ = self.tx.send(Msg::Duties);
+        }
+    }
+}
+
+/// The running link. Dropping it without [`LinkHandle::shutdown`] still makes the link thread
+/// send stop and close the port.
+pub struct LinkHandle {
+    duties: DutySender,
+    status: watch::Receiver<LinkStatus>,
+    thread: Option<JoinHandle<()>>,
+    shut: bool,
+}
+
+impl LinkHandle {
+    /// Validate `cfg` and start the link. Uses its own threads; works with or without a tokio
+    /// runtime (only [`LinkHandle::shutdown`] is async).
+    pub fn spawn(cfg: LinkConfig) -> Result<LinkHandle, LinkError> {
+        cfg.validate()?;
+        let (tx, rx) = mpsc::channel();
+        let slot = Arc::new(Slot::default());
+        let (status_tx, status_rx) = watch::channel(LinkStatus::default());
+        let duties = DutySender {
+            slot: slot.clone(),
+            tx: tx.clone(),
+        };
+        let thread = std::thread::Builder::new()
+            .name("sabertooth-link".into())
+            .spawn(move || {
+                let mut runner = Runner {
+                    core: LinkCore::new(&cfg),
+                    cfg,
+                    rx,
+                    tx,
+                    slot,
+                    status_tx,
+                    status: LinkStatus::default(),
+                    session: 0,
+                };
+                runner.run();
+            })
+            .map_err(LinkError::Thread)?;
+        Ok(LinkHandle {
+            duties,
+            status: status_rx,
+            thread: Some(thread),
+            shut: false,
+        })
+    }
+
+    /// Non-blocking, latest wins, timestamped at the call; callable from any thread.
+    pub fn set_duties(&self, duties: MotorDuties) {
+        self.duties.set_duties(duties);
+    }
+
+    /// A clonable sender of duties for another thread.
+    pub fn duty_sender(&self) -> DutySender {
+        self.duties.clone()
+    }
+
+    pub fn status(&self) -> watch::Receiver<LinkStatus> {
+        self.status.clone()
+    }
+
+    /// Stop both channels (written and flushed), close the port, end the threads.
+    pub async fn shutdown(mut self) -> Result<(), LinkError> {
+        self.shut = true;
+        let (reply_tx, reply_rx) = oneshot::channel();
+        if self.duties.tx.send(Msg::Shutdown(Some(reply_tx))).is_err() {
+            return Err(LinkError::ThreadGone);
+        }
+        let result = reply_rx.await.unwrap_or(Err(LinkError::ThreadGone));
+        if let Some(thread) = self.thread.take() {
+            // The thread has already sent its result; joining only reaps it.
+            let _ = tokio::task::spawn_blocking(move || thread.join()).await;
+        }
+        result
+    }
+}
+
+impl Drop for LinkHandle {
+    fn drop(&mut self) {
+        if !self.shut {
+            let _ = self.duties.tx.send(Msg::Shutdown(None));
+        }
+    }
+}
+
+enum SessionEnd {
+    Lost(String),
+    Shutdown(Option<ShutdownReply>),
+}
+
+struct Runner {
+    cfg: LinkConfig,
+    core: LinkCore,
+    rx: mpsc::Receiver<Msg>,
+    tx: mpsc::Sender<Msg>,
+    slot: Arc<Slot>,
+    status_tx: watch::Sender<LinkStatus>,
+    status: LinkStatus,
+    session: u64,
+}
+
+fn open(cfg: &LinkConfig) -> Result<Box<dyn SerialPort>, String> {
+    let path = cfg.device_path.to_string_lossy();
+    serialport::new(path.as_ref(), cfg.baud)
+        .data_bits(serialport::DataBits::Eight)
+        .parity(serialport::Parity::None)
+        .stop_bits(serialport::StopBits::One)
+        .flow_control(serialport::FlowControl::None)
+        .timeout(WRITE_TIMEOUT)
+        .open()
+        .map_err(|e| format!("open {path}: {e}"))
+}
+
+struct Reader {
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl Reader {
+    fn spawn(
+        mut port: Box<dyn SerialPort>,
+        session: u64,
+        tx: mpsc::Sender<Msg>,
+    ) -> Result<Reader, String> {
+        port.set_timeout(READ_POLL)
+            .map_err(|e| format!("set read timeout: {e}"))?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let thread = std::thread::Builder::new()
+            .name("sabertooth-read".into())
+            .spawn(move || {
+                let mut buf = [0u8; 256];
+                while !flag.load(Ordering::Relaxed) {
+                    match port.read(&mut buf) {
+                        Ok(0) => std::thread::sleep(READ_POLL),
+                        Ok(n) => {
+                            let bytes = buf[..n].to_vec();
+                            if tx.send(Msg::Bytes { session, bytes }).is_err() {
+                                break;
+                            }
+                        }
+                        Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                        Err(e) => {
+                            let _ = tx.send(Msg::ReadFailed {
+                                session,
+                                error: format!("read: {e}"),
+                            });
+                            break;
+                        }
+                    }
+                }
+            })
+            .map_err(|e| format!("start reader thread: {e}"))?;
+        Ok(Reader {
+            stop,
+            thread: Some(thread),
+        })
+    }
+
+    fn stop(mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Runner {
+    fn publish(&mut self) {
+        let t = self.core.telemetry();
+        self.status.battery_v = t.battery_v;
+        self.status.current_a = t.current_a;
+        self.status.temperature_c = t.temperature_c;
+        let status = self.status.clone();
+        self.status_tx.send_if_modified(|s| {
+            if *s != status {
+                *s = status;
+                true
+            } else {
+                false
+            }
+        });
+    }
+
+    fn set_state(&mut self, state: LinkState) {
+        self.status.state = state;
+        self.publish();
+    }
+
+    fn take_duties(&mut self, now: Instant) {
+        let latest = self
+            .slot
+            .latest
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take();
+        if let Some((duties, at)) = latest
+            && let Err(e) = self.core.set_duties(duties, at, now)
+        {
+            tracing::warn!("sabertooth link: {e}");
+            self.status.duty_errors += 1;
+            self.status.last_error = Some(e.to_string());
+        }
+    }
+
+    fn run(&mut self) {
+        let mut backoff = self.cfg.reconnect_backoff_min();
+        let mut connected_once = false;
+        loop {
+            match open(&self.cfg) {
+                Ok(port) => {
+                    if connected_once {
+                        self.status.reconnects += 1;
+                    }
+                    connected_once = true;
+                    backoff = self.cfg.reconnect_backoff_min();
+                    match self.session(port) {
+                        SessionEnd::Shutdown(reply) => {
+                            self.finish(reply, Ok(()));
+                            return;
+                        }
+                        SessionEnd::Lost(e) => {
+                            tracing::warn!("sabertooth link lost: {e}");
+                            self.status.last_error = Some(e);
+                            self.set_state(LinkState::Down);
+                        }
+                    }
+                }
+                Err(e) => {
+                    tracing::debug!("sabertooth link: {e}");
+                    self.status.last_error = Some(e);
+                    self.set_state(if connected_once {
+                        LinkState::Down
+                    } else {
+                        LinkState::Connecting
+                    });
+                }
+            }
+            if let Some(reply) = self.wait_backoff(backoff) {
+                let result = self.stop_while_down();
+                self.finish(reply, result);
+                return;
+            }
+            backoff = (backoff * 2).min(self.cfg.reconnect_backoff_max());
+        }
+    }
+
+    fn finish(&mut self, reply: Option<ShutdownReply>, result: Result<(), LinkError>) {
+        if let Err(e) = &result {
+            self.status.last_error = Some(e.to_string());
+        }
+        self.set_state(LinkState::ShutDown);
+        match reply {
+            Some(r) => {
+                let _ = r.send(result);
+            }
+            None => {
+                if let Err(e) = result {
+                    tracing::error!("sabertooth link: {e}");
+                }
+            }
+        }
+    }
+
+    /// Wait out a backoff while keeping the latest duties; `Some` if shutdown was asked.
+    fn wait_backoff(&mut self, backoff: Duration) -> Option<Option<ShutdownReply>> {
+        let until = Instant::now() + backoff;
+        loop {
+            let left = until.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return None;
+            }
+            match self.rx.recv_timeout(left) {
+                Ok(Msg::Duties) => self.take_duties(Instant::now()),
+                Ok(Msg::Shutdown(reply)) => return Some(reply),
+                Ok(Msg::Bytes { .. } | Msg::ReadFailed { .. }) => {}
+                Err(RecvTimeoutError::Timeout) => return None,
+                Err(RecvTimeoutError::Disconnected) => return Some(None),
+            }
+        }
+    }
+
+    /// Shutdown asked while the line is down: one attempt to open it and write stop.
+    fn stop_while_down(&mut self) -> Result<(), LinkError> {
+        let mut port = open(&self.cfg).map_err(LinkError::StopNotWritten)?;
+        let now = Instant::now();
+        self.core.on_connect(now);
+        self.core.shutdown(now);
+        self.write_pending(port.as_mut())
+            .and_then(|_| port.flush().map_err(|e| format!("flush: {e}")))
+            .map_err(LinkError::StopNotWritten)
+    }
+
+    fn write_pending(&mut self, port: &mut dyn SerialPort) -> Result<(), String> {
+        while let Some(t) = self.core.poll_transmit() {
+            port.write_all(&t.bytes)
+                .map_err(|e| format!("write: {e}"))?;
+            self.status.frames_sent += 1;
+        }
+        Ok(())
+    }
+
+    fn session(&mut self, mut port: Box<dyn SerialPort>) -> SessionEnd {
+        self.session += 1;
+        let session = self.session;
+        let reader = match port.try_clone() {
+            Ok(clone) => match Reader::spawn(clone, session, self.tx.clone()) {
+                Ok(r) => r,
+                Err(e) => return SessionEnd::Lost(e),
+            },
+            Err(e) => return SessionEnd::Lost(format!("clone port: {e}")),
+        };
+        self.core.on_connect(Instant::now());
+        self.set_state(LinkState::Up);
+        let end = loop {
+            if let Err(e) = self.write_pending(port.as_mut()) {
+                break SessionEnd::Lost(e);
+            }
+            let mut lost = None;
+            while let Some(ev) = self.core.poll_event() {
+                match ev {
+                    LinkEvent::ReplyTimeout => {
+                        self.status.reply_timeouts += 1;
+                        lost = Some("driver did not answer within reply_timeout_ms".to_string());
+                    }
+                    LinkEvent::Decode(e) => {
+                        self.status.decode_errors += 1;
+                        tracing::debug!("sabertooth link: {e}");
+                    }
+                    LinkEvent::Telemetry => {}
+                }
+            }
+            self.publish();
+            if let Some(e) = lost {
+                break SessionEnd::Lost(e);
+            }
+            let now = Instant::now();
+            let wait = self
+                .core
+                .poll_timeout()
+                .map_or(IDLE_WAIT, |t| t.saturating_duration_since(now));
+            match self.rx.recv_timeout(wait) {
+                Ok(Msg::Duties) => self.take_duties(Instant::now()),
+                Ok(Msg::Bytes { session: s, bytes }) if s == session => {
+                    self.core.handle_input(&bytes, Instant::now())
+                }
+                Ok(Msg::ReadFailed { session: s, error }) if s == session => {
+                    break SessionEnd::Lost(error);
+                }
+                Ok(Msg::Bytes { .. } | Msg::ReadFailed { .. }) => {}
+                Ok(Msg::Shutdown(reply)) => {
+                    let now = Instant::now();
+                    self.core.shutdown(now);
+                    let result = self
+                        .write_pending(port.as_mut())
+                        .and_then(|_| port.flush().map_err(|e| format!("flush: {e}")));
+                    reader.stop();
+                    drop(port);
+                    return match result {
+                        Ok(()) => SessionEnd::Shutdown(reply),
+                        Err(e) => {
+                            self.finish(reply, Err(LinkError::StopNotWritten(e)));
+                            SessionEnd::Shutdown(None)
+                        }
+                    };
+                }
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => break SessionEnd::Shutdown(None),
+            }
+            self.core.handle_timeout(Instant::now());
+        };
+        reader.stop();
+        drop(port);
+        self.core.on_disconnect();
+        end
+    }
+}
