@@ -227,7 +227,7 @@ impl EmulatedDriver {
                 self.set_motor(motor, scaling::legacy_signed_to_duty(value), now_s)
             }
             LegacyCommand::SerialTimeout { units_100ms } => {
-                self.serial_timeout_s = (units_100ms > 0).then(|| f64::from(units_100ms) * 0.1)
+                self.serial_timeout_s = (units_100ms > 0).then(|| f64::from(units_100ms) / 10.0)
             }
             LegacyCommand::Ramping { setting } => {
                 self.settle(now_s);
