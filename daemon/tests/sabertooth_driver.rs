@@ -164,7 +164,7 @@ fn serial_timeout_stops_and_next_valid_command_restarts() {
         assert_eq!(d.stats().serial_timeouts, 1);
         d.receive(&motor(500, Channel::One), 0.7);
         assert!(!d.is_timed_out());
-        assert!((d.duty(Channel::One, 1.0) - 500.0 / 2047.0).abs() < 1e-12);
+        assert!((d.duty(Channel::One, 0.9) - 500.0 / 2047.0).abs() < 1e-12);
     }
 }
 
