@@ -1,0 +1,444 @@
+//! The link over a real pseudo-terminal, with the emulated driver on the other end.
+//!
+//! The link opens a symlink path (as a `/dev/serial/by-id/..` path would be), which the tests
+//! re-point to a new pty to make the line vanish and come back. Waits are bounded polls with
+//! generous limits; nothing here asserts on how long something took.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use scomber_daemon::sabertooth::link::LinkError;
+use scomber_daemon::sabertooth::{
+    Channel, Decoder, DriverConfig, EmulatedDriver, Frame, LegacyCommand, LinkConfig, LinkHandle,
+    LinkStatus, MotorDuties, Protocol, SetKind, Target,
+};
+use scomber_daemon::vocabulary::LinkState;
+use serialport::{SerialPort, TTYPort};
+
+/// The driver's end of a pty: a thread feeding the emulated driver.
+struct PtyDriver {
+    driver: Arc<Mutex<EmulatedDriver>>,
+    received: Arc<Mutex<Vec<u8>>>,
+    cut: Arc<AtomicBool>,
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+    slave_name: String,
+    t0: Instant,
+    _slave: TTYPort,
+}
+
+impl PtyDriver {
+    fn start() -> PtyDriver {
+        let (mut master, slave) = match TTYPort::pair() {
+            Ok(p) => p,
+            Err(e) => panic!("no pty pair: {e}"),
+        };
+        let slave_name = slave.name().unwrap_or_default();
+        assert!(!slave_name.is_empty());
+        master.set_timeout(Duration::from_millis(2)).ok();
+        let mut emulated = EmulatedDriver::new(DriverConfig {
+            ramp: 10,
+            ..DriverConfig::default()
+        });
+        emulated.set_telemetry(24.5, [3.0, 1.0], [33.0, 34.0]);
+        let driver = Arc::new(Mutex::new(emulated));
+        let received = Arc::new(Mutex::new(Vec::new()));
+        let cut = Arc::new(AtomicBool::new(false));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (d, r, c, s) = (driver.clone(), received.clone(), cut.clone(), stop.clone());
+        let t0 = Instant::now();
+        let thread = std::thread::spawn(move || {
+            let mut buf = [0u8; 512];
+            while !s.load(Ordering::Relaxed) {
+                let n = match master.read(&mut buf) {
+                    Ok(n) => n,
+                    Err(e) if e.kind() == std::io::ErrorKind::TimedOut => 0,
+                    Err(_) => {
+                        std::thread::sleep(Duration::from_millis(2));
+                        0
+                    }
+                };
+                let now_s = t0.elapsed().as_secs_f64();
+                let mut drv = d.lock().unwrap_or_else(|p| p.into_inner());
+                if n > 0 && !c.load(Ordering::Relaxed) {
+                    r.lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .extend_from_slice(&buf[..n]);
+                    let reply = drv.receive(&buf[..n], now_s);
+                    if !reply.is_empty() {
+                        let _ = master.write_all(&reply);
+                    }
+                }
+                drv.tick(now_s);
+            }
+        });
+        PtyDriver {
+            driver,
+            received,
+            cut,
+            stop,
+            thread: Some(thread),
+            slave_name,
+            t0,
+            _slave: slave,
+        }
+    }
+
+    fn with<T>(&self, f: impl FnOnce(&EmulatedDriver) -> T) -> T {
+        f(&self.driver.lock().unwrap_or_else(|p| p.into_inner()))
+    }
+
+    /// Output duty of a channel now (driver time).
+    fn duty(&self, channel: Channel) -> f64 {
+        let now_s = self.t0.elapsed().as_secs_f64();
+        self.with(|d| d.duty(channel, now_s))
+    }
+
+    /// Frames the driver received so far.
+    fn frames(&self) -> Vec<Frame> {
+        let mut d = Decoder::new();
+        d.push(&self.received.lock().unwrap_or_else(|p| p.into_inner()));
+        std::iter::from_fn(|| d.next()).flatten().collect()
+    }
+}
+
+impl Drop for PtyDriver {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+fn link_path() -> PathBuf {
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    std::env::temp_dir().join(format!("scomber-sabertooth-{}-{n}", std::process::id()))
+}
+
+/// Point `link` at `target` atomically.
+fn point(link: &Path, target: &str) {
+    let tmp = link.with_extension("new");
+    let _ = std::fs::remove_file(&tmp);
+    if let Err(e) = std::os::unix::fs::symlink(target, &tmp) {
+        panic!("symlink: {e}");
+    }
+    if let Err(e) = std::fs::rename(&tmp, link) {
+        panic!("rename: {e}");
+    }
+}
+
+fn config(path: &Path, protocol: Protocol) -> LinkConfig {
+    LinkConfig {
+        device_path: path.to_path_buf(),
+        baud: 115_200,
+        protocol,
+        serial_timeout_ms: 300,
+        keepalive_interval_ms: 50,
+        telemetry_interval_ms: 50,
+        reply_timeout_ms: 150,
+        command_staleness_ms: 250,
+        reconnect_backoff_min_ms: 20,
+        reconnect_backoff_max_ms: 200,
+        ..LinkConfig::default()
+    }
+}
+
+fn wait_until(what: &str, mut cond: impl FnMut() -> bool) {
+    let until = Instant::now() + Duration::from_secs(10);
+    while Instant::now() < until {
+        if cond() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    panic!("gave up waiting for: {what}");
+}
+
+/// Hands duties to the link from a plain std thread every 20 ms, as the control loop does.
+struct Commander {
+    stop: Arc<AtomicBool>,
+    duties: Arc<Mutex<MotorDuties>>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl Commander {
+    fn start(link: &LinkHandle, duties: MotorDuties) -> Commander {
+        let sender = link.duty_sender();
+        let stop = Arc::new(AtomicBool::new(false));
+        let shared = Arc::new(Mutex::new(duties));
+        let (s, d) = (stop.clone(), shared.clone());
+        let thread = std::thread::spawn(move || {
+            while !s.load(Ordering::Relaxed) {
+                sender.set_duties(*d.lock().unwrap_or_else(|p| p.into_inner()));
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        });
+        Commander {
+            stop,
+            duties: shared,
+            thread: Some(thread),
+        }
+    }
+
+    fn set(&self, duties: MotorDuties) {
+        *self.duties.lock().unwrap_or_else(|p| p.into_inner()) = duties;
+    }
+
+    fn stop(mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn status(link: &LinkHandle) -> LinkStatus {
+    link.status().borrow().clone()
+}
+
+fn close(a: f64, b: f64) -> bool {
+    // Legacy speeds have 1/127 resolution.
+    (a - b).abs() < 0.006
+}
+
+fn last_motor_values(frames: &[Frame]) -> [Option<f64>; 2] {
+    let mut last = [None, None];
+    for f in frames {
+        match f {
+            Frame::Set { command, .. }
+                if command.kind == SetKind::Value && command.target == Target::Motor =>
+            {
+                if let Some(i) = command.channel.index() {
+                    last[i] = Some(f64::from(command.value));
+                }
+            }
+            Frame::Legacy {
+                command: LegacyCommand::MotorForward { motor, speed },
+                ..
+            }
+            | Frame::Legacy {
+                command: LegacyCommand::MotorBackward { motor, speed },
+                ..
+            } => {
+                if let Some(i) = motor.index() {
+                    last[i] = Some(f64::from(*speed));
+                }
+            }
+            _ => {}
+        }
+    }
+    last
+}
+
+#[tokio::test]
+async fn normal_traffic_then_shutdown_writes_stop() {
+    for protocol in [Protocol::Packet, Protocol::PacketCrc, Protocol::Legacy] {
+        let pty = PtyDriver::start();
+        let path = link_path();
+        point(&path, &pty.slave_name);
+        let link = match LinkHandle::spawn(config(&path, protocol)) {
+            Ok(l) => l,
+            Err(e) => panic!("{e}"),
+        };
+        let cmd = Commander::start(
+            &link,
+            MotorDuties {
+                channel_1: 0.5,
+                channel_2: -0.25,
+            },
+        );
+        wait_until("driver follows the duties", || {
+            close(pty.duty(Channel::One), 0.5) && close(pty.duty(Channel::Two), -0.25)
+        });
+        assert_eq!(
+            pty.with(|d| d.serial_timeout_s()),
+            Some(0.3),
+            "{protocol:?}: timeout set on connect"
+        );
+        let st = status(&link);
+        assert_eq!(st.state, LinkState::Up);
+        assert!(st.frames_sent > 0);
+        if protocol == Protocol::Legacy {
+            assert_eq!(st.battery_v, None, "legacy has no read-back");
+        } else {
+            wait_until("telemetry read back", || {
+                let s = status(&link);
+                s.battery_v == Some(24.5) && s.temperature_c == [Some(33.0), Some(34.0)]
+            });
+        }
+        cmd.stop();
+        let result = link.shutdown().await;
+        assert!(result.is_ok(), "{protocol:?}: {result:?}");
+        // Stop was written and flushed before shutdown returned: it is on the pty already.
+        wait_until("driver saw stop", || {
+            last_motor_values(&pty.frames()) == [Some(0.0), Some(0.0)]
+        });
+        wait_until("driver stopped", || {
+            pty.duty(Channel::One) == 0.0 && pty.duty(Channel::Two) == 0.0
+        });
+        let _ = std::fs::remove_file(&path);
+    }
+}
+
+#[tokio::test]
+async fn a_cut_line_times_the_driver_out_and_the_link_recovers() {
+    let pty = PtyDriver::start();
+    let path = link_path();
+    point(&path, &pty.slave_name);
+    let link = match LinkHandle::spawn(config(&path, Protocol::Packet)) {
+        Ok(l) => l,
+        Err(e) => panic!("{e}"),
+    };
+    let cmd = Commander::start(
+        &link,
+        MotorDuties {
+            channel_1: 0.8,
+            channel_2: 0.0,
+        },
+    );
+    wait_until("running", || close(pty.duty(Channel::One), 0.8));
+    // The wire is cut: the driver hears nothing, its serial timeout stops the motors; the
+    // link sees its Gets unanswered.
+    pty.cut.store(true, Ordering::Relaxed);
+    wait_until("serial timeout on the driver", || {
+        pty.with(|d| d.is_timed_out())
+    });
+    assert_eq!(pty.with(|d| d.stats().serial_timeouts), 1);
+    wait_until("reply timeout seen by the link", || {
+        status(&link).reply_timeouts >= 1
+    });
+    // Reconnected: the next valid command restarts the motors.
+    pty.cut.store(false, Ordering::Relaxed);
+    wait_until("motors restarted", || {
+        !pty.with(|d| d.is_timed_out()) && close(pty.duty(Channel::One), 0.8)
+    });
+    wait_until("link up again", || {
+        let s = status(&link);
+        s.state == LinkState::Up && s.reconnects >= 1
+    });
+    cmd.stop();
+    assert!(link.shutdown().await.is_ok());
+    let _ = std::fs::remove_file(&path);
+}
+
+#[tokio::test]
+async fn the_line_vanishes_and_comes_back() {
+    let first = PtyDriver::start();
+    let path = link_path();
+    point(&path, &first.slave_name);
+    let link = match LinkHandle::spawn(config(&path, Protocol::PacketCrc)) {
+        Ok(l) => l,
+        Err(e) => panic!("{e}"),
+    };
+    let cmd = Commander::start(
+        &link,
+        MotorDuties {
+            channel_1: -0.4,
+            channel_2: 0.3,
+        },
+    );
+    wait_until("running on the first pty", || {
+        close(first.duty(Channel::Two), 0.3)
+    });
+    // The device disappears (both pty ends closed, path dangling).
+    let _ = std::fs::remove_file(&path);
+    drop(first);
+    wait_until("link down", || status(&link).state == LinkState::Down);
+    assert!(status(&link).last_error.is_some());
+    // A new device appears under the same path.
+    let second = PtyDriver::start();
+    point(&path, &second.slave_name);
+    cmd.set(MotorDuties {
+        channel_1: 0.6,
+        channel_2: -0.6,
+    });
+    wait_until("running on the second pty", || {
+        close(second.duty(Channel::One), 0.6) && close(second.duty(Channel::Two), -0.6)
+    });
+    assert_eq!(
+        second.with(|d| d.serial_timeout_s()),
+        Some(0.3),
+        "timeout set again on reconnect"
+    );
+    let st = status(&link);
+    assert_eq!(st.state, LinkState::Up);
+    assert!(st.reconnects >= 1);
+    cmd.stop();
+    assert!(link.shutdown().await.is_ok());
+    wait_until("stop on the second pty", || {
+        last_motor_values(&second.frames()) == [Some(0.0), Some(0.0)]
+    });
+    let _ = std::fs::remove_file(&path);
+}
+
+#[tokio::test]
+async fn stale_commands_are_not_sent() {
+    let pty = PtyDriver::start();
+    let path = link_path();
+    point(&path, &pty.slave_name);
+    let link = match LinkHandle::spawn(config(&path, Protocol::Packet)) {
+        Ok(l) => l,
+        Err(e) => panic!("{e}"),
+    };
+    // One command, then silence: after the staleness the link sends stop itself and keeps
+    // the driver alive (no serial timeout), so the stop comes from the link, not the driver.
+    link.set_duties(MotorDuties {
+        channel_1: 1.0,
+        channel_2: 1.0,
+    });
+    wait_until("stop after staleness", || {
+        last_motor_values(&pty.frames()) == [Some(0.0), Some(0.0)]
+            && pty
+                .frames()
+                .iter()
+                .any(|f| matches!(f, Frame::Set { command, .. } if command.value == 2047))
+    });
+    wait_until("driver stopped", || pty.duty(Channel::One) == 0.0);
+    assert!(!pty.with(|d| d.is_timed_out()));
+    // NaN: stop and an error in the status.
+    link.set_duties(MotorDuties {
+        channel_1: f64::NAN,
+        channel_2: 0.2,
+    });
+    wait_until("duty error reported", || status(&link).duty_errors == 1);
+    assert!(
+        status(&link)
+            .last_error
+            .is_some_and(|e| e.contains("not finite"))
+    );
+    assert!(link.shutdown().await.is_ok());
+    let _ = std::fs::remove_file(&path);
+}
+
+#[tokio::test]
+async fn shutdown_with_no_device_reports_that_stop_was_not_written() {
+    let path = link_path();
+    let link = match LinkHandle::spawn(config(&path, Protocol::Packet)) {
+        Ok(l) => l,
+        Err(e) => panic!("{e}"),
+    };
+    wait_until("connecting", || status(&link).last_error.is_some());
+    assert_eq!(status(&link).state, LinkState::Connecting);
+    let r = link.shutdown().await;
+    assert!(matches!(r, Err(LinkError::StopNotWritten(_))), "{r:?}");
+}
+
+#[test]
+fn invalid_config_is_refused_before_anything_starts() {
+    let cfg = LinkConfig {
+        address: 140,
+        ..config(Path::new("/dev/null"), Protocol::Packet)
+    };
+    match LinkHandle::spawn(cfg) {
+        Err(LinkError::Config(e)) => assert_eq!(e.key, "address"),
+        Err(e) => panic!("wrong error {e}"),
+        Ok(_) => panic!("accepted"),
+    }
+}
