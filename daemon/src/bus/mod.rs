@@ -1,1 +1,33 @@
-//! Vehicle bus contract (iceoryx2 0.10). See issue 4, item 1.
+//! The vehicle bus contract (iceoryx2 0.10): the message types every process shares, their
+//! service names and QoS, and typed endpoints for the daemon, the IMU publisher and monitors.
+//! See `README.md` in this directory for the contract as third-party tools see it.
+//!
+//! Endpoints are generic over the iceoryx2 service variant: `ipc::Service` between processes,
+//! `local::Service` inside one process (tests). Their ports are not `Send` on `ipc::Service`:
+//! create each endpoint on the thread that uses it (the daemon's control thread).
+
+pub mod client_side;
+pub mod clock;
+pub mod daemon_side;
+pub mod error;
+pub mod messages;
+pub mod node;
+pub mod plant_side;
+pub mod services;
+
+pub use client_side::MonitorBus;
+pub use clock::monotonic_ns;
+pub use daemon_side::{DaemonBus, DaemonBusStats, Published};
+pub use error::BusError;
+pub use messages::{
+    Command, CommandKind, CommandReply, CommandRequest, Event, EventKind, ImuSample, MAX_WAYPOINTS,
+    REPLY_TEXT_CAPACITY, VehicleState,
+};
+pub use node::{CleanupReport, cleanup_stale_resources};
+pub use plant_side::ImuPublisherBus;
+pub use services::{DEFAULT_PREFIX, ServiceNames};
+
+/// The shared-memory service variant used between processes.
+pub type Ipc = iceoryx2::service::ipc::Service;
+/// The in-process service variant (tests, lockstep simulation).
+pub type Local = iceoryx2::service::local::Service;

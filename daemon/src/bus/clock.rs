@@ -1,0 +1,29 @@
+//! The bus time base: CLOCK_MONOTONIC in nanoseconds, read by the publishing process's shell.
+//! (The functional core never reads it; it is handed times.)
+
+/// Nanoseconds of CLOCK_MONOTONIC (the same clock in every process on the machine).
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    if rc != 0 {
+        return 0;
+    }
+    (ts.tv_sec as u64)
+        .saturating_mul(1_000_000_000)
+        .saturating_add(ts.tv_nsec as u64)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn monotonic_clock_does_not_go_back() {
+        let a = super::monotonic_ns();
+        let b = super::monotonic_ns();
+        assert!(a > 0);
+        assert!(b >= a);
+    }
+}

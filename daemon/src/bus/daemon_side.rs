@@ -1,0 +1,207 @@
+//! The daemon's bus endpoints: reads IMU samples, publishes state and events, serves commands.
+//! All on one thread (the control thread); nothing here blocks.
+
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::Node;
+use iceoryx2::service::Service;
+use iceoryx2::service::port_factory::PortFactory as _;
+use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
+
+use super::error::BusError;
+use super::messages::{CommandReply, CommandRequest, Event, ImuSample, VehicleState};
+use super::node::{self, CommandServer, CommandService, PubSubService};
+use super::services::{EVENTS_QOS, IMU_QOS, STATE_QOS, ServiceNames};
+
+/// Result of one publish.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Published {
+    /// The sequence number the bus gave the sample.
+    pub sequence: u64,
+    /// Subscribers it was delivered to (a full queue loses its oldest sample instead).
+    pub receivers: usize,
+}
+
+/// Counters of a [`DaemonBus`] since it was opened.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DaemonBusStats {
+    pub imu_received: u64,
+    pub states_published: u64,
+    pub events_published: u64,
+    pub commands_served: u64,
+    /// Replies that could not be sent (the client went away first).
+    pub replies_failed: u64,
+}
+
+/// scomberd's side of the bus.
+pub struct DaemonBus<S: Service> {
+    names: ServiceNames,
+    imu_sub: Subscriber<S, ImuSample, ()>,
+    state_pub: Publisher<S, VehicleState, ()>,
+    events_pub: Publisher<S, Event, ()>,
+    events_notifier: Notifier<S>,
+    server: CommandServer<S>,
+    imu_service: PubSubService<S, ImuSample>,
+    state_service: PubSubService<S, VehicleState>,
+    events_service: PubSubService<S, Event>,
+    _events_wakeup: EventFactory<S>,
+    command_service: CommandService<S>,
+    stats: DaemonBusStats,
+    node: Node<S>,
+}
+
+impl<S: Service> DaemonBus<S> {
+    /// Opens all services under `prefix` and creates the daemon's ports. Fails with
+    /// [`BusError::Port`] if another daemon already serves commands on this prefix.
+    pub fn open(prefix: &str, node_name: &str) -> Result<Self, BusError> {
+        let names = ServiceNames::new(prefix)?;
+        let node = node::create_node::<S>(node_name)?;
+        let imu_service = node::open_pubsub::<S, ImuSample>(&node, &names.imu, &IMU_QOS)?;
+        let state_service = node::open_pubsub::<S, VehicleState>(&node, &names.state, &STATE_QOS)?;
+        let events_service = node::open_pubsub::<S, Event>(&node, &names.events, &EVENTS_QOS)?;
+        let events_wakeup = node::open_event::<S>(&node, &names.events)?;
+        let command_service = node::open_command::<S>(&node, &names.command)?;
+        Ok(DaemonBus {
+            imu_sub: node::subscriber(&imu_service, &names.imu, &IMU_QOS)?,
+            state_pub: node::publisher(&state_service, &names.state)?,
+            events_pub: node::publisher(&events_service, &names.events)?,
+            events_notifier: node::notifier(&events_wakeup, &names.events)?,
+            server: node::command_server(&command_service, &names.command)?,
+            imu_service,
+            state_service,
+            events_service,
+            _events_wakeup: events_wakeup,
+            command_service,
+            stats: DaemonBusStats::default(),
+            names,
+            node,
+        })
+    }
+
+    pub fn names(&self) -> &ServiceNames {
+        &self.names
+    }
+
+    pub fn stats(&self) -> DaemonBusStats {
+        self.stats
+    }
+
+    /// Drains the IMU queue and returns the newest sample (by sequence order of arrival), or
+    /// `None` if nothing arrived since the last call.
+    pub fn latest_imu(&mut self) -> Result<Option<ImuSample>, BusError> {
+        let mut newest = None;
+        loop {
+            match self.imu_sub.receive() {
+                Ok(Some(sample)) => {
+                    self.stats.imu_received += 1;
+                    newest = Some(*sample.payload());
+                }
+                Ok(None) => return Ok(newest),
+                Err(e) => {
+                    return Err(BusError::Receive {
+                        service: self.names.imu.clone(),
+                        detail: format!("{e:?}"),
+                    });
+                }
+            }
+        }
+    }
+
+    /// Publishes `state` with the next state sequence number (`state.sequence` is ignored).
+    pub fn publish_state(&mut self, state: &VehicleState) -> Result<Published, BusError> {
+        let sequence = self.stats.states_published + 1;
+        let sample = VehicleState { sequence, ..*state };
+        let receivers = self
+            .state_pub
+            .send_copy(sample)
+            .map_err(|e| BusError::Send {
+                service: self.names.state.clone(),
+                detail: format!("{e:?}"),
+            })?;
+        self.stats.states_published = sequence;
+        Ok(Published {
+            sequence,
+            receivers,
+        })
+    }
+
+    /// Publishes `event` with the next event sequence number and wakes event listeners.
+    pub fn publish_event(&mut self, event: &Event) -> Result<Published, BusError> {
+        let sequence = self.stats.events_published + 1;
+        let sample = Event { sequence, ..*event };
+        let receivers = self
+            .events_pub
+            .send_copy(sample)
+            .map_err(|e| BusError::Send {
+                service: self.names.events.clone(),
+                detail: format!("{e:?}"),
+            })?;
+        self.stats.events_published = sequence;
+        if let Err(e) = self.events_notifier.notify() {
+            tracing::debug!(error = ?e, "event wake-up notification failed");
+        }
+        Ok(Published {
+            sequence,
+            receivers,
+        })
+    }
+
+    /// Answers every pending command with `f` (non-blocking). The reply's `sequence` is set to
+    /// the request's. Returns how many requests were answered.
+    pub fn serve_commands(
+        &mut self,
+        mut f: impl FnMut(&CommandRequest) -> CommandReply,
+    ) -> Result<usize, BusError> {
+        let mut served = 0;
+        loop {
+            let active = match self.server.receive() {
+                Ok(Some(active)) => active,
+                Ok(None) => return Ok(served),
+                Err(e) => {
+                    return Err(BusError::Receive {
+                        service: self.names.command.clone(),
+                        detail: format!("{e:?}"),
+                    });
+                }
+            };
+            let request = *active.payload();
+            let reply = CommandReply {
+                sequence: request.sequence,
+                ..f(&request)
+            };
+            served += 1;
+            self.stats.commands_served += 1;
+            if let Err(e) = active.send_copy(reply) {
+                self.stats.replies_failed += 1;
+                tracing::warn!(error = ?e, "could not send a command reply");
+            }
+        }
+    }
+
+    /// Subscribers attached to the state service (monitors, including dead ones not yet cleaned).
+    pub fn state_subscribers(&self) -> usize {
+        self.state_service.dynamic_config().number_of_subscribers()
+    }
+
+    /// Subscribers attached to the events service.
+    pub fn event_subscribers(&self) -> usize {
+        self.events_service.dynamic_config().number_of_subscribers()
+    }
+
+    /// Publishers attached to the IMU service.
+    pub fn imu_publishers(&self) -> usize {
+        self.imu_service.dynamic_config().number_of_publishers()
+    }
+
+    /// Command clients attached.
+    pub fn command_clients(&self) -> usize {
+        self.command_service.dynamic_config().number_of_clients()
+    }
+
+    /// Removes resources of dead nodes (e.g. a monitor killed mid-read); cheap enough to call
+    /// about once a second from the control thread.
+    pub fn cleanup_dead_nodes(&self) -> iceoryx2::node::CleanupState {
+        self.node.try_cleanup_dead_nodes()
+    }
+}
