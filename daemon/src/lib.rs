@@ -8,9 +8,11 @@
 //!   service names shared by every process.
 //! - [`ngc`]: navigation, guidance, control and fin/tail-drive scheduling as plain structs
 //!   stepped with measurements and `dt`; no clocks, no I/O.
+//! - [`ctl`]: scomberctl, the operator tool (command line, mission files, views).
 //! - [`vocabulary`]: modes, faults, rejection reasons shared by the core and the bus.
 
 pub mod bus;
+pub mod ctl;
 pub mod ngc;
 pub mod sabertooth;
 pub mod vocabulary;

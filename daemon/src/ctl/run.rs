@@ -1,0 +1,250 @@
+//! What each scomberctl command does, over an already-parsed [`Cli`]. Output goes to the given
+//! writers so it can be tested; the binary passes stdout/stderr.
+
+use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use crate::bus::{
+    BusError, CommandRequest, EventKind, Ipc, MonitorBus, VehicleState, cleanup_stale_resources,
+};
+
+use super::cli::{Cli, CtlCommand};
+use super::mission::load_mission;
+use super::view;
+
+pub const EXIT_OK: i32 = 0;
+pub const EXIT_REJECTED: i32 = 1;
+pub const EXIT_NO_DAEMON: i32 = 2;
+pub const EXIT_BAD_INPUT: i32 = 3;
+pub const EXIT_BUS_FAILURE: i32 = 4;
+
+/// How often the monitor polls the state queue.
+const MONITOR_POLL: Duration = Duration::from_millis(2);
+/// Events kept on the terminal view.
+const EVENTS_SHOWN: usize = 8;
+
+/// Output sinks and the stop flag (set by SIGINT/SIGTERM in the binary).
+pub struct Io<'a> {
+    pub out: &'a mut dyn Write,
+    pub err: &'a mut dyn Write,
+    pub stop: &'a AtomicBool,
+    /// Whether `out` is a terminal (the monitor then redraws in place).
+    pub out_is_terminal: bool,
+}
+
+/// Runs one command; returns the process exit code.
+pub fn run(cli: &Cli, io: &mut Io<'_>) -> i32 {
+    match run_inner(cli, io) {
+        Ok(code) => code,
+        Err(Failure::Bus(e)) => {
+            let _ = writeln!(io.err, "scomberctl: {e}");
+            match e {
+                BusError::NoDaemon { .. } => EXIT_NO_DAEMON,
+                BusError::InvalidName { .. } => EXIT_BAD_INPUT,
+                _ => EXIT_BUS_FAILURE,
+            }
+        }
+        Err(Failure::BadInput(message)) => {
+            let _ = writeln!(io.err, "scomberctl: {message}");
+            EXIT_BAD_INPUT
+        }
+        // The reader went away (e.g. `| head`): nothing more to say.
+        Err(Failure::Output) => EXIT_OK,
+    }
+}
+
+enum Failure {
+    Bus(BusError),
+    BadInput(String),
+    Output,
+}
+
+impl From<BusError> for Failure {
+    fn from(e: BusError) -> Self {
+        Failure::Bus(e)
+    }
+}
+impl From<std::io::Error> for Failure {
+    fn from(_: std::io::Error) -> Self {
+        Failure::Output
+    }
+}
+
+fn open(cli: &Cli) -> Result<MonitorBus<Ipc>, BusError> {
+    // A crashed daemon's server would otherwise look attached and never answer.
+    if let Err(e) = cleanup_stale_resources::<Ipc>() {
+        tracing::warn!(error = %e, "stale bus resources could not be checked");
+    }
+    let name = format!("scomberctl-{}", std::process::id());
+    MonitorBus::<Ipc>::open(&cli.prefix, &name)
+}
+
+fn no_daemon(cli: &Cli) -> Failure {
+    Failure::Bus(BusError::NoDaemon {
+        prefix: cli.prefix.clone(),
+    })
+}
+
+fn request_for(cli: &Cli) -> Result<Option<CommandRequest>, Failure> {
+    Ok(Some(match &cli.command {
+        CtlCommand::Heading { deg } => CommandRequest::set_heading(deg.to_radians()),
+        CtlCommand::Speed { bl_s } => CommandRequest::set_speed(*bl_s),
+        CtlCommand::Mode { mode } => CommandRequest::set_mode((*mode).into()),
+        CtlCommand::Manual { fin_hz, tail_hz } => CommandRequest::manual(*fin_hz, *tail_hz),
+        CtlCommand::Stop => CommandRequest::stop(),
+        CtlCommand::Mission { file } => {
+            let waypoints = load_mission(file).map_err(|e| Failure::BadInput(e.to_string()))?;
+            CommandRequest::upload_mission(&waypoints)
+                .map_err(|r| Failure::BadInput(format!("mission rejected locally: {}", r.name())))?
+        }
+        CtlCommand::Monitor { .. } | CtlCommand::Status { .. } | CtlCommand::Faults { .. } => {
+            return Ok(None);
+        }
+    }))
+}
+
+fn run_inner(cli: &Cli, io: &mut Io<'_>) -> Result<i32, Failure> {
+    let timeout = Duration::from_millis(cli.timeout_ms);
+    // Build (and validate) the request before touching the bus.
+    let request = request_for(cli)?;
+    let mut bus = open(cli)?;
+    if let Some(request) = request {
+        let reply = bus.send_command(&request, timeout)?;
+        writeln!(io.out, "{}", view::reply_text(&reply))?;
+        return Ok(if reply.is_accepted() {
+            EXIT_OK
+        } else {
+            EXIT_REJECTED
+        });
+    }
+    match &cli.command {
+        CtlCommand::Status { json } => {
+            let state = first_state(cli, &mut bus, timeout)?;
+            if *json {
+                writeln!(io.out, "{}", view::state_json(&state))?;
+            } else {
+                writeln!(io.out, "{}", view::state_text(&state))?;
+            }
+            Ok(EXIT_OK)
+        }
+        CtlCommand::Faults { json } => {
+            let state = first_state(cli, &mut bus, timeout)?;
+            let recent: Vec<_> = bus
+                .events()?
+                .into_iter()
+                .filter(|e| {
+                    matches!(
+                        e.kind(),
+                        Some(EventKind::FaultRaised | EventKind::FaultCleared)
+                    )
+                })
+                .collect();
+            let active = view::fault_names(state.faults());
+            if *json {
+                let recent: Vec<_> = recent.iter().map(view::event_json).collect();
+                let doc = serde_json::json!({"faults": active, "recent_events": recent});
+                writeln!(io.out, "{doc}")?;
+            } else {
+                if active.is_empty() {
+                    writeln!(io.out, "active faults: none")?;
+                } else {
+                    writeln!(io.out, "active faults: {}", active.join(", "))?;
+                }
+                for e in &recent {
+                    writeln!(io.out, "  {}", view::event_text(e))?;
+                }
+            }
+            Ok(EXIT_OK)
+        }
+        CtlCommand::Monitor { json, once } => monitor(cli, &mut bus, io, *json, *once, timeout),
+        _ => Ok(EXIT_OK),
+    }
+}
+
+/// The newest state, waiting up to `timeout` for one; no publisher = no daemon.
+fn first_state(
+    cli: &Cli,
+    bus: &mut MonitorBus<Ipc>,
+    timeout: Duration,
+) -> Result<VehicleState, Failure> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        if let Some(state) = bus.latest_state()? {
+            return Ok(state);
+        }
+        if bus.state_publishers() == 0 {
+            return Err(no_daemon(cli));
+        }
+        if Instant::now() >= deadline {
+            return Err(Failure::Bus(BusError::Timeout {
+                prefix: cli.prefix.clone(),
+                timeout_ms: cli.timeout_ms,
+            }));
+        }
+        std::thread::sleep(MONITOR_POLL);
+    }
+}
+
+fn monitor(
+    cli: &Cli,
+    bus: &mut MonitorBus<Ipc>,
+    io: &mut Io<'_>,
+    json: bool,
+    once: bool,
+    timeout: Duration,
+) -> Result<i32, Failure> {
+    let first = first_state(cli, bus, timeout)?;
+    let mut recent_events: Vec<String> = Vec::new();
+    let mut pending = vec![first];
+    loop {
+        let events = bus.events()?;
+        if json {
+            if !once {
+                for e in &events {
+                    writeln!(io.out, "{}", view::event_json(e))?;
+                }
+            }
+        } else {
+            recent_events.extend(events.iter().map(view::event_text));
+            let excess = recent_events.len().saturating_sub(EVENTS_SHOWN);
+            recent_events.drain(..excess);
+        }
+        if let Some(state) = pending.pop() {
+            if json {
+                writeln!(io.out, "{}", view::state_json(&state))?;
+            } else {
+                if io.out_is_terminal {
+                    write!(io.out, "\x1b[2J\x1b[H")?;
+                }
+                writeln!(io.out, "{}", view::state_text(&state))?;
+                if !recent_events.is_empty() {
+                    writeln!(io.out, "recent events:")?;
+                    for e in &recent_events {
+                        writeln!(io.out, "  {e}")?;
+                    }
+                }
+                writeln!(io.out)?;
+            }
+            io.out.flush()?;
+            if once {
+                return Ok(EXIT_OK);
+            }
+        }
+        if io.stop.load(Ordering::Relaxed) {
+            return Ok(EXIT_OK);
+        }
+        std::thread::sleep(MONITOR_POLL);
+        // Show only the newest of what arrived meanwhile (the view refreshes at the
+        // publish rate at most).
+        pending = bus.latest_state()?.into_iter().collect();
+        if pending.is_empty() && bus.state_publishers() == 0 {
+            writeln!(
+                io.err,
+                "scomberctl: scomberd left the bus prefix {:?}",
+                cli.prefix
+            )?;
+            return Ok(EXIT_NO_DAEMON);
+        }
+    }
+}

@@ -1,0 +1,304 @@
+//! How scomberctl shows bus messages: a human view (terminal) and JSON (one object per line).
+//! Enumerations are shown by name; unknown values as `unknown(N)`; NaN ("unknown") as `null`
+//! in JSON and `—` in text.
+
+use serde_json::{Value, json};
+
+use crate::bus::messages::{link_state_name, reject_reason_from_u32};
+use crate::bus::{CommandReply, Event, EventKind, VehicleState};
+use crate::vocabulary::{Fault, FaultSet, FinDirection, Mode};
+
+fn num(v: f64) -> Value {
+    if v.is_finite() { json!(v) } else { Value::Null }
+}
+
+pub fn mode_name(value: u32) -> String {
+    Mode::from_u32(value)
+        .map(|m| m.name().to_string())
+        .unwrap_or_else(|| format!("unknown({value})"))
+}
+
+pub fn link_name(state: &VehicleState) -> String {
+    state
+        .link_state()
+        .map(|s| link_state_name(s).to_string())
+        .unwrap_or_else(|| format!("unknown({})", state.link_state))
+}
+
+pub fn direction_name(state: &VehicleState) -> String {
+    match state.fin_direction() {
+        Some(FinDirection::Parked) => "parked".to_string(),
+        Some(FinDirection::Port) => "port".to_string(),
+        Some(FinDirection::Starboard) => "starboard".to_string(),
+        None => format!("unknown({})", state.fin_direction),
+    }
+}
+
+/// Names of the faults in `set`, plus `unknown-bit-N` for bits no [`Fault`] has.
+pub fn fault_names(set: FaultSet) -> Vec<String> {
+    let mut names: Vec<String> = set.iter().map(|f| f.name().to_string()).collect();
+    let known: u32 = Fault::ALL.iter().map(|f| *f as u32).fold(0, |a, b| a | b);
+    for bit in 0..32 {
+        if set.0 & !known & (1 << bit) != 0 {
+            names.push(format!("unknown-bit-{bit}"));
+        }
+    }
+    names
+}
+
+/// The state as one JSON object (angles in rad and deg).
+pub fn state_json(s: &VehicleState) -> Value {
+    json!({
+        "type": "state",
+        "stamp_ns": s.stamp_ns,
+        "sequence": s.sequence,
+        "mode": mode_name(s.mode),
+        "heading_rad": num(s.heading_rad),
+        "heading_deg": num(s.heading_rad.to_degrees()),
+        "yaw_rate_rad_s": num(s.yaw_rate_rad_s),
+        "speed_bl_s": num(s.speed_bl_s),
+        "x_m": num(s.x_m),
+        "y_m": num(s.y_m),
+        "heading_setpoint_rad": num(s.heading_setpoint_rad),
+        "heading_setpoint_deg": num(s.heading_setpoint_rad.to_degrees()),
+        "speed_setpoint_bl_s": num(s.speed_setpoint_bl_s),
+        "fin": {
+            "engaged": s.fin_engaged == 1,
+            "direction": direction_name(s),
+            "motor_hz_commanded": num(s.fin_motor_hz_commanded),
+            "motor_hz_measured": num(s.fin_motor_hz_measured),
+            "crank_angle_rad": num(s.fin_crank_angle_rad),
+            "duty": num(s.fin_duty),
+            "current_a": num(s.fin_current_a),
+            "driver_temperature_c": num(s.fin_driver_temperature_c),
+        },
+        "tail": {
+            "hz_commanded": num(s.tail_hz_commanded),
+            "hz_measured": num(s.tail_hz_measured),
+            "duty": num(s.tail_duty),
+            "current_a": num(s.tail_current_a),
+            "driver_temperature_c": num(s.tail_driver_temperature_c),
+        },
+        "link": link_name(s),
+        "battery_v": num(s.battery_v),
+        "faults": fault_names(s.faults()),
+        "fault_flags": s.fault_flags,
+        "mission": {
+            "waypoint_index": s.mission_waypoint_index,
+            "waypoint_count": s.mission_waypoint_count,
+            "complete": s.mission_complete == 1,
+        },
+        "loop": {
+            "period_p50_ns": s.loop_period_p50_ns,
+            "period_p99_ns": s.loop_period_p99_ns,
+            "jitter_max_ns": s.loop_jitter_max_ns,
+            "overruns": s.loop_overruns,
+            "count": s.loop_count,
+        },
+    })
+}
+
+fn event_values(e: &Event) -> (String, String) {
+    let plain = (e.old_value.to_string(), e.new_value.to_string());
+    match e.kind() {
+        Some(EventKind::ModeChanged) => {
+            (mode_name(e.old_value as u32), mode_name(e.new_value as u32))
+        }
+        Some(EventKind::FaultRaised | EventKind::FaultCleared) => (
+            fault_names(FaultSet(e.old_value as u32)).join(","),
+            fault_names(FaultSet(e.new_value as u32)).join(","),
+        ),
+        Some(EventKind::LinkStateChanged) => {
+            let name = |v: i64| {
+                crate::bus::messages::link_state_from_u32(v as u32)
+                    .map(|s| link_state_name(s).to_string())
+                    .unwrap_or_else(|| format!("unknown({v})"))
+            };
+            (name(e.old_value), name(e.new_value))
+        }
+        _ => plain,
+    }
+}
+
+fn event_kind_name(e: &Event) -> String {
+    e.kind()
+        .map(|k| k.name().to_string())
+        .unwrap_or_else(|| format!("unknown({})", e.kind))
+}
+
+pub fn event_json(e: &Event) -> Value {
+    let (old, new) = event_values(e);
+    json!({
+        "type": "event",
+        "stamp_ns": e.stamp_ns,
+        "sequence": e.sequence,
+        "kind": event_kind_name(e),
+        "fault": fault_names(FaultSet(e.fault_bit)).first(),
+        "old": old,
+        "new": new,
+    })
+}
+
+pub fn event_text(e: &Event) -> String {
+    let (old, new) = event_values(e);
+    let fault = fault_names(FaultSet(e.fault_bit));
+    let fault = fault.first().map(|f| format!(" {f}")).unwrap_or_default();
+    format!(
+        "#{} {}{fault}: {old} -> {new} (t={:.3} s)",
+        e.sequence,
+        event_kind_name(e),
+        e.stamp_ns as f64 * 1e-9
+    )
+}
+
+pub fn reply_text(reply: &CommandReply) -> String {
+    if reply.is_accepted() {
+        format!("accepted: {}", reply.message())
+    } else {
+        let reason = reject_reason_from_u32(reply.reason)
+            .map(|r| r.name().to_string())
+            .unwrap_or_else(|| format!("unknown({})", reply.reason));
+        format!("rejected ({reason}): {}", reply.message())
+    }
+}
+
+fn opt(v: f64, decimals: usize, unit: &str) -> String {
+    if v.is_finite() {
+        format!("{v:.decimals$} {unit}")
+    } else {
+        "—".to_string()
+    }
+}
+
+fn deg(v_rad: f64) -> String {
+    opt(v_rad.to_degrees(), 1, "°")
+}
+
+/// The human view of one state (several lines).
+pub fn state_text(s: &VehicleState) -> String {
+    let faults = fault_names(s.faults());
+    let faults = if faults.is_empty() {
+        "none".to_string()
+    } else {
+        faults.join(", ")
+    };
+    let mission = if s.mission_waypoint_count == 0 {
+        "none".to_string()
+    } else if s.mission_complete == 1 {
+        format!("complete ({} waypoints)", s.mission_waypoint_count)
+    } else {
+        format!(
+            "waypoint {}/{}",
+            s.mission_waypoint_index + 1,
+            s.mission_waypoint_count
+        )
+    };
+    let lines = [
+        format!(
+            "mode {:<13} state #{}  t={:.3} s",
+            mode_name(s.mode),
+            s.sequence,
+            s.stamp_ns as f64 * 1e-9
+        ),
+        format!(
+            "heading  {:>10}  setpoint {:>10}  yaw rate {}",
+            deg(s.heading_rad),
+            deg(s.heading_setpoint_rad),
+            opt(s.yaw_rate_rad_s.to_degrees(), 1, "°/s")
+        ),
+        format!(
+            "speed    {:>10}  setpoint {:>10}  position x {} y {}",
+            opt(s.speed_bl_s, 2, "BL/s"),
+            opt(s.speed_setpoint_bl_s, 2, "BL/s"),
+            opt(s.x_m, 2, "m"),
+            opt(s.y_m, 2, "m")
+        ),
+        format!(
+            "fin      {} {}  motor {} (measured {})  crank {}  duty {}",
+            if s.fin_engaged == 1 {
+                "engaged"
+            } else {
+                "idle   "
+            },
+            direction_name(s),
+            opt(s.fin_motor_hz_commanded, 2, "Hz"),
+            opt(s.fin_motor_hz_measured, 2, "Hz"),
+            deg(s.fin_crank_angle_rad),
+            opt(s.fin_duty, 2, "")
+        ),
+        format!(
+            "tail     {} (measured {})  duty {}",
+            opt(s.tail_hz_commanded, 2, "Hz"),
+            opt(s.tail_hz_measured, 2, "Hz"),
+            opt(s.tail_duty, 2, "")
+        ),
+        format!(
+            "driver   link {}  battery {}  current fin {} tail {}  temp fin {} tail {}",
+            link_name(s),
+            opt(s.battery_v, 1, "V"),
+            opt(s.fin_current_a, 1, "A"),
+            opt(s.tail_current_a, 1, "A"),
+            opt(s.fin_driver_temperature_c, 0, "°C"),
+            opt(s.tail_driver_temperature_c, 0, "°C")
+        ),
+        format!("faults   {faults}"),
+        format!("mission  {mission}"),
+        format!(
+            "loop     period p50 {:.3} ms p99 {:.3} ms  max jitter {:.3} ms  overruns {}  count {}",
+            s.loop_period_p50_ns as f64 * 1e-6,
+            s.loop_period_p99_ns as f64 * 1e-6,
+            s.loop_jitter_max_ns as f64 * 1e-6,
+            s.loop_overruns,
+            s.loop_count
+        ),
+    ];
+    lines.join("\n")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_names_enums_and_nulls_unknowns() {
+        let s = VehicleState {
+            mode: Mode::Mission as u32,
+            fault_flags: Fault::LinkDown as u32 | (1 << 31),
+            fin_direction: -1,
+            heading_rad: core::f64::consts::FRAC_PI_2,
+            ..VehicleState::unknown()
+        };
+        let j = state_json(&s);
+        assert_eq!(j["mode"], "mission");
+        assert_eq!(j["fin"]["direction"], "starboard");
+        assert_eq!(j["faults"], json!(["link-down", "unknown-bit-31"]));
+        assert!(j["battery_v"].is_null());
+        assert!((j["heading_deg"].as_f64().expect("number") - 90.0).abs() < 1e-9);
+        let text = state_text(&s);
+        assert!(text.contains("mission"));
+        assert!(text.contains("link-down"));
+        assert!(text.contains("90.0 °"));
+
+        let bad = VehicleState {
+            mode: 42,
+            link_state: 9,
+            ..VehicleState::unknown()
+        };
+        assert_eq!(state_json(&bad)["mode"], "unknown(42)");
+        assert_eq!(state_json(&bad)["link"], "unknown(9)");
+    }
+
+    #[test]
+    fn events_and_replies_read_well() {
+        let e = Event::mode_changed(2_000_000_000, Mode::Idle, Mode::HeadingHold);
+        assert_eq!(
+            event_text(&e),
+            "#0 mode-changed: idle -> heading-hold (t=2.000 s)"
+        );
+        let f = Event::fault(0, true, Fault::ImuStale, FaultSet(0), FaultSet(1));
+        assert_eq!(event_json(&f)["fault"], "imu-stale");
+        let r = CommandReply::rejected(crate::vocabulary::RejectReason::WrongMode, "not in idle");
+        assert_eq!(reply_text(&r), "rejected (wrong-mode): not in idle");
+        assert_eq!(reply_text(&CommandReply::accepted("ok")), "accepted: ok");
+    }
+}
