@@ -10,9 +10,11 @@
 //! - [`ngc`]: navigation, guidance, control and fin/tail-drive scheduling as plain structs
 //!   stepped with measurements and `dt`; no clocks, no I/O.
 //! - [`service`]: the imperative shell: clocks, control thread, encoder files, systemd.
+//! - [`ctl`]: scomberctl, the operator tool (command line, mission files, views).
 //! - [`vocabulary`]: modes, faults, rejection reasons shared by the core and the bus.
 
 pub mod bus;
+pub mod ctl;
 pub mod mission_file;
 pub mod ngc;
 pub mod sabertooth;
