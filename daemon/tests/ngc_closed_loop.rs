@@ -166,12 +166,18 @@ fn square_mission_completes() {
     h.step();
     let side = 10.0;
     let wps = vec![
-        Waypoint { x_m: side, y_m: 0.0 },
+        Waypoint {
+            x_m: side,
+            y_m: 0.0,
+        },
         Waypoint {
             x_m: side,
             y_m: side,
         },
-        Waypoint { x_m: 0.0, y_m: side },
+        Waypoint {
+            x_m: 0.0,
+            y_m: side,
+        },
         Waypoint { x_m: 0.0, y_m: 0.0 },
     ];
     h.core
@@ -211,8 +217,14 @@ fn square_mission_completes() {
 #[test]
 #[ignore = "diagnostic trace"]
 fn trace_step() {
-    let speed: f64 = std::env::var("SPEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0.25);
-    let delta: f64 = std::env::var("DELTA").ok().and_then(|s| s.parse().ok()).unwrap_or(90.0);
+    let speed: f64 = std::env::var("SPEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.25);
+    let delta: f64 = std::env::var("DELTA")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(90.0);
     let mut h = cruising(SimPlantParams::default(), speed);
     let target = h.plant.psi_rad + delta.to_radians();
     h.core

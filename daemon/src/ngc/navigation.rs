@@ -319,7 +319,11 @@ mod tests {
         for k in 0..1000 {
             let t = f64::from(k) * 0.01;
             // First 5 s straight at heading 1 rad, then a steady turn.
-            let (h0, r0) = if t < 5.0 { (1.0, 0.0) } else { (1.0 + turn * (t - 5.0), turn) };
+            let (h0, r0) = if t < 5.0 {
+                (1.0, 0.0)
+            } else {
+                (1.0 + turn * (t - 5.0), turn)
+            };
             let w = TAU * f_tail;
             let h = h0 + amp * (w * t).sin();
             let r = r0 + amp * w * (w * t).cos();
@@ -334,8 +338,16 @@ mod tests {
             }
         }
         // Raw ripple is 3 deg; the estimate is within a small fraction of it.
-        assert!(worst_hold < 0.2_f64.to_radians(), "hold {}", worst_hold.to_degrees());
-        assert!(worst_turn < 0.3_f64.to_radians(), "turn {}", worst_turn.to_degrees());
+        assert!(
+            worst_hold < 0.2_f64.to_radians(),
+            "hold {}",
+            worst_hold.to_degrees()
+        );
+        assert!(
+            worst_turn < 0.3_f64.to_radians(),
+            "turn {}",
+            worst_turn.to_degrees()
+        );
     }
 
     #[test]
@@ -362,7 +374,13 @@ mod tests {
             },
         };
         let ok = sample(1.0, 0.0, 0.0);
-        assert_eq!(check_imu(&cfg, Some(&ok), 1.05), ImuStatus { stale: false, invalid: false });
+        assert_eq!(
+            check_imu(&cfg, Some(&ok), 1.05),
+            ImuStatus {
+                stale: false,
+                invalid: false
+            }
+        );
         assert!(check_imu(&cfg, Some(&ok), 1.2).stale);
         assert!(check_imu(&cfg, None, 1.0).stale);
         assert!(check_imu(&cfg, Some(&ok), f64::NAN).stale);

@@ -3,6 +3,7 @@
 //! [`crate::ngc`].
 
 pub mod clock;
+pub mod config;
 pub mod encoder_file;
 pub mod logging;
 pub mod loop_stats;

@@ -1,0 +1,354 @@
+//! The daemon's configuration file (`configs/onboard.toml` on the vehicle, `configs/sim.toml`
+//! against the simulated plant): TOML read with serde into typed structs and validated once at
+//! start-up. A bad file is one message naming the key, the value and the allowed range, and
+//! scomberd exits non-zero before touching any hardware.
+//!
+//! | table | what | struct |
+//! |---|---|---|
+//! | `[bus]` | iceoryx2 service prefix, node name, state publish rate | [`BusConfig`] |
+//! | `[motors]` | which Sabertooth channel drives the fin mechanism and which the tail | [`MotorsConfig`] |
+//! | `[encoder_files]` | Linux counter `count` files of the two encoders | [`EncoderFilesConfig`] |
+//! | `[realtime]` | control-thread priority, CPU, memory locking | [`RealtimeConfig`] |
+//! | `[link]` | the Sabertooth serial link | [`LinkConfig`] |
+//! | `[ngc.*]` | navigation, guidance, control, speed loops, encoders, failsafes | [`NgcConfig`] |
+//! | `[plant]` | read by `scomber-plant hil` only (sim.toml); ignored by the daemon | — |
+//!
+//! A top-level `include = ["ngc.toml"]` reads other files first (paths relative to the including
+//! file) and merges them table by table, the including file's values winning; the controller's
+//! tuning is kept once and shared by `onboard.toml` and `sim.toml`.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::ngc::config::NgcConfig;
+use crate::sabertooth::link::LinkConfig;
+use crate::service::realtime::RealtimeConfig;
+
+/// Why the configuration cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonConfigError {
+    #[error("cannot read config file {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("config file {path}: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("config file {path}: {message}")]
+    Invalid { path: PathBuf, message: String },
+}
+
+/// `[bus]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BusConfig {
+    /// Service-name prefix: services are `<prefix>/imu`, `<prefix>/state`, ... .
+    pub prefix: String,
+    /// iceoryx2 node name of the daemon.
+    pub node_name: String,
+    /// Vehicle-state publish rate, Hz, 1..=control rate (default 50).
+    pub state_rate_hz: f64,
+}
+
+/// `[motors]`: Sabertooth channel (1 or 2) of each motor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorsConfig {
+    pub fin_channel: u8,
+    pub tail_channel: u8,
+}
+
+/// `[encoder_files]`: paths of the counter interface's `count` files.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EncoderFilesConfig {
+    /// e.g. `/sys/bus/counter/devices/counter0/count0/count`.
+    pub fin_count_path: PathBuf,
+    pub tail_count_path: PathBuf,
+}
+
+/// The whole file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DaemonConfig {
+    pub bus: BusConfig,
+    pub motors: MotorsConfig,
+    pub encoder_files: EncoderFilesConfig,
+    pub realtime: RealtimeConfig,
+    pub link: LinkConfig,
+    pub ngc: NgcConfig,
+    /// The simulated plant's table (sim.toml only); not read by the daemon.
+    #[serde(default)]
+    pub plant: Option<toml::Table>,
+}
+
+impl DaemonConfig {
+    pub fn load(path: &Path) -> Result<DaemonConfig, DaemonConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| DaemonConfigError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        DaemonConfig::parse(&text, path)
+    }
+
+    /// Parses and validates `text`; `path` names the file in errors and anchors includes.
+    pub fn parse(text: &str, path: &Path) -> Result<DaemonConfig, DaemonConfigError> {
+        let table = read_with_includes(text, path, 0)?;
+        let cfg: DaemonConfig =
+            table
+                .try_into()
+                .map_err(|e: toml::de::Error| DaemonConfigError::Parse {
+                    path: path.to_path_buf(),
+                    message: e.to_string(),
+                })?;
+        cfg.validate()
+            .map_err(|message| DaemonConfigError::Invalid {
+                path: path.to_path_buf(),
+                message,
+            })?;
+        Ok(cfg)
+    }
+
+    /// Checks every section; the message names the key, the value and the allowed range.
+    pub fn validate(&self) -> Result<(), String> {
+        let control_hz = self.ngc.rates.control_hz;
+        if self.bus.prefix.is_empty()
+            || !self
+                .bus
+                .prefix
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_/".contains(c))
+        {
+            return Err(format!(
+                "bus.prefix = {:?} is not allowed: non-empty, ASCII letters, digits, '-', '_', '/'",
+                self.bus.prefix
+            ));
+        }
+        if self.bus.node_name.is_empty() || self.bus.node_name.len() > 64 {
+            return Err(format!(
+                "bus.node_name = {:?} is not allowed: 1 to 64 characters",
+                self.bus.node_name
+            ));
+        }
+        let rate = self.bus.state_rate_hz;
+        if !(rate.is_finite() && rate >= 1.0 && rate <= control_hz) {
+            return Err(format!(
+                "bus.state_rate_hz = {rate} is out of range: allowed [1, ngc.rates.control_hz = {control_hz}]"
+            ));
+        }
+        for (key, ch) in [
+            ("motors.fin_channel", self.motors.fin_channel),
+            ("motors.tail_channel", self.motors.tail_channel),
+        ] {
+            if !(1..=2).contains(&ch) {
+                return Err(format!("{key} = {ch} is out of range: allowed 1 or 2"));
+            }
+        }
+        if self.motors.fin_channel == self.motors.tail_channel {
+            return Err(format!(
+                "motors.tail_channel = {} is not allowed: must differ from motors.fin_channel",
+                self.motors.tail_channel
+            ));
+        }
+        for (key, path) in [
+            (
+                "encoder_files.fin_count_path",
+                &self.encoder_files.fin_count_path,
+            ),
+            (
+                "encoder_files.tail_count_path",
+                &self.encoder_files.tail_count_path,
+            ),
+        ] {
+            if !path.is_absolute() {
+                return Err(format!(
+                    "{key} = {:?} is not allowed: must be an absolute path",
+                    path.display()
+                ));
+            }
+        }
+        self.realtime.validate()?;
+        self.link.validate().map_err(|e| e.to_string())?;
+        self.ngc.validate().map_err(|e| e.to_string())?;
+        Ok(())
+    }
+
+    /// Splits core duties into the driver's channel order.
+    pub fn channel_duties(
+        &self,
+        fin_duty: f64,
+        tail_duty: f64,
+    ) -> crate::sabertooth::link::MotorDuties {
+        if self.motors.fin_channel == 1 {
+            crate::sabertooth::link::MotorDuties {
+                channel_1: fin_duty,
+                channel_2: tail_duty,
+            }
+        } else {
+            crate::sabertooth::link::MotorDuties {
+                channel_1: tail_duty,
+                channel_2: fin_duty,
+            }
+        }
+    }
+}
+
+/// Includes nest at most this deep (a cycle is an error, not a hang).
+const MAX_INCLUDE_DEPTH: usize = 4;
+
+fn read_with_includes(
+    text: &str,
+    path: &Path,
+    depth: usize,
+) -> Result<toml::Table, DaemonConfigError> {
+    let parse_error = |message: String| DaemonConfigError::Parse {
+        path: path.to_path_buf(),
+        message,
+    };
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| parse_error(e.to_string()))?;
+    let Some(includes) = table.remove("include") else {
+        return Ok(table);
+    };
+    if depth >= MAX_INCLUDE_DEPTH {
+        return Err(parse_error(format!(
+            "include nests deeper than {MAX_INCLUDE_DEPTH} files (a cycle?)"
+        )));
+    }
+    let list = includes.as_array().ok_or_else(|| {
+        parse_error(format!(
+            "include = {includes} is not allowed: a list of file names"
+        ))
+    })?;
+    let mut merged = toml::Table::new();
+    for entry in list {
+        let name = entry.as_str().ok_or_else(|| {
+            parse_error(format!(
+                "include entry {entry} is not allowed: a file name string"
+            ))
+        })?;
+        let included = path.parent().unwrap_or(Path::new(".")).join(name);
+        let text =
+            std::fs::read_to_string(&included).map_err(|source| DaemonConfigError::Read {
+                path: included.clone(),
+                source,
+            })?;
+        merge(
+            &mut merged,
+            read_with_includes(&text, &included, depth + 1)?,
+        );
+    }
+    merge(&mut merged, table);
+    Ok(merged)
+}
+
+/// Merges `over` into `base`: tables recursively, any other value replaced.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped(name: &str) -> (String, PathBuf) {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../configs")
+            .join(name);
+        (std::fs::read_to_string(&path).unwrap(), path)
+    }
+
+    #[test]
+    fn shipped_configs_are_valid() {
+        for name in ["onboard.toml", "sim.toml"] {
+            let (text, path) = shipped(name);
+            DaemonConfig::parse(&text, &path).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+
+    #[test]
+    fn bad_values_name_key_value_and_range() {
+        let (text, path) = shipped("sim.toml");
+        let cases = [
+            (
+                "state_rate_hz = 50.0",
+                "state_rate_hz = 500.0",
+                "bus.state_rate_hz = 500",
+            ),
+            (
+                "tail_channel = 2",
+                "tail_channel = 1",
+                "motors.tail_channel = 1",
+            ),
+            (
+                "fin_channel = 1",
+                "fin_channel = 3",
+                "motors.fin_channel = 3",
+            ),
+            ("[bus]", "[bus]\nbogus = 1", "unknown field `bogus`"),
+        ];
+        for (from, to, needle) in cases {
+            assert!(text.contains(from), "sim.toml lacks {from:?}");
+            let bad = text.replacen(from, to, 1);
+            let err = DaemonConfig::parse(&bad, &path).unwrap_err().to_string();
+            assert!(err.contains(needle), "{err:?} should contain {needle:?}");
+            assert!(err.contains("sim.toml"), "{err:?} should name the file");
+        }
+        let err = DaemonConfig::load(Path::new("/nonexistent/scomber.toml")).unwrap_err();
+        assert!(err.to_string().contains("/nonexistent/scomber.toml"));
+    }
+
+    #[test]
+    fn includes_merge_and_cycles_are_errors() {
+        let dir = std::env::temp_dir().join(format!("scomber-cfg-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("a.toml"),
+            "include = ['b.toml']\n[x]\nk = 1\nj = 2\n",
+        )
+        .unwrap();
+        std::fs::write(dir.join("b.toml"), "[x]\nk = 5\nm = 3\n").unwrap();
+        let t = read_with_includes(
+            "include = ['a.toml']\n[x]\nj = 9\n",
+            &dir.join("main.toml"),
+            0,
+        )
+        .unwrap();
+        let x = t["x"].as_table().unwrap();
+        assert_eq!(
+            (
+                x["k"].as_integer(),
+                x["j"].as_integer(),
+                x["m"].as_integer()
+            ),
+            (Some(1), Some(9), Some(3))
+        );
+        std::fs::write(dir.join("c.toml"), "include = ['c.toml']\n").unwrap();
+        let err =
+            read_with_includes("include = ['c.toml']", &dir.join("main.toml"), 0).unwrap_err();
+        assert!(err.to_string().contains("deeper"), "{err}");
+        let err = read_with_includes("include = ['missing.toml']", &dir.join("main.toml"), 0)
+            .unwrap_err();
+        assert!(err.to_string().contains("missing.toml"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn channel_mapping_follows_the_config() {
+        let (text, path) = shipped("sim.toml");
+        let mut cfg = DaemonConfig::parse(&text, &path).unwrap();
+        cfg.motors = MotorsConfig {
+            fin_channel: 2,
+            tail_channel: 1,
+        };
+        let d = cfg.channel_duties(0.5, -0.25);
+        assert_eq!((d.channel_1, d.channel_2), (-0.25, 0.5));
+    }
+}
