@@ -3,8 +3,11 @@
 
 use std::io::IsTerminal;
 
-/// Installs the global subscriber; a second call is a no-op.
+/// Installs the global subscriber; a second call is a no-op. iceoryx2's own logger is kept to
+/// errors (its "no config file, using defaults" warning is expected here) unless `IOX2_LOG_LEVEL`
+/// says otherwise.
 pub fn init(default_level: &str) {
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default_level));
     let terminal = std::io::stderr().is_terminal();

@@ -4,8 +4,11 @@
 
 pub mod clock;
 pub mod config;
+pub mod control_thread;
 pub mod encoder_file;
 pub mod logging;
 pub mod loop_stats;
 pub mod notify;
 pub mod realtime;
+pub mod run;
+pub mod state;
