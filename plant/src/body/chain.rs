@@ -1,0 +1,373 @@
+//! The forebody + three-tail-link chain with prescribed internal motion: kinematics of every
+//! body from the tail crank angle, and the assembled equations of motion (derivation in the
+//! [`crate::body`] module doc).
+
+use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
+
+use super::cylinder::Cylinder;
+use crate::tail::{CaudalLoads, TailShape};
+
+/// Pose of every body relative to the forebody frame, with derivatives w.r.t. the tail crank
+/// angle φ. Index 0 is the forebody (fixed at the origin), 1..=3 the tail links.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ChainPose {
+    /// Body centre ρ_i in the forebody frame (m).
+    pub centre_m: [[f64; 2]; 4],
+    /// dρ_i/dφ (m/rad).
+    pub dcentre_dphi: [[f64; 2]; 4],
+    /// d²ρ_i/dφ² (m/rad²).
+    pub d2centre_dphi2: [[f64; 2]; 4],
+    /// Body angle β_i to the forebody axis (rad).
+    pub angle_rad: [f64; 4],
+    /// dβ_i/dφ.
+    pub dangle_dphi: [f64; 4],
+    /// d²β_i/dφ².
+    pub d2angle_dphi2: [f64; 4],
+    /// Caudal joint (end of link 3) in the forebody frame (m).
+    pub caudal_joint_m: [f64; 2],
+    /// d(caudal joint)/dφ (m/rad).
+    pub dcaudal_dphi: [f64; 2],
+}
+
+/// How the tail crank DOF is treated in the solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TailDof {
+    /// Crank acceleration imposed (constant-frequency sweep): the torque it needs is reported.
+    Prescribed { accel_rad_s2: f64 },
+    /// Crank driven by a gearmotor with reflected inertia (kg m²) and output torque (N m).
+    Driven { inertia_kg_m2: f64, torque_nm: f64 },
+}
+
+/// Loads other than the chain's own hydrodynamics.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ExternalLoads {
+    /// Force x, y (N) and moment (N m) on the forebody, forebody frame, about its centre
+    /// (the pectoral fins: surge force and M_PF of Eq. 7).
+    pub forebody: [f64; 3],
+    /// Caudal-fin loads of Eq. 13 (forces at the caudal joint in the forebody frame, moment on
+    /// link 3).
+    pub caudal: CaudalLoads,
+}
+
+/// Result of one evaluation of the equations of motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainAccel {
+    /// [u̇ (m/s²), v̇ (m/s²), ṙ (rad/s²)] of the forebody frame.
+    pub body_accel: [f64; 3],
+    /// Tail crank acceleration φ̈ (rad/s²).
+    pub tail_accel_rad_s2: f64,
+    /// Torque (N m) the crank shaft delivers to the tail (cams, links, caudal fin): the load
+    /// seen by the tail motor, rotor inertia excluded.
+    pub tail_shaft_torque_nm: f64,
+}
+
+/// The four-body chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    /// Forebody then tail links 1..=3.
+    pub bodies: [Cylinder; 4],
+}
+
+impl Chain {
+    /// Total rigid mass (kg).
+    pub fn mass_kg(&self) -> f64 {
+        self.bodies.iter().map(|b| b.mass_kg).sum()
+    }
+
+    /// Poses from the tail shape (link angles at the crank angle).
+    pub fn pose(&self, tail: &TailShape) -> ChainPose {
+        let mut p = ChainPose::default();
+        let mut joint = [-0.5 * self.bodies[0].length_m, 0.0];
+        let mut djoint = [0.0; 2];
+        let mut d2joint = [0.0; 2];
+        for j in 0..3 {
+            let i = j + 1;
+            let (b, b1, b2) = (
+                tail.angle_rad[j],
+                tail.dangle_dphi[j],
+                tail.d2angle_dphi2[j],
+            );
+            let (s, c) = b.sin_cos();
+            let e = [c, s];
+            let de = [-s * b1, c * b1];
+            let d2e = [-c * b1 * b1 - s * b2, -s * b1 * b1 + c * b2];
+            let l = self.bodies[i].length_m;
+            for k in 0..2 {
+                p.centre_m[i][k] = joint[k] - 0.5 * l * e[k];
+                p.dcentre_dphi[i][k] = djoint[k] - 0.5 * l * de[k];
+                p.d2centre_dphi2[i][k] = d2joint[k] - 0.5 * l * d2e[k];
+                joint[k] -= l * e[k];
+                djoint[k] -= l * de[k];
+                d2joint[k] -= l * d2e[k];
+            }
+            p.angle_rad[i] = b;
+            p.dangle_dphi[i] = b1;
+            p.d2angle_dphi2[i] = b2;
+        }
+        p.caudal_joint_m = joint;
+        p.dcaudal_dphi = djoint;
+        p
+    }
+
+    /// Centre of mass of the whole chain in the forebody frame (m).
+    pub fn centre_of_mass_m(&self, pose: &ChainPose) -> [f64; 2] {
+        let m = self.mass_kg();
+        let mut c = [0.0; 2];
+        for (i, b) in self.bodies.iter().enumerate() {
+            c[0] += b.mass_kg * pose.centre_m[i][0] / m;
+            c[1] += b.mass_kg * pose.centre_m[i][1] / m;
+        }
+        c
+    }
+
+    /// Body-frame velocity ν_i = (u_i, v_i, r_i) of body `i` for forebody velocity `xi` and tail
+    /// crank rate `phi_rate` (the kinematic map ν_i = A_i ξ + B_i φ̇).
+    pub fn body_velocity(
+        &self,
+        pose: &ChainPose,
+        i: usize,
+        xi: [f64; 3],
+        phi_rate: f64,
+    ) -> [f64; 3] {
+        let (rho, drho) = (pose.centre_m[i], pose.dcentre_dphi[i]);
+        let w = [
+            xi[0] - xi[2] * rho[1] + drho[0] * phi_rate,
+            xi[1] + xi[2] * rho[0] + drho[1] * phi_rate,
+        ];
+        let (s, c) = pose.angle_rad[i].sin_cos();
+        [
+            c * w[0] + s * w[1],
+            -s * w[0] + c * w[1],
+            xi[2] + pose.dangle_dphi[i] * phi_rate,
+        ]
+    }
+
+    /// Equations of motion (virtual power over the chain, see [`crate::body`]):
+    /// forebody-frame accelerations and the tail crank's acceleration / shaft torque.
+    /// Returns `None` only if the mass matrix is not positive definite (non-finite state).
+    pub fn accelerations(
+        &self,
+        pose: &ChainPose,
+        xi: [f64; 3],
+        phi_rate: f64,
+        ext: &ExternalLoads,
+        tail: TailDof,
+    ) -> Option<ChainAccel> {
+        let mut mass = Matrix4::<f64>::zeros();
+        let mut rhs = Vector4::<f64>::zeros();
+        for (i, body) in self.bodies.iter().enumerate() {
+            let rho = pose.centre_m[i];
+            let drho = pose.dcentre_dphi[i];
+            let d2rho = pose.d2centre_dphi2[i];
+            let (s, c) = pose.angle_rad[i].sin_cos();
+            let beta_rate = pose.dangle_dphi[i] * phi_rate;
+            let rho_rate = [drho[0] * phi_rate, drho[1] * phi_rate];
+            let w = [
+                xi[0] - xi[2] * rho[1] + rho_rate[0],
+                xi[1] + xi[2] * rho[0] + rho_rate[1],
+            ];
+            let nu = [c * w[0] + s * w[1], -s * w[0] + c * w[1], xi[2] + beta_rate];
+            // Jacobian G_i = [A_i | B_i] (3 × 4).
+            let g = [
+                [c, s, -c * rho[1] + s * rho[0], c * drho[0] + s * drho[1]],
+                [-s, c, s * rho[1] + c * rho[0], -s * drho[0] + c * drho[1]],
+                [0.0, 0.0, 1.0, pose.dangle_dphi[i]],
+            ];
+            // Velocity-product part of ν̇_i (everything but G_i [ξ̇; φ̈]).
+            let phi2 = phi_rate * phi_rate;
+            let gx = -xi[2] * rho_rate[1] + d2rho[0] * phi2 + beta_rate * w[1];
+            let gy = xi[2] * rho_rate[0] + d2rho[1] * phi2 - beta_rate * w[0];
+            let cvec = [
+                c * gx + s * gy,
+                -s * gx + c * gy,
+                pose.d2angle_dphi2[i] * phi2,
+            ];
+            let md = body.mass_diagonal();
+            let damp = body.damping_loads(nu);
+            let cor = body.coriolis(nu);
+            let e = [
+                damp[0] - cor[0] - md[0] * cvec[0],
+                damp[1] - cor[1] - md[1] * cvec[1],
+                damp[2] - cor[2] - md[2] * cvec[2],
+            ];
+            for a in 0..4 {
+                for k in 0..3 {
+                    rhs[a] += g[k][a] * e[k];
+                }
+                for b in a..4 {
+                    let mut sum = 0.0;
+                    for k in 0..3 {
+                        sum += g[k][a] * md[k] * g[k][b];
+                    }
+                    mass[(a, b)] += sum;
+                }
+            }
+        }
+        for a in 0..4 {
+            for b in 0..a {
+                mass[(a, b)] = mass[(b, a)];
+            }
+        }
+        // External loads.
+        rhs[0] += ext.forebody[0];
+        rhs[1] += ext.forebody[1];
+        rhs[2] += ext.forebody[2];
+        let p = pose.caudal_joint_m;
+        let dp = pose.dcaudal_dphi;
+        let (fx, fy) = (ext.caudal.thrust_n, ext.caudal.lateral_n);
+        rhs[0] += fx;
+        rhs[1] += fy;
+        rhs[2] += p[0] * fy - p[1] * fx + ext.caudal.moment_nm;
+        rhs[3] += dp[0] * fx + dp[1] * fy + pose.dangle_dphi[3] * ext.caudal.moment_nm;
+
+        match tail {
+            TailDof::Prescribed { accel_rad_s2 } => {
+                let m3 = mass.fixed_view::<3, 3>(0, 0).into_owned();
+                let coupling = Vector3::new(mass[(0, 3)], mass[(1, 3)], mass[(2, 3)]);
+                let r3 = Vector3::new(rhs[0], rhs[1], rhs[2]) - coupling * accel_rad_s2;
+                let acc = Matrix3::cholesky(m3)?.solve(&r3);
+                let shaft = coupling.dot(&acc) + mass[(3, 3)] * accel_rad_s2 - rhs[3];
+                Some(ChainAccel {
+                    body_accel: [acc[0], acc[1], acc[2]],
+                    tail_accel_rad_s2: accel_rad_s2,
+                    tail_shaft_torque_nm: shaft,
+                })
+            }
+            TailDof::Driven {
+                inertia_kg_m2,
+                torque_nm,
+            } => {
+                let mut m4 = mass;
+                m4[(3, 3)] += inertia_kg_m2;
+                let mut r4 = rhs;
+                r4[3] += torque_nm;
+                let acc = m4.cholesky()?.solve(&r4);
+                Some(ChainAccel {
+                    body_accel: [acc[0], acc[1], acc[2]],
+                    tail_accel_rad_s2: acc[3],
+                    tail_shaft_torque_nm: torque_nm - inertia_kg_m2 * acc[3],
+                })
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrator::rk4_step;
+    use crate::tail::TailWave;
+
+    fn undamped_chain() -> Chain {
+        let mk = |l: f64, r: f64| {
+            let mut c = Cylinder::new(l, r, 1000.0, 0.5, 1.0, 0.1);
+            c.damping_x_kg_m = 0.0;
+            c.damping_y_kg_m = 0.0;
+            c.damping_r_kg_m2 = 0.0;
+            c
+        };
+        Chain {
+            bodies: [
+                mk(0.5, 0.06),
+                mk(0.08, 0.042),
+                mk(0.08, 0.027),
+                mk(0.08, 0.015),
+            ],
+        }
+    }
+
+    /// World-frame linear momentum and angular momentum about the world origin (rigid + added).
+    fn momentum(chain: &Chain, pose: &ChainPose, s: &[f64; 7], phi_rate: f64) -> [f64; 3] {
+        let (x, y, psi) = (s[0], s[1], s[2]);
+        let mut out = [0.0; 3];
+        for i in 0..4 {
+            let nu = chain.body_velocity(pose, i, [s[3], s[4], s[5]], phi_rate);
+            let md = chain.bodies[i].mass_diagonal();
+            let pb = [md[0] * nu[0], md[1] * nu[1]];
+            let (si, ci) = (psi + pose.angle_rad[i]).sin_cos();
+            let pw = [ci * pb[0] - si * pb[1], si * pb[0] + ci * pb[1]];
+            let (sp, cp) = psi.sin_cos();
+            let rho = pose.centre_m[i];
+            let xi = [x + cp * rho[0] - sp * rho[1], y + sp * rho[0] + cp * rho[1]];
+            out[0] += pw[0];
+            out[1] += pw[1];
+            out[2] += xi[0] * pw[1] - xi[1] * pw[0] + md[2] * nu[2];
+        }
+        out
+    }
+
+    #[test]
+    fn undamped_beating_chain_conserves_momentum() {
+        let chain = undamped_chain();
+        let wave = TailWave::from_wave([0.08; 3], 0.064, 0.8, 2.0).expect("wave");
+        let phi_rate = 2.0 * std::f64::consts::PI * 2.0;
+        let ext = ExternalLoads::default();
+        let mut f = |_t: f64, s: &[f64; 7]| {
+            let pose = chain.pose(&wave.shape(s[6]));
+            let a = chain
+                .accelerations(
+                    &pose,
+                    [s[3], s[4], s[5]],
+                    phi_rate,
+                    &ext,
+                    TailDof::Prescribed { accel_rad_s2: 0.0 },
+                )
+                .expect("spd");
+            let (sp, cp) = s[2].sin_cos();
+            [
+                s[3] * cp - s[4] * sp,
+                s[3] * sp + s[4] * cp,
+                s[5],
+                a.body_accel[0],
+                a.body_accel[1],
+                a.body_accel[2],
+                phi_rate,
+            ]
+        };
+        let mut s = [0.1, -0.2, 0.3, 0.3, 0.05, 0.2, 0.0];
+        let p0 = momentum(&chain, &chain.pose(&wave.shape(0.0)), &s, phi_rate);
+        let h = 1e-3;
+        let mut yaw_min: f64 = f64::MAX;
+        let mut yaw_max: f64 = f64::MIN;
+        for k in 0..2000 {
+            s = rk4_step(&mut f, k as f64 * h, &s, h);
+            yaw_min = yaw_min.min(s[5]);
+            yaw_max = yaw_max.max(s[5]);
+        }
+        let p1 = momentum(&chain, &chain.pose(&wave.shape(s[6])), &s, phi_rate);
+        for k in 0..3 {
+            assert!(
+                (p1[k] - p0[k]).abs() < 1e-7,
+                "component {k}: {} -> {}",
+                p0[k],
+                p1[k]
+            );
+        }
+        // The beating tail makes the forebody yaw-oscillate (recoil).
+        assert!(
+            yaw_max - yaw_min > 0.05,
+            "yaw-rate swing {}",
+            yaw_max - yaw_min
+        );
+    }
+
+    #[test]
+    fn kinematic_map_matches_numerical_derivative_of_positions() {
+        let chain = undamped_chain();
+        let wave = TailWave::from_wave([0.08; 3], 0.064, 0.8, 2.0).expect("wave");
+        let (phi, d) = (1.1, 1e-6);
+        let (a, b, c) = (
+            chain.pose(&wave.shape(phi - d)),
+            chain.pose(&wave.shape(phi)),
+            chain.pose(&wave.shape(phi + d)),
+        );
+        for i in 0..4 {
+            for k in 0..2 {
+                let num = (c.centre_m[i][k] - a.centre_m[i][k]) / (2.0 * d);
+                assert!((num - b.dcentre_dphi[i][k]).abs() < 1e-8);
+                let num2 = (c.dcentre_dphi[i][k] - a.dcentre_dphi[i][k]) / (2.0 * d);
+                assert!((num2 - b.d2centre_dphi2[i][k]).abs() < 1e-6);
+            }
+        }
+    }
+}
