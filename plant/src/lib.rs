@@ -1,5 +1,12 @@
 //! Scomber simulated plant: physics of the paper and emulated hardware.
 
+// PLANT-A: mechanism, fins, motors, fin drive, shared parameter errors.
+pub mod fin;
+pub mod fin_drive;
+pub mod mechanism;
+pub mod motor;
+pub mod params;
+
 // --- PLANT-B: body, tail, integrator, assembled vehicle, sweep ---
 pub mod body;
 pub mod integrator;
