@@ -10,4 +10,7 @@ pub mod params;
 // --- PLANT-B: body, tail, integrator, assembled vehicle, sweep ---
 pub mod body;
 pub mod integrator;
+pub mod plot;
+pub mod sweep;
 pub mod tail;
+pub mod vehicle;

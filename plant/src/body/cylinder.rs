@@ -13,8 +13,12 @@
 //! `−Y_v̇ v r` (surge) and `+X_u̇ u r` (sway) and omit the Munk moment. The Kirchhoff equations of
 //! a body in ideal fluid (Fossen 2011, §6.4) give, with positive coefficients,
 //! `(m+X_u̇) u̇ − (m+Y_v̇) v r`, `(m+Y_v̇) v̇ + (m+X_u̇) u r` and the moment `(Y_v̇ − X_u̇) u v`.
-//! We use the Kirchhoff form ([`Cylinder::coriolis`]): it conserves kinetic energy, which the
-//! printed signs do not.
+//! We use the Kirchhoff form ([`Cylinder::coriolis`]) for the surge and sway terms: it conserves
+//! kinetic energy, which the printed signs do not. The Munk moment is scaled by a factor
+//! `k_M ∈ [0, 1]` (`[body] munk_moment_factor`): k_M = 0 is Eq. 12 as printed (no Munk moment),
+//! k_M = 1 ideal (potential) flow. Real slender bodies lie in between, because the separated
+//! cross-flow carries part of the ideal-flow pressure field away; k_M is the one scalar
+//! calibrated to the paper's 1 Hz / 0.25 BL/s cell (see `configs/vehicle.toml`).
 
 /// Hydrodynamic and inertial properties of one cylinder of the chain.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,6 +43,8 @@ pub struct Cylinder {
     pub damping_y_kg_m: f64,
     /// N_r|r| (kg m²), Table 2.
     pub damping_r_kg_m2: f64,
+    /// Munk-moment factor k_M ∈ [0, 1] (see the module doc).
+    pub munk_moment_factor: f64,
 }
 
 impl Cylinder {
@@ -70,6 +76,7 @@ impl Cylinder {
             damping_x_kg_m: 0.5 * rho * frontal_area_m2 * drag_coefficient_axial,
             damping_y_kg_m: 0.5 * rho * lateral_area_m2 * drag_coefficient_lateral,
             damping_r_kg_m2: rho * lateral_area_m2 * drag_coefficient_lateral * l.powi(3) / 16.0,
+            munk_moment_factor: 1.0,
         }
     }
 
@@ -92,12 +99,17 @@ impl Cylinder {
         ]
     }
 
-    /// Coriolis–centripetal vector C(ν)ν of rigid body plus added mass (Kirchhoff form, see the
-    /// module doc): the equations of motion are `M ν̇ + C(ν)ν = τ`.
+    /// Coriolis–centripetal vector C(ν)ν of rigid body plus added mass (Kirchhoff form, Munk
+    /// moment scaled by k_M, see the module doc): the equations of motion are `M ν̇ + C(ν)ν = τ`.
+    /// With k_M = 1 it does no work.
     pub fn coriolis(&self, nu: [f64; 3]) -> [f64; 3] {
         let [m11, m22, _] = self.mass_diagonal();
         let [u, v, r] = nu;
-        [-m22 * v * r, m11 * u * r, (m22 - m11) * u * v]
+        [
+            -m22 * v * r,
+            m11 * u * r,
+            self.munk_moment_factor * (m22 - m11) * u * v,
+        ]
     }
 }
 

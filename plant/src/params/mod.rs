@@ -9,3 +9,14 @@ pub mod water;
 
 pub use error::{ParamError, check_closed, check_open_closed};
 pub use water::WaterParams;
+
+// --- PLANT-B: body, tail, caudal fin, sim sections and the whole-file loader ---
+pub mod body;
+pub mod sim;
+pub mod tail;
+pub mod vehicle;
+
+pub use body::BodyParams;
+pub use sim::SimParams;
+pub use tail::{CaudalFinParams, TailParams};
+pub use vehicle::{ConfigError, DEFAULT_VEHICLE_TOML, VehicleParams};

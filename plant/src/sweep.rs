@@ -1,0 +1,422 @@
+//! The manoeuvring-map sweep (issue 2 item 6; paper §3.2, Table 3): for each fin-motor frequency
+//! and swimming speed, trim the tail to straight cruise at that speed, run the fin crank at the
+//! constant frequency, wait for a steady turn, and measure the turnabout radius (BL) from the
+//! centre-of-mass path.
+//!
+//! Swimming speed: Table 3's "fish swimming speed" is read as the speed of the fish in the turn
+//! (Eq. 8's V is the cruising velocity while the fins beat; Fig. 10 evaluates the fins at those
+//! V). So the tail is first trimmed to straight cruise at V ([`Vehicle::trim_cruise`]), then,
+//! with the fins running, its frequency is corrected window by window (f ∝ U at the
+//! thrust–drag balance) until the turn's mean CoM speed is V.
+//!
+//! Measurement: every signal (heading, CoM x, y) is box-averaged over one tail period and then
+//! one fin period, which removes both periodic wiggles exactly for any frequency ratio. The turn
+//! is steady when, for `steady_windows` consecutive windows of `hold_window_s`, the mean CoM
+//! speed is within `speed_tolerance` of V and the mean yaw rate within `rate_tolerance` of the
+//! previous window's. The radius is then a least-squares (Kåsa) circle fit to the smoothed CoM
+//! path over `fit_window_s` (whole fin beats). The fin and tail phases drift relative to each
+//! other, which modulates the turn slowly by a few percent; the 40 s fit window averages that
+//! to about 1%.
+
+use std::f64::consts::TAU;
+
+use crate::params::VehicleParams;
+use crate::vehicle::{FinDriveMode, PlantError, PlantInput, TailDriveMode, Vehicle};
+
+/// The paper's grid (§3.2, Table 3): fin-motor frequencies (Hz).
+pub const PAPER_MOTOR_HZ: [f64; 5] = [0.5, 1.0, 1.5, 2.0, 3.0];
+/// The paper's grid: swimming speeds (BL/s).
+pub const PAPER_SPEED_BL_S: [f64; 4] = [0.125, 0.25, 0.5, 1.0];
+
+/// Settings of the turn measurement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepSettings {
+    /// Length of each speed-hold window (s, rounded up to whole fin beats).
+    pub hold_window_s: f64,
+    /// Steady when the window's mean CoM speed is within this fraction of the cell's speed …
+    pub speed_tolerance: f64,
+    /// … and its mean yaw rate within this fraction of the previous window's …
+    pub rate_tolerance: f64,
+    /// … for this many consecutive windows.
+    pub steady_windows: u32,
+    /// Give up after this much simulated time (s) without a steady turn.
+    pub max_time_s: f64,
+    /// Length of the circle-fit window (s, rounded up to whole fin beats).
+    pub fit_window_s: f64,
+    /// Samples per beat of the faster of fin and tail.
+    pub samples_per_beat: u32,
+    /// Keep the CoM path for plotting.
+    pub record_path: bool,
+}
+
+impl Default for SweepSettings {
+    fn default() -> Self {
+        SweepSettings {
+            hold_window_s: 10.0,
+            speed_tolerance: 0.01,
+            rate_tolerance: 0.02,
+            steady_windows: 2,
+            max_time_s: 600.0,
+            fit_window_s: 40.0,
+            samples_per_beat: 16,
+            record_path: false,
+        }
+    }
+}
+
+/// One cell of the map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellResult {
+    /// Fin-motor (crank) frequency (Hz).
+    pub motor_hz: f64,
+    /// Trimmed straight-cruise speed (BL/s).
+    pub speed_bl_s: f64,
+    /// Turnabout radius of the CoM path (BL).
+    pub radius_bl: f64,
+    /// Trimmed tail-beat frequency (Hz).
+    pub tail_hz: f64,
+    /// Mean yaw rate in the steady turn (rad/s).
+    pub yaw_rate_rad_s: f64,
+    /// Mean CoM speed along the turn (m/s): the cell's swimming speed after the speed hold.
+    pub turn_speed_m_s: f64,
+    /// Simulated time of the cell (s).
+    pub simulated_s: f64,
+    /// CoM path (world, m) if recorded: from the start of the turn to the end of the fit.
+    pub path_m: Vec<[f64; 2]>,
+}
+
+/// Why a sweep failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SweepError {
+    #[error(transparent)]
+    Plant(#[from] PlantError),
+    #[error("{motor_hz} Hz, {speed_bl_s} BL/s: no steady turn within {max_time_s} s")]
+    NotSteady {
+        motor_hz: f64,
+        speed_bl_s: f64,
+        max_time_s: f64,
+    },
+    #[error("{motor_hz} Hz, {speed_bl_s} BL/s: the CoM path is not a circle (no turn)")]
+    NoTurn { motor_hz: f64, speed_bl_s: f64 },
+    #[error("invalid grid value {value} for {what}: allowed {allowed}")]
+    BadGrid {
+        what: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
+}
+
+/// Check a grid list: finite, positive, bounded.
+pub fn validate_grid(motor_hz: &[f64], speed_bl_s: &[f64]) -> Result<(), SweepError> {
+    for &m in motor_hz {
+        if !(m.is_finite() && m > 0.0 && m <= 10.0) {
+            return Err(SweepError::BadGrid {
+                what: "motor frequency (Hz)",
+                value: m,
+                allowed: "(0, 10]",
+            });
+        }
+    }
+    for &s in speed_bl_s {
+        if !(s.is_finite() && s > 0.0 && s <= 3.0) {
+            return Err(SweepError::BadGrid {
+                what: "speed (BL/s)",
+                value: s,
+                allowed: "(0, 3]",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Simulate one cell: straight trim, fins on, speed hold, steady check, circle fit.
+pub fn run_cell(
+    params: &VehicleParams,
+    motor_hz: f64,
+    speed_bl_s: f64,
+    settings: &SweepSettings,
+) -> Result<CellResult, SweepError> {
+    validate_grid(&[motor_hz], &[speed_bl_s])?;
+    let mut v = Vehicle::new(params)?;
+    v.set_fin_mode(FinDriveMode::ConstantCrankRate {
+        crank_rate_rad_s: 0.0,
+    });
+    v.set_tail_mode(TailDriveMode::ConstantFrequency { tail_hz: 1.0 });
+    let bl = v.body_length_m();
+    let speed_m_s = speed_bl_s * bl;
+    let mut tail_hz = v.trim_cruise(speed_m_s)?;
+    v.set_fin_mode(FinDriveMode::ConstantCrankRate {
+        crank_rate_rad_s: TAU * motor_hz,
+    });
+    let t_start = v.state().time_s;
+    let mut path = Vec::new();
+    // Speed hold: the tail frequency is corrected window by window until the turn's mean CoM
+    // speed is the cell's swimming speed and the mean yaw rate has stopped changing.
+    let hold_beats = (settings.hold_window_s * motor_hz).ceil().max(3.0) as u32;
+    let mut prev_rate: Option<f64> = None;
+    let mut calm = 0;
+    loop {
+        let w = measure_window(&mut v, motor_hz, tail_hz, hold_beats, settings, &mut path);
+        let speed_err = w.speed_m_s / speed_m_s - 1.0;
+        let rate_ok = prev_rate
+            .is_some_and(|p| (w.yaw_rate_rad_s - p).abs() < settings.rate_tolerance * p.abs());
+        prev_rate = Some(w.yaw_rate_rad_s);
+        calm = if rate_ok && speed_err.abs() < settings.speed_tolerance {
+            calm + 1
+        } else {
+            0
+        };
+        if calm >= settings.steady_windows {
+            break;
+        }
+        if speed_err.abs() > 0.2 * settings.speed_tolerance && w.speed_m_s > 0.0 {
+            // Thrust ∝ f², drag ∝ U²: f ∝ U at the balance.
+            tail_hz *= (speed_m_s / w.speed_m_s).clamp(0.5, 2.0);
+            v.set_tail_mode(TailDriveMode::ConstantFrequency { tail_hz });
+        }
+        if v.state().time_s - t_start > settings.max_time_s {
+            return Err(SweepError::NotSteady {
+                motor_hz,
+                speed_bl_s,
+                max_time_s: settings.max_time_s,
+            });
+        }
+    }
+    let fit_beats = (settings.fit_window_s * motor_hz).ceil().max(4.0) as u32;
+    let w = measure_window(&mut v, motor_hz, tail_hz, fit_beats, settings, &mut path);
+    let (_, _, r_m) = circle_fit(&w.smoothed_com_m).ok_or(SweepError::NoTurn {
+        motor_hz,
+        speed_bl_s,
+    })?;
+    Ok(CellResult {
+        motor_hz,
+        speed_bl_s,
+        radius_bl: r_m / bl,
+        tail_hz,
+        yaw_rate_rad_s: w.yaw_rate_rad_s,
+        turn_speed_m_s: w.speed_m_s,
+        simulated_s: v.state().time_s,
+        path_m: path,
+    })
+}
+
+/// What one measurement window saw.
+struct Window {
+    /// Mean yaw rate (rad/s) from the doubly smoothed heading.
+    yaw_rate_rad_s: f64,
+    /// Mean CoM speed (m/s) along the doubly smoothed path.
+    speed_m_s: f64,
+    /// Doubly smoothed CoM path (m), one point per sample after the smoothing lead-in.
+    smoothed_com_m: Vec<[f64; 2]>,
+}
+
+/// Run `beats` fin beats at constant drive and measure. Samples are uniform and divide the fin
+/// beat; every signal is box-averaged over one tail period and then one fin period, which
+/// removes both periodic wiggles exactly whatever the frequency ratio. The first
+/// (tail + fin period) of the window is the averages' lead-in.
+fn measure_window(
+    v: &mut Vehicle,
+    motor_hz: f64,
+    tail_hz: f64,
+    beats: u32,
+    settings: &SweepSettings,
+    path: &mut Vec<[f64; 2]>,
+) -> Window {
+    let fin_period_s = 1.0 / motor_hz;
+    let tail_period_s = 1.0 / tail_hz;
+    let lead_s = fin_period_s + tail_period_s;
+    let lead_beats = (lead_s * motor_hz).ceil() as u32;
+    let samples = f64::from(settings.samples_per_beat.max(4));
+    let per_beat = (samples * fin_period_s / fin_period_s.min(tail_period_s)).ceil() as u32;
+    let dt_s = fin_period_s / f64::from(per_beat);
+    let input = PlantInput::default();
+    let st = *v.state();
+    let mut heading = Averager::new(dt_s, st.heading_rad);
+    let mut com_x = Averager::new(dt_s, st.com_x_m);
+    let mut com_y = Averager::new(dt_s, st.com_y_m);
+    for _ in 0..(beats + lead_beats) * per_beat {
+        v.step(&input, dt_s);
+        let st = v.state();
+        heading.push(st.heading_rad);
+        com_x.push(st.com_x_m);
+        com_y.push(st.com_y_m);
+        if settings.record_path {
+            path.push([st.com_x_m, st.com_y_m]);
+        }
+    }
+    let t1 = heading.elapsed_s();
+    let n0 = (lead_beats * per_beat) as usize;
+    let n1 = ((beats + lead_beats) * per_beat) as usize;
+    let smoothed_com_m: Vec<[f64; 2]> = (n0..=n1)
+        .map(|k| {
+            let t = k as f64 * dt_s;
+            [
+                com_x.double_mean(t, tail_period_s, fin_period_s),
+                com_y.double_mean(t, tail_period_s, fin_period_s),
+            ]
+        })
+        .collect();
+    let t0 = n0 as f64 * dt_s;
+    let yaw_rate_rad_s = (heading.double_mean(t1, tail_period_s, fin_period_s)
+        - heading.double_mean(t0, tail_period_s, fin_period_s))
+        / (t1 - t0);
+    let length_m: f64 = smoothed_com_m
+        .windows(2)
+        .map(|p| (p[1][0] - p[0][0]).hypot(p[1][1] - p[0][1]))
+        .sum();
+    Window {
+        yaw_rate_rad_s,
+        speed_m_s: length_m / (t1 - t0),
+        smoothed_com_m,
+    }
+}
+
+/// Uniformly sampled signal with running integrals, for exact moving averages over windows
+/// that are not multiples of the sample interval (linear interpolation of the integrals).
+struct Averager {
+    dt_s: f64,
+    last: f64,
+    /// I_k = ∫ x dt up to sample k (trapezoid).
+    integral: Vec<f64>,
+    /// J_k = ∫ I dt up to sample k (trapezoid).
+    integral2: Vec<f64>,
+}
+
+impl Averager {
+    fn new(dt_s: f64, x0: f64) -> Self {
+        Averager {
+            dt_s,
+            last: x0,
+            integral: vec![0.0],
+            integral2: vec![0.0],
+        }
+    }
+
+    fn push(&mut self, x: f64) {
+        let i_prev = *self.integral.last().unwrap_or(&0.0);
+        let i = i_prev + 0.5 * self.dt_s * (self.last + x);
+        let j_prev = *self.integral2.last().unwrap_or(&0.0);
+        self.integral.push(i);
+        self.integral2.push(j_prev + 0.5 * self.dt_s * (i_prev + i));
+        self.last = x;
+    }
+
+    fn elapsed_s(&self) -> f64 {
+        (self.integral.len() - 1) as f64 * self.dt_s
+    }
+
+    fn interp(series: &[f64], dt_s: f64, t: f64) -> f64 {
+        let x = (t / dt_s).clamp(0.0, (series.len() - 1) as f64);
+        let k = (x.floor() as usize).min(series.len().saturating_sub(2));
+        let frac = x - k as f64;
+        series[k] + frac * (series[k + 1] - series[k])
+    }
+
+
+    /// Mean over [t − w2, t] of the mean over windows of length w1.
+    fn double_mean(&self, t: f64, w1: f64, w2: f64) -> f64 {
+        let j = |tt: f64| Self::interp(&self.integral2, self.dt_s, tt);
+        (j(t) - j(t - w2) - j(t - w1) + j(t - w1 - w2)) / (w1 * w2)
+    }
+}
+
+/// Run every (motor_hz × speed_bl_s) cell, motor-major order, on `threads` threads (≥ 1).
+pub fn run_sweep(
+    params: &VehicleParams,
+    motor_hz: &[f64],
+    speed_bl_s: &[f64],
+    settings: &SweepSettings,
+    threads: usize,
+) -> Result<Vec<CellResult>, SweepError> {
+    validate_grid(motor_hz, speed_bl_s)?;
+    let cells: Vec<(f64, f64)> = motor_hz
+        .iter()
+        .flat_map(|&m| speed_bl_s.iter().map(move |&s| (m, s)))
+        .collect();
+    let threads = threads.clamp(1, cells.len().max(1));
+    if threads == 1 {
+        return cells
+            .iter()
+            .map(|&(m, s)| run_cell(params, m, s, settings))
+            .collect();
+    }
+    let mut out: Vec<Option<Result<CellResult, SweepError>>> = vec![None; cells.len()];
+    std::thread::scope(|scope| {
+        let chunks: Vec<_> = out.chunks_mut(cells.len().div_ceil(threads)).collect();
+        let per = cells.len().div_ceil(threads);
+        for (k, chunk) in chunks.into_iter().enumerate() {
+            let cells = &cells;
+            scope.spawn(move || {
+                for (j, slot) in chunk.iter_mut().enumerate() {
+                    let (m, s) = cells[k * per + j];
+                    *slot = Some(run_cell(params, m, s, settings));
+                }
+            });
+        }
+    });
+    out.into_iter()
+        .map(|r| r.unwrap_or(Err(SweepError::NoTurn {
+            motor_hz: f64::NAN,
+            speed_bl_s: f64::NAN,
+        })))
+        .collect()
+}
+
+/// Least-squares (Kåsa) circle through points: (centre x, centre y, radius), in the points'
+/// units. `None` for fewer than 3 points or (nearly) collinear points.
+pub fn circle_fit(points: &[[f64; 2]]) -> Option<(f64, f64, f64)> {
+    if points.len() < 3 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let (mx, my) = points
+        .iter()
+        .fold((0.0, 0.0), |a, p| (a.0 + p[0] / n, a.1 + p[1] / n));
+    // Solve for (a, b, c) in x² + y² = a x + b y + c with centred coordinates.
+    let mut m = nalgebra::Matrix3::<f64>::zeros();
+    let mut rhs = nalgebra::Vector3::<f64>::zeros();
+    for p in points {
+        let (x, y) = (p[0] - mx, p[1] - my);
+        let row = nalgebra::Vector3::new(x, y, 1.0);
+        m += row * row.transpose();
+        rhs += row * (x * x + y * y);
+    }
+    let sol = m.lu().solve(&rhs)?;
+    let (cx, cy) = (sol[0] / 2.0, sol[1] / 2.0);
+    let r2 = sol[2] + cx * cx + cy * cy;
+    if !(r2.is_finite() && r2 > 0.0) {
+        return None;
+    }
+    Some((cx + mx, cy + my, r2.sqrt()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn circle_fit_recovers_a_noisy_arc() {
+        let pts: Vec<[f64; 2]> = (0..200)
+            .map(|i| {
+                let a = 0.8 * i as f64 / 200.0;
+                let wiggle = 0.01 * (37.0 * a).sin();
+                [1.0 + (2.5 + wiggle) * a.cos(), -2.0 + (2.5 + wiggle) * a.sin()]
+            })
+            .collect();
+        let (cx, cy, r) = circle_fit(&pts).expect("fit");
+        assert!((cx - 1.0).abs() < 0.02 && (cy + 2.0).abs() < 0.02, "{cx} {cy}");
+        assert!((r - 2.5).abs() < 0.01, "{r}");
+    }
+
+    #[test]
+    fn circle_fit_rejects_degenerate_input() {
+        assert!(circle_fit(&[[0.0, 0.0], [1.0, 1.0]]).is_none());
+    }
+
+    #[test]
+    fn bad_grid_values_are_rejected() {
+        assert!(validate_grid(&[0.0], &[0.25]).is_err());
+        assert!(validate_grid(&[1.0], &[f64::NAN]).is_err());
+        assert!(validate_grid(&[1.0], &[0.25]).is_ok());
+    }
+}
