@@ -33,6 +33,8 @@ pub const PAPER_SPEED_BL_S: [f64; 4] = [0.125, 0.25, 0.5, 1.0];
 pub struct SweepSettings {
     /// Length of each speed-hold window (s, rounded up to whole fin beats).
     pub hold_window_s: f64,
+    /// Every window spans at least this many fin beats (the fit window twice as many).
+    pub min_window_beats: u32,
     /// Steady when the window's mean CoM speed is within this fraction of the cell's speed …
     pub speed_tolerance: f64,
     /// … and its mean yaw rate within this fraction of the previous window's …
@@ -52,12 +54,13 @@ pub struct SweepSettings {
 impl Default for SweepSettings {
     fn default() -> Self {
         SweepSettings {
-            hold_window_s: 10.0,
-            speed_tolerance: 0.01,
-            rate_tolerance: 0.02,
+            hold_window_s: 6.0,
+            min_window_beats: 8,
+            speed_tolerance: 0.02,
+            rate_tolerance: 0.1,
             steady_windows: 2,
             max_time_s: 600.0,
-            fit_window_s: 40.0,
+            fit_window_s: 30.0,
             samples_per_beat: 16,
             record_path: false,
         }
@@ -152,7 +155,9 @@ pub fn run_cell(
     let mut path = Vec::new();
     // Speed hold: the tail frequency is corrected window by window until the turn's mean CoM
     // speed is the cell's swimming speed and the mean yaw rate has stopped changing.
-    let hold_beats = (settings.hold_window_s * motor_hz).ceil().max(3.0) as u32;
+    let hold_beats = (settings.hold_window_s * motor_hz)
+        .ceil()
+        .max(f64::from(settings.min_window_beats)) as u32;
     let mut prev_rate: Option<f64> = None;
     let mut calm = 0;
     loop {
@@ -170,8 +175,9 @@ pub fn run_cell(
             break;
         }
         if speed_err.abs() > 0.2 * settings.speed_tolerance && w.speed_m_s > 0.0 {
-            // Thrust ∝ f², drag ∝ U²: f ∝ U at the balance.
-            tail_hz *= (speed_m_s / w.speed_m_s).clamp(0.5, 2.0);
+            // Thrust ∝ f², drag ∝ U²: f ∝ U at the balance; half-gain against the slow
+            // fin/tail phase modulation.
+            tail_hz *= (speed_m_s / w.speed_m_s).clamp(0.5, 2.0).sqrt();
             v.set_tail_mode(TailDriveMode::ConstantFrequency { tail_hz });
         }
         if v.state().time_s - t_start > settings.max_time_s {
@@ -182,7 +188,9 @@ pub fn run_cell(
             });
         }
     }
-    let fit_beats = (settings.fit_window_s * motor_hz).ceil().max(4.0) as u32;
+    let fit_beats = (settings.fit_window_s * motor_hz)
+        .ceil()
+        .max(2.0 * f64::from(settings.min_window_beats)) as u32;
     let w = measure_window(&mut v, motor_hz, tail_hz, fit_beats, settings, &mut path);
     let (_, _, r_m) = circle_fit(&w.smoothed_com_m).ok_or(SweepError::NoTurn {
         motor_hz,
@@ -312,7 +320,6 @@ impl Averager {
         series[k] + frac * (series[k + 1] - series[k])
     }
 
-
     /// Mean over [t − w2, t] of the mean over windows of length w1.
     fn double_mean(&self, t: f64, w1: f64, w2: f64) -> f64 {
         let j = |tt: f64| Self::interp(&self.integral2, self.dt_s, tt);
@@ -355,10 +362,12 @@ pub fn run_sweep(
         }
     });
     out.into_iter()
-        .map(|r| r.unwrap_or(Err(SweepError::NoTurn {
-            motor_hz: f64::NAN,
-            speed_bl_s: f64::NAN,
-        })))
+        .map(|r| {
+            r.unwrap_or(Err(SweepError::NoTurn {
+                motor_hz: f64::NAN,
+                speed_bl_s: f64::NAN,
+            }))
+        })
         .collect()
 }
 
@@ -400,11 +409,17 @@ mod tests {
             .map(|i| {
                 let a = 0.8 * i as f64 / 200.0;
                 let wiggle = 0.01 * (37.0 * a).sin();
-                [1.0 + (2.5 + wiggle) * a.cos(), -2.0 + (2.5 + wiggle) * a.sin()]
+                [
+                    1.0 + (2.5 + wiggle) * a.cos(),
+                    -2.0 + (2.5 + wiggle) * a.sin(),
+                ]
             })
             .collect();
         let (cx, cy, r) = circle_fit(&pts).expect("fit");
-        assert!((cx - 1.0).abs() < 0.02 && (cy + 2.0).abs() < 0.02, "{cx} {cy}");
+        assert!(
+            (cx - 1.0).abs() < 0.02 && (cy + 2.0).abs() < 0.02,
+            "{cx} {cy}"
+        );
         assert!((r - 2.5).abs() < 0.01, "{r}");
     }
 

@@ -323,13 +323,9 @@ impl Vehicle {
         // Fin crank.
         let (fin_accel, fin_loads, fin_current_a, fin_power_w) = match self.fin_mode {
             FinDriveMode::Motor => {
-                let e = self.fin_drive.evaluate(
-                    s[IFIN],
-                    s[IFIN_RATE],
-                    input.fin_duty,
-                    u,
-                    r,
-                );
+                let e = self
+                    .fin_drive
+                    .evaluate(s[IFIN], s[IFIN_RATE], input.fin_duty, u, r);
                 let power = self
                     .fin_drive
                     .motor

@@ -77,7 +77,10 @@ fn run_sweep(args: &SweepArgs) -> Result<(), String> {
     if let Some(p) = &args.plot
         && p.extension().and_then(|e| e.to_str()) != Some("png")
     {
-        return Err(format!("--plot {}: the file name must end in .png", p.display()));
+        return Err(format!(
+            "--plot {}: the file name must end in .png",
+            p.display()
+        ));
     }
     sweep::validate_grid(&args.motor_hz, &args.speed_bl_s).map_err(|e| e.to_string())?;
     let settings = SweepSettings {
@@ -113,7 +116,10 @@ fn render(cells: &[CellResult], format: Format) -> String {
         Format::Csv => {
             let mut s = String::from("motor_hz,speed_bl_s,radius_bl\n");
             for c in cells {
-                s.push_str(&format!("{},{},{:.4}\n", c.motor_hz, c.speed_bl_s, c.radius_bl));
+                s.push_str(&format!(
+                    "{},{},{:.4}\n",
+                    c.motor_hz, c.speed_bl_s, c.radius_bl
+                ));
             }
             s
         }

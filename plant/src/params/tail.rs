@@ -19,7 +19,14 @@ pub struct TailParams {
 impl TailParams {
     /// Checks every value's range; the error names `section.key`, the value and the range.
     pub fn validate(&self, section: &str) -> Result<(), ParamError> {
-        check_closed(section, "tip_amplitude_m", self.tip_amplitude_m, 0.0, 0.2, "m")?;
+        check_closed(
+            section,
+            "tip_amplitude_m",
+            self.tip_amplitude_m,
+            0.0,
+            0.2,
+            "m",
+        )?;
         check_open_closed(section, "wavelength_m", self.wavelength_m, 0.05, 10.0, "m")?;
         check_closed(
             section,
