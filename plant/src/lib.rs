@@ -7,6 +7,14 @@ pub mod mechanism;
 pub mod motor;
 pub mod params;
 
+// --- PLANT-B: body, tail, integrator, assembled vehicle, sweep ---
+pub mod body;
+pub mod integrator;
+pub mod plot;
+pub mod sweep;
+pub mod tail;
+pub mod vehicle;
+
 // Emulated hardware and sensors.
 pub mod hil;
 pub mod imu;
