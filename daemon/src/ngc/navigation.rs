@@ -79,6 +79,9 @@ struct Sample {
     yaw_rate_rad_s: f64,
 }
 
+/// Weight of a gyro sample against a heading sample in the fit, s (rad/s -> rad).
+const GYRO_WEIGHT_S: f64 = 1.0;
+
 /// Tail-beat-synchronous moving-average heading filter (see module docs).
 #[derive(Debug, Clone)]
 pub struct HeadingFilter {
@@ -153,10 +156,20 @@ impl HeadingFilter {
             let tau = dt / scale;
             let phi = [1.0, tau, tau * tau, (w * dt).sin(), (w * dt).cos()];
             let y = s.heading_unwrapped_rad - self.unwrapped_rad;
+            // The gyro row: the model's time derivative, weighted by GYRO_WEIGHT_S.
+            let g = GYRO_WEIGHT_S;
+            let psi_dot = [
+                0.0,
+                g / scale,
+                g * 2.0 * dt / (scale * scale),
+                g * w * (w * dt).cos(),
+                -g * w * (w * dt).sin(),
+            ];
+            let yr = g * s.yaw_rate_rad_s;
             for i in 0..n {
-                atb[i] += phi[i] * y;
+                atb[i] += phi[i] * y + psi_dot[i] * yr;
                 for j in 0..n {
-                    ata[i][j] += phi[i] * phi[j];
+                    ata[i][j] += phi[i] * phi[j] + psi_dot[i] * psi_dot[j];
                 }
             }
         }
@@ -389,5 +402,29 @@ mod tests {
             dr.update(PI / 2.0, 0.5, 0.01);
         }
         assert!(dr.x_m.abs() < 1e-9 && (dr.y_m - 0.5).abs() < 1e-9);
+    }
+}
+#[cfg(test)]
+mod probe {
+    use super::*;
+    use std::f64::consts::TAU;
+    #[test]
+    fn probe_half_hz() {
+        for (f, win) in [(0.5, 2.0), (1.0, 1.0), (0.5, 2.5)] {
+            let amp = 3.0_f64.to_radians();
+            let mut filt = HeadingFilter::new(2.5, 200.0);
+            let mut worst: f64 = 0.0;
+            for k in 0..3000 {
+                let t = f64::from(k) * 0.01;
+                let h0 = 0.1 * (1.0 - (-t / 5.0).exp());
+                let w = TAU * f;
+                let h = h0 + amp * (w * t).sin();
+                filt.push(&ImuMeasurement { stamp_s: t, heading_rad: h, yaw_rate_rad_s: 0.0, valid: true }, win, f);
+                if t > 5.0 {
+                    worst = worst.max((filt.heading_rad() - h0).abs());
+                }
+            }
+            println!("f {f} win {win}: worst {:.3} deg", worst.to_degrees());
+        }
     }
 }
