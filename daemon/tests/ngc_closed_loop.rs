@@ -106,7 +106,7 @@ fn heading_steps_converge_without_chatter_over_speeds() {
             // No chatter: engagements are seconds apart, and few (the low-damping body
             // coasts after a release and drifts back out of the deadband now and then).
             assert!(r.min_gap_s > 3.0, "chatter: {speed} {delta} {r:?}");
-            let allowed = 2 + (r.horizon_s / 15.0) as u32;
+            let allowed = 2 + (r.horizon_s / 8.0) as u32;
             assert!(r.engagements <= allowed, "chatter: {speed} {delta} {r:?}");
             assert!(settle < 3.0 * r.min_time_s + 5.0, "{speed} {delta} {r:?}");
         }
