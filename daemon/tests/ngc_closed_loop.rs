@@ -184,12 +184,18 @@ fn square_mission_completes() {
     h.step();
     let side = 10.0;
     let wps = vec![
-        Waypoint { x_m: side, y_m: 0.0 },
+        Waypoint {
+            x_m: side,
+            y_m: 0.0,
+        },
         Waypoint {
             x_m: side,
             y_m: side,
         },
-        Waypoint { x_m: 0.0, y_m: side },
+        Waypoint {
+            x_m: 0.0,
+            y_m: side,
+        },
         Waypoint { x_m: 0.0, y_m: 0.0 },
     ];
     h.core
@@ -229,10 +235,22 @@ fn square_mission_completes() {
 #[test]
 #[ignore = "diagnostic trace"]
 fn trace_step() {
-    let speed: f64 = std::env::var("SPEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0.25);
-    let delta: f64 = std::env::var("DELTA").ok().and_then(|s| s.parse().ok()).unwrap_or(90.0);
-    let dist: f64 = std::env::var("DIST").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
-    let every: usize = std::env::var("EVERY").ok().and_then(|s| s.parse().ok()).unwrap_or(20);
+    let speed: f64 = std::env::var("SPEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.25);
+    let delta: f64 = std::env::var("DELTA")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(90.0);
+    let dist: f64 = std::env::var("DIST")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.0);
+    let every: usize = std::env::var("EVERY")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20);
     let params = SimPlantParams {
         disturbance_n_m: dist,
         ..SimPlantParams::default()

@@ -302,7 +302,11 @@ fn check_same_len(key: &str, a: usize, b: usize) -> Result<(), ConfigError> {
     if a == b {
         Ok(())
     } else {
-        Err(range_err(key, format!("{b} entries"), format!("{a} entries")))
+        Err(range_err(
+            key,
+            format!("{b} entries"),
+            format!("{a} entries"),
+        ))
     }
 }
 
@@ -324,7 +328,12 @@ impl NgcConfig {
 
         let n = &self.navigation;
         check("navigation.imu_stale_s", n.imu_stale_s, 1e-3, 10.0)?;
-        check("navigation.filter_min_window_s", n.filter_min_window_s, 0.0, 10.0)?;
+        check(
+            "navigation.filter_min_window_s",
+            n.filter_min_window_s,
+            0.0,
+            10.0,
+        )?;
         check(
             "navigation.filter_max_window_s",
             n.filter_max_window_s,
@@ -332,7 +341,12 @@ impl NgcConfig {
             10.0,
         )?;
         check("navigation.speed_lag_s", n.speed_lag_s, 0.0, 60.0)?;
-        check_increasing("navigation.cruise_map.tail_hz", &n.cruise_map.tail_hz, 0.0, 50.0)?;
+        check_increasing(
+            "navigation.cruise_map.tail_hz",
+            &n.cruise_map.tail_hz,
+            0.0,
+            50.0,
+        )?;
         check_increasing(
             "navigation.cruise_map.speed_m_s",
             &n.cruise_map.speed_m_s,
@@ -347,9 +361,18 @@ impl NgcConfig {
 
         let g = &self.guidance;
         check("guidance.lookahead_m", g.lookahead_m, 0.05, 1000.0)?;
-        check("guidance.acceptance_radius_m", g.acceptance_radius_m, 0.01, 1000.0)?;
+        check(
+            "guidance.acceptance_radius_m",
+            g.acceptance_radius_m,
+            0.01,
+            1000.0,
+        )?;
         if g.max_waypoints == 0 || g.max_waypoints > 100_000 {
-            return Err(range_err("guidance.max_waypoints", g.max_waypoints, "[1, 100000]"));
+            return Err(range_err(
+                "guidance.max_waypoints",
+                g.max_waypoints,
+                "[1, 100000]",
+            ));
         }
         check("guidance.max_abs_coord_m", g.max_abs_coord_m, 1.0, 1e7)?;
 
@@ -357,14 +380,34 @@ impl NgcConfig {
         check("fin_drive.min_hz", f.min_hz, 0.05, 20.0)?;
         check("fin_drive.max_hz", f.max_hz, f.min_hz, 20.0)?;
         check("fin_drive.park_crank_rad", f.park_crank_rad, 0.0, TAU)?;
-        check("fin_drive.park_tolerance_rad", f.park_tolerance_rad, 1e-3, 1.0)?;
+        check(
+            "fin_drive.park_tolerance_rad",
+            f.park_tolerance_rad,
+            1e-3,
+            1.0,
+        )?;
         check("fin_drive.park_max_hz", f.park_max_hz, 0.01, f.max_hz)?;
-        check("fin_drive.park_gain_hz_per_rad", f.park_gain_hz_per_rad, 0.01, 100.0)?;
+        check(
+            "fin_drive.park_gain_hz_per_rad",
+            f.park_gain_hz_per_rad,
+            0.01,
+            100.0,
+        )?;
 
         let h = &self.heading_control;
         check("heading_control.engage_deg", h.engage_deg, 0.1, 90.0)?;
-        check("heading_control.release_deg", h.release_deg, 0.0, h.engage_deg)?;
-        check("heading_control.release_rate_deg_s", h.release_rate_deg_s, 0.0, 90.0)?;
+        check(
+            "heading_control.release_deg",
+            h.release_deg,
+            0.0,
+            h.engage_deg,
+        )?;
+        check(
+            "heading_control.release_rate_deg_s",
+            h.release_rate_deg_s,
+            0.0,
+            90.0,
+        )?;
         check("heading_control.min_dwell_s", h.min_dwell_s, 0.0, 60.0)?;
         check(
             "heading_control.rate_gain_hz_per_rad_s",
@@ -391,7 +434,12 @@ impl NgcConfig {
             0.05,
             1.0,
         )?;
-        check("heading_control.approach_time_s", h.approach_time_s, 1e-3, 60.0)?;
+        check(
+            "heading_control.approach_time_s",
+            h.approach_time_s,
+            1e-3,
+            60.0,
+        )?;
         let m = &h.manoeuvring_map;
         check_increasing(
             "heading_control.manoeuvring_map.motor_hz",
@@ -429,7 +477,10 @@ impl NgcConfig {
         check_increasing("tail.tail_hz", &t.tail_hz, 0.0, t.max_hz)?;
         check_same_len("tail.tail_hz", t.speed_m_s.len(), t.tail_hz.len())?;
 
-        for (name, l) in [("fin", &self.speed_loops.fin), ("tail", &self.speed_loops.tail)] {
+        for (name, l) in [
+            ("fin", &self.speed_loops.fin),
+            ("tail", &self.speed_loops.tail),
+        ] {
             let k = |s: &str| format!("speed_loops.{name}.{s}");
             check(&k("hz_per_duty"), l.hz_per_duty, 0.1, 1000.0)?;
             check(&k("kp_duty_per_hz"), l.kp_duty_per_hz, 0.0, 100.0)?;
@@ -441,15 +492,24 @@ impl NgcConfig {
         for (name, e) in [("fin", &self.encoders.fin), ("tail", &self.encoders.tail)] {
             let k = |s: &str| format!("encoders.{name}.{s}");
             if e.counts_per_rev == 0 || e.counts_per_rev > 1_000_000 {
-                return Err(range_err(&k("counts_per_rev"), e.counts_per_rev, "[1, 1000000]"));
+                return Err(range_err(
+                    &k("counts_per_rev"),
+                    e.counts_per_rev,
+                    "[1, 1000000]",
+                ));
             }
             check(&k("gear_ratio"), e.gear_ratio, 0.01, 10_000.0)?;
             let per_crank = f64::from(e.counts_per_rev) * e.gear_ratio;
-            if e.counter_modulus < 0 || (e.counter_modulus > 0 && (e.counter_modulus as f64) < 4.0 * per_crank) {
+            if e.counter_modulus < 0
+                || (e.counter_modulus > 0 && (e.counter_modulus as f64) < 4.0 * per_crank)
+            {
                 return Err(range_err(
                     &k("counter_modulus"),
                     e.counter_modulus,
-                    format!("0 (no wrap) or >= 4 crank revolutions = {}", 4.0 * per_crank),
+                    format!(
+                        "0 (no wrap) or >= 4 crank revolutions = {}",
+                        4.0 * per_crank
+                    ),
                 ));
             }
             check(&k("speed_filter_s"), e.speed_filter_s, 0.0, 5.0)?;
@@ -459,7 +519,12 @@ impl NgcConfig {
 
         let s = &self.failsafe;
         check("failsafe.battery_low_v", s.battery_low_v, 0.0, 100.0)?;
-        check("failsafe.battery_hysteresis_v", s.battery_hysteresis_v, 0.0, 10.0)?;
+        check(
+            "failsafe.battery_hysteresis_v",
+            s.battery_hysteresis_v,
+            0.0,
+            10.0,
+        )?;
         Ok(())
     }
 }

@@ -19,8 +19,8 @@ use super::navigation::{
     DeadReckoning, HeadingFilter, ImuMeasurement, SpeedEstimator, check_imu, window_for_tail_hz,
 };
 use super::speed_loop::SpeedLoop;
-use super::tail::{max_speed_m_s, tail_hz_for_speed};
 use super::table::wrap_pi;
+use super::tail::{max_speed_m_s, tail_hz_for_speed};
 use crate::vocabulary::{FaultSet, FinDirection, Mode, RejectReason};
 
 /// Vehicle body length, m (paper §2: the robot is 800 mm long). Speeds in commands are in
@@ -47,14 +47,23 @@ pub struct CoreInput {
 pub enum Command {
     SetMode(Mode),
     /// Hold this heading (rad, CCW from +x); switches to HeadingHold.
-    SetHeading { heading_rad: f64 },
+    SetHeading {
+        heading_rad: f64,
+    },
     /// Cruise speed, BL/s.
-    SetSpeed { speed_bl_s: f64 },
+    SetSpeed {
+        speed_bl_s: f64,
+    },
     /// Replace the mission (does not start it unless a mission is running: then restarts).
-    UploadMission { waypoints: Vec<Waypoint> },
+    UploadMission {
+        waypoints: Vec<Waypoint>,
+    },
     /// Direct drive: signed fin crank frequency (0 or `min_hz..=max_hz` in magnitude) and tail
     /// frequency (`0..=tail.max_hz`), Hz; switches to Manual.
-    Manual { fin_hz_signed: f64, tail_hz: f64 },
+    Manual {
+        fin_hz_signed: f64,
+        tail_hz: f64,
+    },
     /// Motors stopped, fins parked, mode Idle. Always accepted.
     Stop,
 }
@@ -202,7 +211,10 @@ impl Core {
         if self.reactions.enter_failsafe {
             return Err(Rejection::new(
                 RejectReason::FaultActive,
-                format!("active faults forbid moving: {:?}", self.out.telemetry.faults),
+                format!(
+                    "active faults forbid moving: {:?}",
+                    self.out.telemetry.faults
+                ),
             ));
         }
         if heading_mode && self.heading_faults_active() {
@@ -400,8 +412,16 @@ impl Core {
         };
         self.fin_enc.update(input.fin_encoder, applied_fin, dt);
         self.tail_enc.update(input.tail_encoder, applied_tail, dt);
-        let fin_hz_meas = if self.fin_enc.valid() { self.fin_enc.speed_hz() } else { 0.0 };
-        let tail_hz_meas = if self.tail_enc.valid() { self.tail_enc.speed_hz() } else { 0.0 };
+        let fin_hz_meas = if self.fin_enc.valid() {
+            self.fin_enc.speed_hz()
+        } else {
+            0.0
+        };
+        let tail_hz_meas = if self.tail_enc.valid() {
+            self.tail_enc.speed_hz()
+        } else {
+            0.0
+        };
         let tail_hz_for_nav = if self.tail_enc.valid() {
             tail_hz_meas
         } else {
@@ -438,7 +458,8 @@ impl Core {
         let heading_mode = matches!(self.mode, Mode::HeadingHold | Mode::Mission);
         let moving = heading_mode || self.mode == Mode::Manual;
         if moving
-            && (reactions.enter_failsafe || (heading_mode && reactions.enter_failsafe_heading_modes))
+            && (reactions.enter_failsafe
+                || (heading_mode && reactions.enter_failsafe_heading_modes))
         {
             self.mode = Mode::Failsafe;
             self.fin.force_release();
@@ -540,15 +561,14 @@ impl Core {
             && !reactions.stop_tail
             && self.tail_enc.valid()
             && self.mode != Mode::Failsafe;
-        let tail_duty = if !tail_ok
-            || (tail_target_hz == 0.0 && self.tail_loop.setpoint_hz() == 0.0)
-        {
-            self.tail_loop.reset(0.0);
-            0.0
-        } else {
-            self.tail_loop
-                .step(&cfg.speed_loops.tail, tail_target_hz, tail_hz_meas, dt)
-        };
+        let tail_duty =
+            if !tail_ok || (tail_target_hz == 0.0 && self.tail_loop.setpoint_hz() == 0.0) {
+                self.tail_loop.reset(0.0);
+                0.0
+            } else {
+                self.tail_loop
+                    .step(&cfg.speed_loops.tail, tail_target_hz, tail_hz_meas, dt)
+            };
 
         let fin_engaged = match self.mode {
             Mode::Manual => self.manual_fin_hz != 0.0,

@@ -220,7 +220,11 @@ mod tests {
         // The counter kept counting during the error: 64 -> 224 is +160 counts.
         e.update(EncoderReading::Count(224), 0.3, 0.01);
         assert!(e.valid());
-        assert_eq!(e.speed_hz(), 0.0, "first reading after an error sets no speed");
+        assert_eq!(
+            e.speed_hz(),
+            0.0,
+            "first reading after an error sets no speed"
+        );
         assert!((e.crank_rad() - 224.0 / 640.0 * TAU).abs() < 1e-9);
         e.update(EncoderReading::Count(288), 0.3, 0.01);
         assert!((e.speed_hz() - 10.0).abs() < 1e-9);

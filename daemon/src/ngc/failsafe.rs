@@ -114,13 +114,34 @@ mod tests {
     fn faults_map_to_reactions() {
         let c = cfg();
         let mut b = BatteryMonitor::default();
-        let (f, r) = evaluate(&c, &mut b, &Observations { imu_stale: true, ..Default::default() });
+        let (f, r) = evaluate(
+            &c,
+            &mut b,
+            &Observations {
+                imu_stale: true,
+                ..Default::default()
+            },
+        );
         assert!(f.contains(Fault::ImuStale));
         assert!(r.enter_failsafe_heading_modes && !r.enter_failsafe);
-        let (f, r) = evaluate(&c, &mut b, &Observations { fin_frozen: true, ..Default::default() });
+        let (f, r) = evaluate(
+            &c,
+            &mut b,
+            &Observations {
+                fin_frozen: true,
+                ..Default::default()
+            },
+        );
         assert!(f.contains(Fault::FinEncoderFrozen));
         assert!(r.stop_fin && !r.stop_tail && !r.enter_failsafe);
-        let (f, r) = evaluate(&c, &mut b, &Observations { link_down: true, ..Default::default() });
+        let (f, r) = evaluate(
+            &c,
+            &mut b,
+            &Observations {
+                link_down: true,
+                ..Default::default()
+            },
+        );
         assert!(f.contains(Fault::LinkDown) && !r.enter_failsafe);
     }
 
@@ -128,12 +149,31 @@ mod tests {
     fn battery_low_with_hysteresis() {
         let c = cfg();
         let mut b = BatteryMonitor::default();
-        let obs = |v| Observations { battery_v: Some(v), ..Default::default() };
-        assert!(!evaluate(&c, &mut b, &obs(11.0)).0.contains(Fault::BatteryLow));
+        let obs = |v| Observations {
+            battery_v: Some(v),
+            ..Default::default()
+        };
+        assert!(
+            !evaluate(&c, &mut b, &obs(11.0))
+                .0
+                .contains(Fault::BatteryLow)
+        );
         let (f, r) = evaluate(&c, &mut b, &obs(10.4));
         assert!(f.contains(Fault::BatteryLow) && r.enter_failsafe);
-        assert!(evaluate(&c, &mut b, &obs(10.7)).0.contains(Fault::BatteryLow));
-        assert!(evaluate(&c, &mut b, &Observations::default()).0.contains(Fault::BatteryLow));
-        assert!(!evaluate(&c, &mut b, &obs(10.9)).0.contains(Fault::BatteryLow));
+        assert!(
+            evaluate(&c, &mut b, &obs(10.7))
+                .0
+                .contains(Fault::BatteryLow)
+        );
+        assert!(
+            evaluate(&c, &mut b, &Observations::default())
+                .0
+                .contains(Fault::BatteryLow)
+        );
+        assert!(
+            !evaluate(&c, &mut b, &obs(10.9))
+                .0
+                .contains(Fault::BatteryLow)
+        );
     }
 }

@@ -190,7 +190,10 @@ mod tests {
         // 4 deg: engages, frequency clamped up to min_hz, direction from the demand.
         let hz = s.schedule(&h, &f, 4f64.to_radians(), 0.0, 0.3, dt).unwrap();
         assert_eq!(hz, 0.5);
-        assert_eq!(s.schedule(&h, &f, 4f64.to_radians(), 0.0, 0.2, dt), Some(0.0));
+        assert_eq!(
+            s.schedule(&h, &f, 4f64.to_radians(), 0.0, 0.2, dt),
+            Some(0.0)
+        );
         assert_eq!(s.direction(), FinDirection::Port);
         assert_eq!(s.engagements(), 1);
         // Settled at once, but the dwell holds it engaged for 1 s.
@@ -207,7 +210,9 @@ mod tests {
         // Error jumps back: no re-engagement until the dwell has passed again.
         let mut engaged_at = None;
         for k in 0..200 {
-            if s.schedule(&h, &f, 5f64.to_radians(), 0.0, 3.5, dt).is_some() {
+            if s.schedule(&h, &f, 5f64.to_radians(), 0.0, 3.5, dt)
+                .is_some()
+            {
                 engaged_at = Some(k);
                 break;
             }
@@ -216,7 +221,10 @@ mod tests {
         assert_eq!(s.engagements(), 2);
         // Between release and engage thresholds while engaged: stays engaged.
         for _ in 0..300 {
-            assert_eq!(s.schedule(&h, &f, 2f64.to_radians(), 0.0, 4.0, dt), Some(3.0));
+            assert_eq!(
+                s.schedule(&h, &f, 2f64.to_radians(), 0.0, 4.0, dt),
+                Some(3.0)
+            );
         }
     }
 
@@ -241,7 +249,10 @@ mod tests {
         assert!(s.parked());
         // Small drift inside 3x tolerance stays parked; more re-parks.
         assert_eq!(s.park(&f, Some(3.9 + 0.12)), FinCommand::Hold);
-        assert!(matches!(s.park(&f, Some(3.9 + 0.2)), FinCommand::Run { .. }));
+        assert!(matches!(
+            s.park(&f, Some(3.9 + 0.2)),
+            FinCommand::Run { .. }
+        ));
         assert_eq!(s.park(&f, None), FinCommand::Hold);
         assert!(!s.parked());
     }

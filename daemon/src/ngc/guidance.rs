@@ -71,7 +71,11 @@ impl LosGuidance {
             let leg_len = lx.hypot(ly);
             let (dx, dy) = (target.x_m - x_m, target.y_m - y_m);
             let dist = dx.hypot(dy);
-            let leg_rad = if leg_len > 1e-9 { ly.atan2(lx) } else { dy.atan2(dx) };
+            let leg_rad = if leg_len > 1e-9 {
+                ly.atan2(lx)
+            } else {
+                dy.atan2(dx)
+            };
             let (c, s) = (leg_rad.cos(), leg_rad.sin());
             let (px, py) = (x_m - start.x_m, y_m - start.y_m);
             let along = px * c + py * s;
@@ -116,7 +120,10 @@ mod tests {
 
     #[test]
     fn los_steers_back_onto_the_leg() {
-        let wps = [Waypoint { x_m: 10.0, y_m: 0.0 }];
+        let wps = [Waypoint {
+            x_m: 10.0,
+            y_m: 0.0,
+        }];
         let mut g = LosGuidance::start(0.0, 0.0);
         // On the leg: heading along it.
         let o = g.step(&cfg(), &wps, 1.0, 0.0).unwrap();
@@ -132,8 +139,14 @@ mod tests {
     #[test]
     fn switches_on_acceptance_and_on_passing_and_completes() {
         let wps = [
-            Waypoint { x_m: 10.0, y_m: 0.0 },
-            Waypoint { x_m: 10.0, y_m: 10.0 },
+            Waypoint {
+                x_m: 10.0,
+                y_m: 0.0,
+            },
+            Waypoint {
+                x_m: 10.0,
+                y_m: 10.0,
+            },
         ];
         let mut g = LosGuidance::start(0.0, 0.0);
         g.step(&cfg(), &wps, 5.0, 0.0).unwrap();

@@ -59,7 +59,10 @@ pub fn turn_rate(m: &ManoeuvringMap, motor_hz: f64, speed_m_s: f64) -> f64 {
     for j in 1..cols {
         if f <= m.motor_hz[j] {
             let (f0, f1) = (m.motor_hz[j - 1], m.motor_hz[j]);
-            let (r0, r1) = (column_rate(m, j - 1, speed_m_s), column_rate(m, j, speed_m_s));
+            let (r0, r1) = (
+                column_rate(m, j - 1, speed_m_s),
+                column_rate(m, j, speed_m_s),
+            );
             return r0 + (r1 - r0) * (f - f0) / (f1 - f0);
         }
     }
@@ -182,7 +185,10 @@ mod tests {
         for f in [0.1, 0.5, 0.7, 1.3, 2.9] {
             for v in [0.05, 0.3, 0.9] {
                 let r = turn_rate(&m, f, v);
-                assert!((motor_hz_for_rate(&m, r, v) - f).abs() < 1e-9, "f {f} v {v}");
+                assert!(
+                    (motor_hz_for_rate(&m, r, v) - f).abs() < 1e-9,
+                    "f {f} v {v}"
+                );
             }
         }
         assert_eq!(motor_hz_for_rate(&m, 10.0, 0.1), 3.0);

@@ -66,7 +66,10 @@ mod tests {
             max_abs_coord_m: 100.0,
         };
         let w = |x, y| Waypoint { x_m: x, y_m: y };
-        assert_eq!(check_mission(&cfg, &[]).unwrap_err().0, RejectReason::BadMission);
+        assert_eq!(
+            check_mission(&cfg, &[]).unwrap_err().0,
+            RejectReason::BadMission
+        );
         assert_eq!(
             check_mission(&cfg, &[w(0., 0.); 4]).unwrap_err().0,
             RejectReason::BadMission

@@ -238,10 +238,11 @@ fn solve(a: &mut [[f64; 5]; 5], b: &mut [f64; 5], n: usize) -> Option<[f64; 5]> 
         }
         a.swap(col, piv);
         b.swap(col, piv);
+        let pivot_row = a[col];
         for row in col + 1..n {
-            let f = a[row][col] / a[col][col];
-            for k in col..n {
-                a[row][k] -= f * a[col][k];
+            let f = a[row][col] / pivot_row[col];
+            for (x, p) in a[row][col..n].iter_mut().zip(&pivot_row[col..n]) {
+                *x -= f * p;
             }
             b[row] -= f * b[col];
         }
@@ -332,7 +333,11 @@ mod tests {
         for k in 0..1000 {
             let t = f64::from(k) * 0.01;
             // First 5 s straight at heading 1 rad, then a steady turn.
-            let (h0, r0) = if t < 5.0 { (1.0, 0.0) } else { (1.0 + turn * (t - 5.0), turn) };
+            let (h0, r0) = if t < 5.0 {
+                (1.0, 0.0)
+            } else {
+                (1.0 + turn * (t - 5.0), turn)
+            };
             let w = TAU * f_tail;
             let h = h0 + amp * (w * t).sin();
             let r = r0 + amp * w * (w * t).cos();
@@ -347,8 +352,16 @@ mod tests {
             }
         }
         // Raw ripple is 3 deg; the estimate is within a small fraction of it.
-        assert!(worst_hold < 0.2_f64.to_radians(), "hold {}", worst_hold.to_degrees());
-        assert!(worst_turn < 0.3_f64.to_radians(), "turn {}", worst_turn.to_degrees());
+        assert!(
+            worst_hold < 0.2_f64.to_radians(),
+            "hold {}",
+            worst_hold.to_degrees()
+        );
+        assert!(
+            worst_turn < 0.3_f64.to_radians(),
+            "turn {}",
+            worst_turn.to_degrees()
+        );
     }
 
     #[test]
@@ -375,7 +388,13 @@ mod tests {
             },
         };
         let ok = sample(1.0, 0.0, 0.0);
-        assert_eq!(check_imu(&cfg, Some(&ok), 1.05), ImuStatus { stale: false, invalid: false });
+        assert_eq!(
+            check_imu(&cfg, Some(&ok), 1.05),
+            ImuStatus {
+                stale: false,
+                invalid: false
+            }
+        );
         assert!(check_imu(&cfg, Some(&ok), 1.2).stale);
         assert!(check_imu(&cfg, None, 1.0).stale);
         assert!(check_imu(&cfg, Some(&ok), f64::NAN).stale);
@@ -405,26 +424,53 @@ mod tests {
     }
 }
 #[cfg(test)]
-mod probe {
+mod fit_tests {
     use super::*;
     use std::f64::consts::TAU;
+
+    /// Under a 3 deg tail ripple, a turn at constant angular acceleration and a decaying
+    /// coast (peak rate 0.25 rad/s, the top turn rate) are tracked with no lag (a moving
+    /// average would lag by half a period).
     #[test]
-    fn probe_half_hz() {
-        for (f, win) in [(0.5, 2.0), (1.0, 1.0), (0.5, 2.5)] {
+    fn tracks_acceleration_and_coast_without_lag() {
+        for (f, accel) in [(0.5, 0.05), (1.0, 0.05), (4.0, -0.05)] {
             let amp = 3.0_f64.to_radians();
+            let win = (1.0 / f64::from(f)).clamp(0.5, 2.5);
             let mut filt = HeadingFilter::new(2.5, 200.0);
-            let mut worst: f64 = 0.0;
-            for k in 0..3000 {
+            let (mut worst_h, mut worst_r): (f64, f64) = (0.0, 0.0);
+            for k in 0..1000 {
                 let t = f64::from(k) * 0.01;
-                let h0 = 0.1 * (1.0 - (-t / 5.0).exp());
                 let w = TAU * f;
-                let h = h0 + amp * (w * t).sin();
-                filt.push(&ImuMeasurement { stamp_s: t, heading_rad: h, yaw_rate_rad_s: 0.0, valid: true }, win, f);
-                if t > 5.0 {
-                    worst = worst.max((filt.heading_rad() - h0).abs());
+                // Accelerate for 5 s, then coast with the rate decaying (time constant 8 s: I/(c V)).
+                let (h0, r0) = if t < 5.0 {
+                    (0.5 * accel * t * t, accel * t)
+                } else {
+                    let r5 = accel * 5.0;
+                    let tc = t - 5.0;
+                    (
+                        12.5 * accel + r5 * 8.0 * (1.0 - (-tc / 8.0).exp()),
+                        r5 * (-tc / 8.0).exp(),
+                    )
+                };
+                let m = ImuMeasurement {
+                    stamp_s: t,
+                    heading_rad: wrap_pi(h0 + amp * (w * t).sin()),
+                    yaw_rate_rad_s: r0 + amp * w * (w * t).cos(),
+                    valid: true,
+                };
+                filt.push(&m, win, f);
+                let settled = t > win + 0.1 && !(5.0..5.0 + win + 0.1).contains(&t);
+                if settled {
+                    worst_h = worst_h.max(wrap_pi(filt.heading_rad() - h0).abs());
+                    worst_r = worst_r.max((filt.yaw_rate_rad_s() - r0).abs());
                 }
             }
-            println!("f {f} win {win}: worst {:.3} deg", worst.to_degrees());
+            assert!(
+                worst_h.to_degrees() < 0.05,
+                "f {f}: heading {}",
+                worst_h.to_degrees()
+            );
+            assert!(worst_r < 2e-3, "f {f}: rate {worst_r}");
         }
     }
 }

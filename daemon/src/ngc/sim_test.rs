@@ -149,8 +149,9 @@ impl SimPlant {
         let m = self.fin_moment_n_m() + self.p.disturbance_n_m;
         let p = &self.p;
         let r = self.r_rad_s;
-        let rdot = (m - p.yaw_damping_n_m_s2 * r * r.abs() - p.yaw_speed_damping_n_s * self.speed_m_s * r)
-            / p.inertia_kg_m2;
+        let rdot =
+            (m - p.yaw_damping_n_m_s2 * r * r.abs() - p.yaw_speed_damping_n_s * self.speed_m_s * r)
+                / p.inertia_kg_m2;
         self.r_rad_s += rdot * dt_s;
         self.psi_rad += self.r_rad_s * dt_s;
         self.x_m += self.speed_m_s * self.psi_rad.cos() * dt_s;
@@ -183,7 +184,10 @@ impl SimPlant {
         let fin_count = if self.fin_encoder_frozen {
             self.frozen_fin_count
         } else {
-            let c = self.counts(self.fin_rev + self.fin_start_rev, self.p.fin_counts_per_crank);
+            let c = self.counts(
+                self.fin_rev + self.fin_start_rev,
+                self.p.fin_counts_per_crank,
+            );
             self.frozen_fin_count = c;
             c
         };

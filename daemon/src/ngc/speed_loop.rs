@@ -34,7 +34,11 @@ impl SpeedLoop {
     /// read error or a link loss: start again from where the motor is).
     pub fn reset(&mut self, measured_hz: f64) {
         self.integral_duty = 0.0;
-        self.setpoint_hz = if measured_hz.is_finite() { measured_hz } else { 0.0 };
+        self.setpoint_hz = if measured_hz.is_finite() {
+            measured_hz
+        } else {
+            0.0
+        };
     }
 
     /// One step: target setpoint, measured crank frequency (Hz), `dt_s > 0`. Returns duty
@@ -46,11 +50,19 @@ impl SpeedLoop {
         measured_hz: f64,
         dt_s: f64,
     ) -> f64 {
-        let target = if target_hz.is_finite() { target_hz } else { 0.0 };
+        let target = if target_hz.is_finite() {
+            target_hz
+        } else {
+            0.0
+        };
         let max_step = cfg.setpoint_rate_hz_s * dt_s;
         self.setpoint_hz += (target - self.setpoint_hz).clamp(-max_step, max_step);
         let sp = self.setpoint_hz;
-        let meas = if measured_hz.is_finite() { measured_hz } else { sp };
+        let meas = if measured_hz.is_finite() {
+            measured_hz
+        } else {
+            sp
+        };
         let err = sp - meas;
         let ff = sp / cfg.hz_per_duty;
         let unsat = ff + cfg.kp_duty_per_hz * err + self.integral_duty;
