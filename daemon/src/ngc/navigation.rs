@@ -435,7 +435,7 @@ mod fit_tests {
     fn tracks_acceleration_and_coast_without_lag() {
         for (f, accel) in [(0.5, 0.05), (1.0, 0.05), (4.0, -0.05)] {
             let amp = 3.0_f64.to_radians();
-            let win = (1.0 / f64::from(f)).clamp(0.5, 2.5);
+            let win = (1.0 / f).clamp(0.5, 2.5);
             let mut filt = HeadingFilter::new(2.5, 200.0);
             let (mut worst_h, mut worst_r): (f64, f64) = (0.0, 0.0);
             for k in 0..1000 {
