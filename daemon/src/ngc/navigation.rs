@@ -433,7 +433,7 @@ mod fit_tests {
     /// average would lag by half a period).
     #[test]
     fn tracks_acceleration_and_coast_without_lag() {
-        for (f, accel) in [(0.5, 0.05), (1.0, 0.05), (4.0, -0.05)] {
+        for (f, accel) in [(0.5_f64, 0.05), (1.0, 0.05), (4.0, -0.05)] {
             let amp = 3.0_f64.to_radians();
             let win = (1.0 / f).clamp(0.5, 2.5);
             let mut filt = HeadingFilter::new(2.5, 200.0);
