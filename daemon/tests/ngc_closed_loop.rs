@@ -251,9 +251,26 @@ fn trace_step() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(20);
+    let noise: f64 = std::env::var("NOISE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.0);
+    let bias: f64 = std::env::var("BIAS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.0);
+    let moment: f64 = std::env::var("MOMENT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1.0);
+    let base = SimPlantParams::default();
     let params = SimPlantParams {
         disturbance_n_m: dist,
-        ..SimPlantParams::default()
+        fin_moment_n_m_per_hz2: base.fin_moment_n_m_per_hz2 * moment,
+        heading_noise_deg: noise,
+        gyro_noise_deg_s: noise,
+        gyro_bias_deg_s: bias,
+        ..base
     };
     let mut h = cruising(params, speed);
     let target = h.plant.psi_rad + delta.to_radians();
@@ -284,4 +301,73 @@ fn trace_step() {
             );
         }
     });
+}
+
+#[test]
+fn robust_to_a_mismatched_plant() {
+    // The manoeuvring map and braking acceleration in config are assumptions; the plant's
+    // fin moment and damping may differ. Steps must still converge without chatter.
+    for (k, c) in [(0.7, 1.0), (1.4, 1.0), (1.0, 3.0), (1.6, 3.0)] {
+        let base = SimPlantParams::default();
+        let params = SimPlantParams {
+            fin_moment_n_m_per_hz2: base.fin_moment_n_m_per_hz2 * k,
+            yaw_speed_damping_n_s: base.yaw_speed_damping_n_s * c,
+            ..base
+        };
+        for speed in [0.125, 0.25, 1.0] {
+            for delta in [30.0, -90.0] {
+                let r = heading_step(params.clone(), speed, delta);
+                println!("moment x{k} damping x{c} speed {speed} step {delta}: {r:?}");
+                let settle = r.settle_s.unwrap_or_else(|| panic!("{r:?}"));
+                assert!(r.overshoot_deg < 5.0, "{r:?}");
+                assert!(r.min_gap_s > 3.0, "{r:?}");
+                assert!(settle < 2.0 * r.min_time_s + 3.0, "{r:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn noisy_biased_imu_still_converges_and_holds() {
+    // IMU noise 0.5 deg / 0.5 deg/s (1 sigma) and a 0.3 deg/s gyro bias.
+    let noisy = |seed| SimPlantParams {
+        heading_noise_deg: 0.5,
+        gyro_noise_deg_s: 0.5,
+        gyro_bias_deg_s: 0.3,
+        seed,
+        ..SimPlantParams::default()
+    };
+    for (seed, speed, delta) in [
+        (1, 0.25, 90.0),
+        (2, 0.25, -90.0),
+        (3, 0.125, 30.0),
+        (4, 1.0, -170.0),
+    ] {
+        let r = heading_step(noisy(seed), speed, delta);
+        println!("noisy step {speed} {delta}: {r:?}");
+        let settle = r.settle_s.unwrap_or_else(|| panic!("{r:?}"));
+        assert!(r.overshoot_deg < 5.0, "{r:?}");
+        assert!(r.min_gap_s > 3.0, "{r:?}");
+        assert!(settle < 2.0 * r.min_time_s + 3.0, "{r:?}");
+    }
+    let mut h = cruising(
+        SimPlantParams {
+            disturbance_n_m: 0.0005,
+            ..noisy(5)
+        },
+        0.25,
+    );
+    let e0 = h.last.telemetry.fin_engagements;
+    let (mut n, mut engaged, mut sq) = (0usize, 0usize, 0.0);
+    h.run_for(120.0, |p, out| {
+        n += 1;
+        engaged += usize::from(out.telemetry.fin_engaged);
+        sq += wrap_pi(p.psi_rad).powi(2);
+    });
+    let rms_deg = (sq / n as f64).sqrt().to_degrees();
+    let frac = engaged as f64 / n as f64;
+    let engagements = h.last.telemetry.fin_engagements - e0;
+    println!("noisy hold: rms {rms_deg:.2} deg, engaged {frac:.3}, {engagements} engagements");
+    assert!(engagements > 0, "the disturbance needs trims");
+    assert!(rms_deg < 2.0 && frac < 0.2, "rms {rms_deg} engaged {frac}");
 }

@@ -71,8 +71,27 @@ pub struct NavigationConfig {
     pub filter_max_window_s: f64,
     /// First-order lag of the speed estimate behind the cruise map, s.
     pub speed_lag_s: f64,
+    /// Which heading filter: `kalman` (ripple-oscillator Kalman filter) or `fit` (sliding
+    /// least-squares fit over one tail period).
+    pub heading_filter: HeadingFilterKind,
+    /// Kalman filter: IMU heading noise, deg (1 sigma).
+    pub heading_noise_deg: f64,
+    /// Kalman filter: gyro noise, deg/s (1 sigma).
+    pub gyro_noise_deg_s: f64,
+    /// Kalman filter: angular-acceleration process noise density, (rad/s^2)^2 s.
+    pub accel_psd: f64,
+    /// Kalman filter: ripple-amplitude process noise density, rad^2/s.
+    pub ripple_psd: f64,
     /// Tail frequency -> steady speed.
     pub cruise_map: CruiseMap,
+}
+
+/// Heading filter variant.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum HeadingFilterKind {
+    Kalman,
+    Fit,
 }
 
 /// What to do after the last waypoint is reached.
@@ -341,6 +360,20 @@ impl NgcConfig {
             10.0,
         )?;
         check("navigation.speed_lag_s", n.speed_lag_s, 0.0, 60.0)?;
+        check(
+            "navigation.heading_noise_deg",
+            n.heading_noise_deg,
+            1e-3,
+            30.0,
+        )?;
+        check(
+            "navigation.gyro_noise_deg_s",
+            n.gyro_noise_deg_s,
+            1e-3,
+            100.0,
+        )?;
+        check("navigation.accel_psd", n.accel_psd, 1e-9, 1e3)?;
+        check("navigation.ripple_psd", n.ripple_psd, 1e-12, 1.0)?;
         check_increasing(
             "navigation.cruise_map.tail_hz",
             &n.cruise_map.tail_hz,

@@ -164,7 +164,7 @@ impl Core {
     pub fn new(cfg: &NgcConfig) -> Result<Core, ConfigError> {
         cfg.validate()?;
         Ok(Core {
-            filter: HeadingFilter::new(cfg.navigation.filter_max_window_s, cfg.rates.imu_max_hz),
+            filter: HeadingFilter::from_config(&cfg.navigation, cfg.rates.imu_max_hz),
             fin_enc: Encoder::new(&cfg.encoders.fin),
             tail_enc: Encoder::new(&cfg.encoders.tail),
             cfg: cfg.clone(),

@@ -28,6 +28,7 @@ pub mod failsafe;
 pub mod fin_scheduler;
 pub mod guidance;
 pub mod heading_control;
+pub mod heading_kf;
 pub mod mission;
 pub mod navigation;
 pub mod sim_test;

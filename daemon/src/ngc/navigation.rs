@@ -2,19 +2,21 @@
 //!
 //! **Heading filter.** The tail makes the forebody yaw-oscillate at the tail-beat frequency
 //! (paper eq. 13: the caudal-fin lateral force and moment go as `sin(2 pi f t + phi)`), so the
-//! measured heading carries a periodic ripple that the controller must not chase. A plain
-//! moving average over one tail period nulls it but lags a turn by half a period (0.5 s at
-//! 1 Hz), which makes braking late and the loop limit-cycle. Instead, over a sliding window of
-//! one tail period `T` (clamped to `[filter_min_window_s, filter_max_window_s]`) the filter
-//! fits by least squares
-//! `psi(t) = a + b tau + c tau^2 + d sin(w dt) + e cos(w dt)`, `dt = t - now`, `tau = dt/T`,
-//! `w = 2 pi f_tail`, and reports `a` (heading now, ripple removed) and `b/T` (yaw rate now).
-//! A quadratic is exact for a turn at constant angular acceleration, so the estimate does not
-//! lag spin-up or braking; the sinusoid at the (measured) tail frequency absorbs the ripple.
-//! With the tail stopped the sinusoid is dropped (pure quadratic smoothing). The gyro is used
-//! only as a fallback before enough samples are buffered. Samples live in a ring buffer sized
-//! once at construction (no allocation when stepping); each fit is a 5x5 solve over at most
-//! `filter_max_window_s * imu_max_hz` samples.
+//! measured heading and yaw rate carry a periodic ripple that the controller must not chase.
+//! A plain moving average over one tail period nulls it but lags a turn by half a period
+//! (0.5 s at 1 Hz), which makes braking late and the loop limit-cycle. Two low-lag filters,
+//! both tuned to the measured tail frequency, selected by `navigation.heading_filter`:
+//! - `kalman` (default, [`super::heading_kf`]): mean heading and rate plus a harmonic
+//!   oscillator at the tail frequency, updated with heading and gyro; a notch at the tail
+//!   frequency that passes steering with little lag, robust to fin-pulse jerks and noise.
+//! - `fit`: over a sliding window of one tail period `T` (clamped to
+//!   `[filter_min_window_s, filter_max_window_s]`) a least-squares fit of
+//!   `psi(t) = a + b tau + c tau^2 + d sin(w dt) + e cos(w dt)` (`dt = t - now`, `tau = dt/T`,
+//!   `w = 2 pi f_tail`) to the heading and (weighted) gyro samples; reports `a` and `b/T`.
+//!   Exact for constant angular acceleration, but less robust to the fin's pulsed moment at
+//!   slow tail beats (long windows).
+//!
+//! Samples live in a ring buffer sized once at construction (no allocation when stepping).
 //!
 //! **Speed.** There is no speed sensor: the speed estimate is the cruise map evaluated at the
 //! measured tail frequency, through a first-order lag for the body's surge inertia. Limits:
@@ -26,7 +28,8 @@
 //! bound with distance (a few % of distance travelled at best); good for short missions and
 //! relative patterns, not for absolute navigation.
 
-use super::config::NavigationConfig;
+use super::config::{HeadingFilterKind, NavigationConfig};
+use super::heading_kf::{HeadingKf, KfTuning};
 use super::table::{interp, wrap_pi};
 
 /// One IMU/AHRS sample.
@@ -94,9 +97,24 @@ pub struct HeadingFilter {
     heading_rad: f64,
     yaw_rate_rad_s: f64,
     initialised: bool,
+    kf: Option<HeadingKf>,
 }
 
 impl HeadingFilter {
+    /// The filter the navigation config asks for.
+    pub fn from_config(cfg: &NavigationConfig, imu_max_hz: f64) -> HeadingFilter {
+        let mut f = HeadingFilter::new(cfg.filter_max_window_s, imu_max_hz);
+        if cfg.heading_filter == HeadingFilterKind::Kalman {
+            f.kf = Some(HeadingKf::new(KfTuning {
+                heading_noise_rad: cfg.heading_noise_deg.to_radians(),
+                gyro_noise_rad_s: cfg.gyro_noise_deg_s.to_radians(),
+                accel_psd: cfg.accel_psd,
+                ripple_psd: cfg.ripple_psd,
+            }));
+        }
+        f
+    }
+
     /// Buffer for `max_window_s` of samples at `imu_max_hz` (allocated here, once).
     pub fn new(max_window_s: f64, imu_max_hz: f64) -> HeadingFilter {
         let cap = ((max_window_s * imu_max_hz).ceil() as usize).clamp(1, 1 << 20) + 2;
@@ -110,6 +128,7 @@ impl HeadingFilter {
             heading_rad: 0.0,
             yaw_rate_rad_s: 0.0,
             initialised: false,
+            kf: None,
         }
     }
 
@@ -118,6 +137,9 @@ impl HeadingFilter {
         self.len = 0;
         self.initialised = false;
         self.last_stamp_s = f64::NEG_INFINITY;
+        if let Some(kf) = self.kf.as_mut() {
+            kf.reset();
+        }
     }
 
     pub fn initialised(&self) -> bool {
@@ -184,6 +206,14 @@ impl HeadingFilter {
         if m.stamp_s <= self.last_stamp_s {
             return; // repeated sample
         }
+        let dt = if self.initialised {
+            m.stamp_s - self.last_stamp_s
+        } else {
+            0.0
+        };
+        if let Some(kf) = self.kf.as_mut() {
+            kf.update(m.heading_rad, m.yaw_rate_rad_s, ripple_hz, dt);
+        }
         if self.initialised {
             self.unwrapped_rad += wrap_pi(m.heading_rad - self.last_wrapped_rad);
         } else {
@@ -209,6 +239,19 @@ impl HeadingFilter {
             self.head = (self.head + 1) % cap;
             self.len -= 1;
         }
+        if let Some(kf) = &self.kf {
+            self.heading_rad = kf.heading_rad();
+            self.yaw_rate_rad_s = kf.yaw_rate_rad_s();
+        } else {
+            self.fit_now(m, window_s, ripple_hz);
+        }
+        // Re-base the unwrapped accumulator if it ever grows large (many turns).
+        if self.unwrapped_rad.abs() > 1e6 {
+            self.reset();
+        }
+    }
+
+    fn fit_now(&mut self, m: &ImuMeasurement, window_s: f64, ripple_hz: f64) {
         match self.fit(m.stamp_s, window_s, ripple_hz) {
             Some((h, r)) => {
                 self.heading_rad = h;
@@ -218,10 +261,6 @@ impl HeadingFilter {
                 self.heading_rad = self.unwrapped_rad;
                 self.yaw_rate_rad_s = m.yaw_rate_rad_s;
             }
-        }
-        // Re-base the unwrapped accumulator if it ever grows large (many turns).
-        if self.unwrapped_rad.abs() > 1e6 {
-            self.reset();
         }
     }
 }
@@ -382,6 +421,11 @@ mod tests {
             filter_min_window_s: 0.05,
             filter_max_window_s: 2.0,
             speed_lag_s: 1.0,
+            heading_filter: HeadingFilterKind::Fit,
+            heading_noise_deg: 0.5,
+            gyro_noise_deg_s: 0.5,
+            accel_psd: 0.1,
+            ripple_psd: 1e-3,
             cruise_map: super::super::config::CruiseMap {
                 tail_hz: vec![0.0, 4.0],
                 speed_m_s: vec![0.0, 0.8],

@@ -51,6 +51,14 @@ pub struct SimPlantParams {
     pub ripple_deg: f64,
     /// Constant yaw disturbance moment, N m.
     pub disturbance_n_m: f64,
+    /// IMU heading noise, deg (1 sigma, Gaussian, seeded).
+    pub heading_noise_deg: f64,
+    /// IMU gyro noise, deg/s (1 sigma).
+    pub gyro_noise_deg_s: f64,
+    /// IMU gyro bias, deg/s.
+    pub gyro_bias_deg_s: f64,
+    /// Noise seed.
+    pub seed: u64,
 }
 
 impl Default for SimPlantParams {
@@ -72,6 +80,10 @@ impl Default for SimPlantParams {
             surge_tau_s: 2.0,
             ripple_deg: 3.0,
             disturbance_n_m: 0.0,
+            heading_noise_deg: 0.0,
+            gyro_noise_deg_s: 0.0,
+            gyro_bias_deg_s: 0.0,
+            seed: 1,
         }
     }
 }
@@ -100,6 +112,7 @@ pub struct SimPlant {
     last_imu: Option<ImuMeasurement>,
     /// Fin crank starting phase, revolutions.
     pub fin_start_rev: f64,
+    rng: u64,
 }
 
 impl SimPlant {
@@ -121,7 +134,27 @@ impl SimPlant {
             frozen_fin_count: 0,
             last_imu: None,
             fin_start_rev: 0.0,
+            rng: p_seed(0),
         }
+        .seeded()
+    }
+
+    fn seeded(mut self) -> SimPlant {
+        self.rng = p_seed(self.p.seed);
+        self
+    }
+
+    /// Standard normal sample (xorshift64* + Box-Muller), deterministic per seed.
+    fn gauss(&mut self) -> f64 {
+        let mut next = || {
+            self.rng ^= self.rng >> 12;
+            self.rng ^= self.rng << 25;
+            self.rng ^= self.rng >> 27;
+            let v = self.rng.wrapping_mul(0x2545_f491_4f6c_dd1d);
+            ((v >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let (u1, u2) = (next(), next());
+        (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
     }
 
     /// Fin moment at the current crank state, N m.
@@ -172,10 +205,13 @@ impl SimPlant {
     pub fn input(&mut self) -> CoreInput {
         let amp = self.p.ripple_deg.to_radians() * (self.tail_hz.abs() / 0.5).min(1.0);
         let ph = TAU * self.tail_rev;
+        let nh = self.p.heading_noise_deg.to_radians() * self.gauss();
+        let ng = self.p.gyro_noise_deg_s.to_radians() * self.gauss()
+            + self.p.gyro_bias_deg_s.to_radians();
         let fresh = ImuMeasurement {
             stamp_s: self.t_s,
-            heading_rad: wrap_pi(self.psi_rad + amp * ph.sin()),
-            yaw_rate_rad_s: self.r_rad_s + amp * TAU * self.tail_hz * ph.cos(),
+            heading_rad: wrap_pi(self.psi_rad + amp * ph.sin() + nh),
+            yaw_rate_rad_s: self.r_rad_s + amp * TAU * self.tail_hz * ph.cos() + ng,
             valid: true,
         };
         if !self.imu_dropout || self.last_imu.is_none() {
@@ -246,6 +282,14 @@ impl SimPlant {
         }
         sim(hi).1
     }
+}
+
+fn p_seed(seed: u64) -> u64 {
+    // SplitMix64 of the seed: never zero for xorshift.
+    let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    (z ^ (z >> 31)) | 1
 }
 
 /// The core and the test plant stepped in lockstep at a fixed `dt`.
