@@ -300,3 +300,46 @@ fn noisy_biased_imu_still_converges_and_holds() {
     assert!(engagements > 0, "the disturbance needs trims");
     assert!(rms_deg < 2.0 && frac < 0.2, "rms {rms_deg} engaged {frac}");
 }
+
+#[test]
+fn least_squares_fit_filter_also_closes_the_loop() {
+    let mut cfg = config();
+    cfg.navigation.heading_filter = scomber_daemon::ngc::config::HeadingFilterKind::Fit;
+    for delta in [90.0_f64, -90.0] {
+        let mut h = Harness::new(
+            Core::new(&cfg).unwrap(),
+            SimPlant::new(SimPlantParams::default(), 0.0),
+            DT,
+        );
+        h.step();
+        h.core
+            .command(Command::SetSpeed { speed_bl_s: 0.25 })
+            .unwrap();
+        h.core
+            .command(Command::SetHeading { heading_rad: 0.0 })
+            .unwrap();
+        h.run_for(20.0, |_, _| {});
+        let target: f64 = delta.to_radians();
+        h.core
+            .command(Command::SetHeading {
+                heading_rad: target,
+            })
+            .unwrap();
+        let (mut t, mut last_outside, mut overshoot) = (0.0, 0.0, 0.0_f64);
+        h.run_for(40.0, |p, _| {
+            t += DT;
+            let e = wrap_pi(p.psi_rad - target);
+            overshoot = overshoot.max(delta.signum() * e);
+            if e.abs() > 5f64.to_radians() {
+                last_outside = t;
+            }
+        });
+        let min_time = h.plant.min_turn_time_s(target, 3.0, DT);
+        println!("fit filter {delta}: settle {last_outside:.2} s, min {min_time:.2} s");
+        assert!(
+            last_outside <= 1.5 * min_time,
+            "{last_outside} vs {min_time}"
+        );
+        assert!(overshoot.to_degrees() < 5.0);
+    }
+}

@@ -23,6 +23,10 @@ fn example_config_is_valid() {
     assert_eq!((cfg.fin_drive.min_hz, cfg.fin_drive.max_hz), (0.5, 3.0));
     assert!(cfg.rates.control_hz >= 100.0);
     assert!(Core::new(&cfg).is_ok());
+    assert_eq!(NgcConfig::from_daemon_toml_str(EXAMPLE), Ok(cfg));
+    // Other tables of the daemon config are left to their owners.
+    let whole = format!("[link]\ndevice = \"/dev/ttyUSB0\"\n{EXAMPLE}");
+    assert!(NgcConfig::from_daemon_toml_str(&whole).is_ok());
 }
 
 fn replace(from: &str, to: &str) -> String {

@@ -337,6 +337,19 @@ impl NgcConfig {
         Ok(cfg)
     }
 
+    /// Parse the `[ngc]` table of a whole daemon config file (other top-level tables are
+    /// ignored here; their owners parse them) and validate it. `configs/ngc.example.toml`
+    /// is such a file.
+    pub fn from_daemon_toml_str(text: &str) -> Result<NgcConfig, ConfigError> {
+        #[derive(Deserialize)]
+        struct DaemonFile {
+            ngc: NgcConfig,
+        }
+        let f: DaemonFile = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        f.ngc.validate()?;
+        Ok(f.ngc)
+    }
+
     /// Check every value against its allowed range and the cross-field constraints.
     pub fn validate(&self) -> Result<(), ConfigError> {
         use std::f64::consts::TAU;

@@ -2,8 +2,8 @@
 //! measurements and `dt`; no clocks, no I/O.
 //!
 //! - [`config`]: typed, validated configuration ([`NgcConfig`]).
-//! - [`navigation`]: tail-beat-synchronous heading filter, IMU checks, speed estimate, dead
-//!   reckoning.
+//! - [`navigation`]: heading filter tuned to the tail-beat frequency ([`heading_kf`]: Kalman
+//!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning.
 //! - [`guidance`]: line-of-sight waypoint following; [`mission`]: waypoint lists.
 //! - [`heading_control`]: heading error and yaw rate -> signed fin frequency (map
 //!   feed-forward, rate feedback, braking curve).
