@@ -11,7 +11,8 @@
 //! - [`tail`]: speed -> tail-beat frequency.
 //! - [`speed_loop`]: PI motor speed loops with anti-windup; [`encoder`]: counts -> angle/speed.
 //! - [`failsafe`]: faults and their configured reactions.
-//! - [`core`]: [`Core`], the whole pipeline, with [`Command`]s and [`Telemetry`].
+//! - [`core`]: [`Core`], the whole pipeline; [`interface`]: its [`Command`]s, inputs,
+//!   outputs and [`Telemetry`].
 //! - [`sim_test`]: a deliberately simple yaw/motor plant for closed-loop tests (not the
 //!   physics plant of `scomber-plant`).
 //!
@@ -22,6 +23,7 @@
 //! [`FinDirection::Port`]: crate::vocabulary::FinDirection::Port
 
 pub mod config;
+mod config_validate;
 pub mod core;
 pub mod encoder;
 pub mod failsafe;
@@ -29,6 +31,7 @@ pub mod fin_scheduler;
 pub mod guidance;
 pub mod heading_control;
 pub mod heading_kf;
+pub mod interface;
 pub mod mission;
 pub mod navigation;
 pub mod sim_test;
