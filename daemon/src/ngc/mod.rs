@@ -2,8 +2,8 @@
 //! measurements and `dt`; no clocks, no I/O.
 //!
 //! - [`config`]: typed, validated configuration ([`NgcConfig`]).
-//! - [`navigation`]: tail-beat-synchronous heading filter, IMU checks, speed estimate, dead
-//!   reckoning.
+//! - [`navigation`]: heading filter tuned to the tail-beat frequency ([`heading_kf`]: Kalman
+//!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning.
 //! - [`guidance`]: line-of-sight waypoint following; [`mission`]: waypoint lists.
 //! - [`heading_control`]: heading error and yaw rate -> signed fin frequency (map
 //!   feed-forward, rate feedback, braking curve).
@@ -11,7 +11,8 @@
 //! - [`tail`]: speed -> tail-beat frequency.
 //! - [`speed_loop`]: PI motor speed loops with anti-windup; [`encoder`]: counts -> angle/speed.
 //! - [`failsafe`]: faults and their configured reactions.
-//! - [`core`]: [`Core`], the whole pipeline, with [`Command`]s and [`Telemetry`].
+//! - [`core`]: [`Core`], the whole pipeline; [`interface`]: its [`Command`]s, inputs,
+//!   outputs and [`Telemetry`].
 //! - [`sim_test`]: a deliberately simple yaw/motor plant for closed-loop tests (not the
 //!   physics plant of `scomber-plant`).
 //!
@@ -22,12 +23,15 @@
 //! [`FinDirection::Port`]: crate::vocabulary::FinDirection::Port
 
 pub mod config;
+mod config_validate;
 pub mod core;
 pub mod encoder;
 pub mod failsafe;
 pub mod fin_scheduler;
 pub mod guidance;
 pub mod heading_control;
+pub mod heading_kf;
+pub mod interface;
 pub mod mission;
 pub mod navigation;
 pub mod sim_test;

@@ -2,19 +2,21 @@
 //!
 //! **Heading filter.** The tail makes the forebody yaw-oscillate at the tail-beat frequency
 //! (paper eq. 13: the caudal-fin lateral force and moment go as `sin(2 pi f t + phi)`), so the
-//! measured heading carries a periodic ripple that the controller must not chase. A plain
-//! moving average over one tail period nulls it but lags a turn by half a period (0.5 s at
-//! 1 Hz), which makes braking late and the loop limit-cycle. Instead, over a sliding window of
-//! one tail period `T` (clamped to `[filter_min_window_s, filter_max_window_s]`) the filter
-//! fits by least squares
-//! `psi(t) = a + b tau + c tau^2 + d sin(w dt) + e cos(w dt)`, `dt = t - now`, `tau = dt/T`,
-//! `w = 2 pi f_tail`, and reports `a` (heading now, ripple removed) and `b/T` (yaw rate now).
-//! A quadratic is exact for a turn at constant angular acceleration, so the estimate does not
-//! lag spin-up or braking; the sinusoid at the (measured) tail frequency absorbs the ripple.
-//! With the tail stopped the sinusoid is dropped (pure quadratic smoothing). The gyro is used
-//! only as a fallback before enough samples are buffered. Samples live in a ring buffer sized
-//! once at construction (no allocation when stepping); each fit is a 5x5 solve over at most
-//! `filter_max_window_s * imu_max_hz` samples.
+//! measured heading and yaw rate carry a periodic ripple that the controller must not chase.
+//! A plain moving average over one tail period nulls it but lags a turn by half a period
+//! (0.5 s at 1 Hz), which makes braking late and the loop limit-cycle. Two low-lag filters,
+//! both tuned to the measured tail frequency, selected by `navigation.heading_filter`:
+//! - `kalman` (default, [`super::heading_kf`]): mean heading and rate plus a harmonic
+//!   oscillator at the tail frequency, updated with heading and gyro; a notch at the tail
+//!   frequency that passes steering with little lag, robust to fin-pulse jerks and noise.
+//! - `fit`: over a sliding window of one tail period `T` (clamped to
+//!   `[filter_min_window_s, filter_max_window_s]`) a least-squares fit of
+//!   `psi(t) = a + b tau + c tau^2 + d sin(w dt) + e cos(w dt)` (`dt = t - now`, `tau = dt/T`,
+//!   `w = 2 pi f_tail`) to the heading and (weighted) gyro samples; reports `a` and `b/T`.
+//!   Exact for constant angular acceleration, but less robust to the fin's pulsed moment at
+//!   slow tail beats (long windows).
+//!
+//! Samples live in a ring buffer sized once at construction (no allocation when stepping).
 //!
 //! **Speed.** There is no speed sensor: the speed estimate is the cruise map evaluated at the
 //! measured tail frequency, through a first-order lag for the body's surge inertia. Limits:
@@ -26,7 +28,8 @@
 //! bound with distance (a few % of distance travelled at best); good for short missions and
 //! relative patterns, not for absolute navigation.
 
-use super::config::NavigationConfig;
+use super::config::{HeadingFilterKind, NavigationConfig};
+use super::heading_kf::{HeadingKf, KfTuning};
 use super::table::{interp, wrap_pi};
 
 /// One IMU/AHRS sample.
@@ -79,6 +82,9 @@ struct Sample {
     yaw_rate_rad_s: f64,
 }
 
+/// Weight of a gyro sample against a heading sample in the fit, s (rad/s -> rad).
+const GYRO_WEIGHT_S: f64 = 1.0;
+
 /// Tail-beat-synchronous moving-average heading filter (see module docs).
 #[derive(Debug, Clone)]
 pub struct HeadingFilter {
@@ -91,9 +97,24 @@ pub struct HeadingFilter {
     heading_rad: f64,
     yaw_rate_rad_s: f64,
     initialised: bool,
+    kf: Option<HeadingKf>,
 }
 
 impl HeadingFilter {
+    /// The filter the navigation config asks for.
+    pub fn from_config(cfg: &NavigationConfig, imu_max_hz: f64) -> HeadingFilter {
+        let mut f = HeadingFilter::new(cfg.filter_max_window_s, imu_max_hz);
+        if cfg.heading_filter == HeadingFilterKind::Kalman {
+            f.kf = Some(HeadingKf::new(KfTuning {
+                heading_noise_rad: cfg.heading_noise_deg.to_radians(),
+                gyro_noise_rad_s: cfg.gyro_noise_deg_s.to_radians(),
+                accel_psd: cfg.accel_psd,
+                ripple_psd: cfg.ripple_psd,
+            }));
+        }
+        f
+    }
+
     /// Buffer for `max_window_s` of samples at `imu_max_hz` (allocated here, once).
     pub fn new(max_window_s: f64, imu_max_hz: f64) -> HeadingFilter {
         let cap = ((max_window_s * imu_max_hz).ceil() as usize).clamp(1, 1 << 20) + 2;
@@ -107,6 +128,7 @@ impl HeadingFilter {
             heading_rad: 0.0,
             yaw_rate_rad_s: 0.0,
             initialised: false,
+            kf: None,
         }
     }
 
@@ -115,6 +137,9 @@ impl HeadingFilter {
         self.len = 0;
         self.initialised = false;
         self.last_stamp_s = f64::NEG_INFINITY;
+        if let Some(kf) = self.kf.as_mut() {
+            kf.reset();
+        }
     }
 
     pub fn initialised(&self) -> bool {
@@ -153,10 +178,20 @@ impl HeadingFilter {
             let tau = dt / scale;
             let phi = [1.0, tau, tau * tau, (w * dt).sin(), (w * dt).cos()];
             let y = s.heading_unwrapped_rad - self.unwrapped_rad;
+            // The gyro row: the model's time derivative, weighted by GYRO_WEIGHT_S.
+            let g = GYRO_WEIGHT_S;
+            let psi_dot = [
+                0.0,
+                g / scale,
+                g * 2.0 * dt / (scale * scale),
+                g * w * (w * dt).cos(),
+                -g * w * (w * dt).sin(),
+            ];
+            let yr = g * s.yaw_rate_rad_s;
             for i in 0..n {
-                atb[i] += phi[i] * y;
+                atb[i] += phi[i] * y + psi_dot[i] * yr;
                 for j in 0..n {
-                    ata[i][j] += phi[i] * phi[j];
+                    ata[i][j] += phi[i] * phi[j] + psi_dot[i] * psi_dot[j];
                 }
             }
         }
@@ -170,6 +205,14 @@ impl HeadingFilter {
     pub fn push(&mut self, m: &ImuMeasurement, window_s: f64, ripple_hz: f64) {
         if m.stamp_s <= self.last_stamp_s {
             return; // repeated sample
+        }
+        let dt = if self.initialised {
+            m.stamp_s - self.last_stamp_s
+        } else {
+            0.0
+        };
+        if let Some(kf) = self.kf.as_mut() {
+            kf.update(m.heading_rad, m.yaw_rate_rad_s, ripple_hz, dt);
         }
         if self.initialised {
             self.unwrapped_rad += wrap_pi(m.heading_rad - self.last_wrapped_rad);
@@ -196,6 +239,19 @@ impl HeadingFilter {
             self.head = (self.head + 1) % cap;
             self.len -= 1;
         }
+        if let Some(kf) = &self.kf {
+            self.heading_rad = kf.heading_rad();
+            self.yaw_rate_rad_s = kf.yaw_rate_rad_s();
+        } else {
+            self.fit_now(m, window_s, ripple_hz);
+        }
+        // Re-base the unwrapped accumulator if it ever grows large (many turns).
+        if self.unwrapped_rad.abs() > 1e6 {
+            self.reset();
+        }
+    }
+
+    fn fit_now(&mut self, m: &ImuMeasurement, window_s: f64, ripple_hz: f64) {
         match self.fit(m.stamp_s, window_s, ripple_hz) {
             Some((h, r)) => {
                 self.heading_rad = h;
@@ -205,10 +261,6 @@ impl HeadingFilter {
                 self.heading_rad = self.unwrapped_rad;
                 self.yaw_rate_rad_s = m.yaw_rate_rad_s;
             }
-        }
-        // Re-base the unwrapped accumulator if it ever grows large (many turns).
-        if self.unwrapped_rad.abs() > 1e6 {
-            self.reset();
         }
     }
 }
@@ -225,10 +277,11 @@ fn solve(a: &mut [[f64; 5]; 5], b: &mut [f64; 5], n: usize) -> Option<[f64; 5]> 
         }
         a.swap(col, piv);
         b.swap(col, piv);
+        let pivot_row = a[col];
         for row in col + 1..n {
-            let f = a[row][col] / a[col][col];
-            for k in col..n {
-                a[row][k] -= f * a[col][k];
+            let f = a[row][col] / pivot_row[col];
+            for (x, p) in a[row][col..n].iter_mut().zip(&pivot_row[col..n]) {
+                *x -= f * p;
             }
             b[row] -= f * b[col];
         }
@@ -368,6 +421,11 @@ mod tests {
             filter_min_window_s: 0.05,
             filter_max_window_s: 2.0,
             speed_lag_s: 1.0,
+            heading_filter: HeadingFilterKind::Fit,
+            heading_noise_deg: 0.5,
+            gyro_noise_deg_s: 0.5,
+            accel_psd: 0.1,
+            ripple_psd: 1e-3,
             cruise_map: super::super::config::CruiseMap {
                 tail_hz: vec![0.0, 4.0],
                 speed_m_s: vec![0.0, 0.8],
@@ -407,5 +465,56 @@ mod tests {
             dr.update(PI / 2.0, 0.5, 0.01);
         }
         assert!(dr.x_m.abs() < 1e-9 && (dr.y_m - 0.5).abs() < 1e-9);
+    }
+}
+#[cfg(test)]
+mod fit_tests {
+    use super::*;
+    use std::f64::consts::TAU;
+
+    /// Under a 3 deg tail ripple, a turn at constant angular acceleration and a decaying
+    /// coast (peak rate 0.25 rad/s, the top turn rate) are tracked with no lag (a moving
+    /// average would lag by half a period).
+    #[test]
+    fn tracks_acceleration_and_coast_without_lag() {
+        for (f, accel) in [(0.5_f64, 0.05), (1.0, 0.05), (4.0, -0.05)] {
+            let amp = 3.0_f64.to_radians();
+            let win = (1.0 / f).clamp(0.5, 2.5);
+            let mut filt = HeadingFilter::new(2.5, 200.0);
+            let (mut worst_h, mut worst_r): (f64, f64) = (0.0, 0.0);
+            for k in 0..1000 {
+                let t = f64::from(k) * 0.01;
+                let w = TAU * f;
+                // Accelerate for 5 s, then coast with the rate decaying (time constant 8 s: I/(c V)).
+                let (h0, r0) = if t < 5.0 {
+                    (0.5 * accel * t * t, accel * t)
+                } else {
+                    let r5 = accel * 5.0;
+                    let tc = t - 5.0;
+                    (
+                        12.5 * accel + r5 * 8.0 * (1.0 - (-tc / 8.0).exp()),
+                        r5 * (-tc / 8.0).exp(),
+                    )
+                };
+                let m = ImuMeasurement {
+                    stamp_s: t,
+                    heading_rad: wrap_pi(h0 + amp * (w * t).sin()),
+                    yaw_rate_rad_s: r0 + amp * w * (w * t).cos(),
+                    valid: true,
+                };
+                filt.push(&m, win, f);
+                let settled = t > win + 0.1 && !(5.0..5.0 + win + 0.1).contains(&t);
+                if settled {
+                    worst_h = worst_h.max(wrap_pi(filt.heading_rad() - h0).abs());
+                    worst_r = worst_r.max((filt.yaw_rate_rad_s() - r0).abs());
+                }
+            }
+            assert!(
+                worst_h.to_degrees() < 0.05,
+                "f {f}: heading {}",
+                worst_h.to_degrees()
+            );
+            assert!(worst_r < 2e-3, "f {f}: rate {worst_r}");
+        }
     }
 }
