@@ -19,3 +19,5 @@ pub mod vehicle;
 pub mod hil;
 pub mod imu;
 pub mod rng;
+pub mod sim;
+pub mod sim_config;

@@ -429,6 +429,15 @@ impl Vehicle {
             .frequency_for_thrust_hz(self.straight_drag_n(speed_m_s))
     }
 
+    /// Places the forebody at world position (`x_m`, `y_m`) with heading `heading_rad`
+    /// (counter-clockwise from +x), keeping every velocity: the start pose of a simulation.
+    pub fn set_pose(&mut self, x_m: f64, y_m: f64, heading_rad: f64) {
+        self.s[IX] = finite_or_zero(x_m);
+        self.s[IY] = finite_or_zero(y_m);
+        self.s[IPSI] = finite_or_zero(heading_rad);
+        self.refresh_state(&PlantInput::default());
+    }
+
     /// Put the vehicle in steady straight cruise at `speed_m_s`: fins parked (crank at the
     /// parking angle, at rest), tail at the trimmed frequency, surge = `speed_m_s` and the
     /// periodic sway/yaw of the beating tail established; position, heading and time are kept.

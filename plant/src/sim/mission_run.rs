@@ -1,0 +1,238 @@
+//! Runs a mission file in lockstep and reports how it went (issue 5, item 2).
+//!
+//! The vehicle starts at the mission's start pose in a trimmed straight cruise at the mission's
+//! speed, holding its start heading for a warm-up (the heading filter and the speed loops
+//! settle), then the plan begins: a waypoint mission is uploaded and started; heading legs are
+//! commanded one after another as an operator's script would, each ending when the core's
+//! heading estimate is within the leg's tolerance (or after its time) plus its hold.
+//! Metrics are taken from the start of the plan, on the plant's truth.
+
+use scomber_daemon::mission_file::{LegEnd, Mission, MissionPlan};
+use scomber_daemon::ngc::table::wrap_pi;
+use scomber_daemon::ngc::{Command, Rejection, Waypoint};
+use scomber_daemon::vocabulary::{FaultSet, Mode};
+
+use super::lockstep::{Lockstep, LockstepError, LockstepSetup};
+use super::trace::{Trace, TraceSample};
+
+/// Seconds of heading hold before the plan starts.
+pub const WARM_UP_S: f64 = 5.0;
+
+/// The JSON report of `scomber-plant sim`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MissionReport {
+    pub mission: String,
+    pub seed: u64,
+    pub mission_complete: bool,
+    /// Simulated time from the start of the plan to completion (or the time limit), s.
+    pub sim_time_s: f64,
+    /// Wall-clock time of the whole run, s (filled in by the caller, which owns the clock).
+    pub wall_time_s: f64,
+    pub waypoints_reached: u32,
+    pub waypoints_total: u32,
+    /// RMS of true heading minus the core's setpoint, degrees.
+    pub heading_rmse_deg: f64,
+    /// RMS / max distance of the true centre of mass from the active leg, m (0 for heading legs).
+    pub cross_track_rmse_m: f64,
+    pub max_cross_track_m: f64,
+    /// Fin-drive engagements during the plan.
+    pub fin_engagements: u32,
+    /// Fraction of the plan's time with the fin drive engaged.
+    pub fin_duty: f64,
+    /// Electrical energy of both motors during the plan, J.
+    pub energy_j: f64,
+    /// Faults raised at any time, by name.
+    pub faults: Vec<String>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum MissionRunError {
+    #[error(transparent)]
+    Setup(#[from] LockstepError),
+    #[error("cannot trim the cruise: {0}")]
+    Trim(#[from] crate::vehicle::PlantError),
+    #[error("the core rejected {what}: {reason}")]
+    Rejected { what: &'static str, reason: String },
+}
+
+fn accept(what: &'static str, r: Result<(), Rejection>) -> Result<(), MissionRunError> {
+    r.map_err(|e| MissionRunError::Rejected {
+        what,
+        reason: format!("{} ({})", e.message, e.reason.name()),
+    })
+}
+
+/// Sets the vehicle at `start` in a trimmed cruise at `speed_bl_s`, heading hold, and runs the
+/// warm-up. Returns the lockstep ready for a plan.
+pub fn start_cruise(
+    setup: &LockstepSetup,
+    x_m: f64,
+    y_m: f64,
+    heading_rad: f64,
+    speed_bl_s: f64,
+) -> Result<Lockstep, MissionRunError> {
+    let mut sim = Lockstep::new(setup)?;
+    let body_length_m = sim.vehicle().body_length_m();
+    sim.vehicle_mut().set_pose(x_m, y_m, heading_rad);
+    sim.vehicle_mut().trim_cruise(speed_bl_s * body_length_m)?;
+    accept("the cruise speed", sim.command(Command::SetSpeed { speed_bl_s }))?;
+    accept("the start heading", sim.command(Command::SetHeading { heading_rad }))?;
+    let steps = (WARM_UP_S / sim.control_dt_s()).round() as usize;
+    for _ in 0..steps {
+        sim.step();
+    }
+    Ok(sim)
+}
+
+/// Runs `mission` to completion or its time limit; `progress` gets the fraction of the time
+/// limit used, about once per simulated second.
+pub fn run_mission(
+    setup: &LockstepSetup,
+    mission: &Mission,
+    seed: u64,
+    mut progress: impl FnMut(f64),
+) -> Result<(MissionReport, Trace), MissionRunError> {
+    let mut setup = setup.clone();
+    setup.imu.seed = seed;
+    let start = mission.start;
+    let mut sim = start_cruise(
+        &setup,
+        start.x_m,
+        start.y_m,
+        start.heading_deg.to_radians(),
+        mission.speed_bl_s,
+    )?;
+    let mut trace = Trace::default();
+    let mut faults_seen = FaultSet::EMPTY;
+    let t0 = sim.time_s();
+    let energy0 = sim.plant().electrical_energy_j;
+    let engagements0 = sim.output().telemetry.fin_engagements;
+
+    let mut legs: &[scomber_daemon::mission_file::HeadingLeg] = &[];
+    let mut waypoints: Vec<Waypoint> = Vec::new();
+    match &mission.plan {
+        MissionPlan::Waypoints(list) => {
+            waypoints = list.iter().map(|w| Waypoint { x_m: w.x_m, y_m: w.y_m }).collect();
+            trace.waypoints = list.iter().map(|w| (w.x_m, w.y_m)).collect();
+            accept("the mission", sim.command(Command::UploadMission { waypoints: waypoints.clone() }))?;
+            accept("mission mode", sim.command(Command::SetMode(Mode::Mission)))?;
+        }
+        MissionPlan::HeadingLegs(list) => legs = list,
+    }
+    let mut leg_index = 0usize;
+    let mut leg_started_s = t0;
+    let mut leg_condition_met_s: Option<f64> = None;
+    if let Some(first) = legs.first() {
+        accept("a heading leg", sim.command(Command::SetHeading { heading_rad: first.heading_deg.to_radians() }))?;
+    }
+
+    let (mut heading_sq, mut xt_sq, mut max_xt, mut n, mut engaged) = (0.0, 0.0, 0.0f64, 0usize, 0usize);
+    let mut complete = false;
+    let mut next_progress_s = t0;
+    let mut leg_from = (start.x_m, start.y_m);
+    let mut last_waypoint_index = 0u32;
+    while sim.time_s() - t0 < mission.time_limit_s {
+        let tel = sim.step().telemetry;
+        let plant = *sim.plant();
+        let now = sim.time_s();
+        faults_seen.0 |= tel.faults.0;
+        if tel.heading_setpoint_rad.is_finite() {
+            heading_sq += wrap_pi(plant.heading_rad - tel.heading_setpoint_rad).powi(2);
+        }
+        if !waypoints.is_empty() {
+            if tel.waypoint_index > last_waypoint_index {
+                let reached = &waypoints[(last_waypoint_index as usize).min(waypoints.len() - 1)];
+                leg_from = (reached.x_m, reached.y_m);
+                last_waypoint_index = tel.waypoint_index;
+            }
+            let to = &waypoints[(tel.waypoint_index as usize).min(waypoints.len() - 1)];
+            let xt = cross_track_m(leg_from, (to.x_m, to.y_m), (plant.com_x_m, plant.com_y_m));
+            xt_sq += xt * xt;
+            max_xt = max_xt.max(xt.abs());
+        }
+        engaged += usize::from(tel.fin_engaged);
+        n += 1;
+        trace.samples.push(TraceSample {
+            time_s: now - t0,
+            x_m: plant.com_x_m,
+            y_m: plant.com_y_m,
+            heading_rad: plant.heading_rad,
+            heading_setpoint_rad: tel.heading_setpoint_rad,
+            fin_engaged: tel.fin_engaged,
+            fin_hz: tel.fin_hz_measured,
+            tail_hz: tel.tail_hz_measured,
+        });
+
+        if !waypoints.is_empty() {
+            complete = tel.mission_complete;
+        } else if let Some(leg) = legs.get(leg_index) {
+            let met = match leg.until {
+                LegEnd::Reached => wrap_pi(tel.heading_est_rad - leg.heading_deg.to_radians()).abs() <= leg.tolerance_deg.to_radians(),
+                LegEnd::Elapsed => true,
+            };
+            if met && leg_condition_met_s.is_none() {
+                leg_condition_met_s = Some(now);
+            }
+            if let Some(met_at) = leg_condition_met_s
+                && now - met_at >= leg.hold_s
+                && now - leg_started_s >= leg.hold_s
+            {
+                leg_index += 1;
+                leg_started_s = now;
+                leg_condition_met_s = None;
+                match legs.get(leg_index) {
+                    Some(next) => accept("a heading leg", sim.command(Command::SetHeading { heading_rad: next.heading_deg.to_radians() }))?,
+                    None => complete = true,
+                }
+            }
+        }
+        if now >= next_progress_s {
+            progress(((now - t0) / mission.time_limit_s).min(1.0));
+            next_progress_s += 1.0;
+        }
+        if complete {
+            break;
+        }
+    }
+    let tel = sim.output().telemetry;
+    let n_f = n.max(1) as f64;
+    let report = MissionReport {
+        mission: mission.name.clone(),
+        seed,
+        mission_complete: complete,
+        sim_time_s: sim.time_s() - t0,
+        wall_time_s: 0.0,
+        waypoints_reached: if waypoints.is_empty() { 0 } else if complete { waypoints.len() as u32 } else { tel.waypoint_index },
+        waypoints_total: waypoints.len() as u32,
+        heading_rmse_deg: (heading_sq / n_f).sqrt().to_degrees(),
+        cross_track_rmse_m: (xt_sq / n_f).sqrt(),
+        max_cross_track_m: max_xt,
+        fin_engagements: tel.fin_engagements - engagements0,
+        fin_duty: engaged as f64 / n_f,
+        energy_j: sim.plant().electrical_energy_j - energy0,
+        faults: faults_seen.iter().map(|f| f.name().to_string()).collect(),
+    };
+    Ok((report, trace))
+}
+
+/// Signed distance of `p` from the line through `a` and `b` (left positive), m.
+pub fn cross_track_m(a: (f64, f64), b: (f64, f64), p: (f64, f64)) -> f64 {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len = dx.hypot(dy);
+    if len < 1e-9 {
+        return (p.0 - b.0).hypot(p.1 - b.1);
+    }
+    (dx * (p.1 - a.1) - dy * (p.0 - a.0)) / len
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cross_track_sign_and_magnitude() {
+        assert!((cross_track_m((0.0, 0.0), (10.0, 0.0), (3.0, 2.0)) - 2.0).abs() < 1e-12);
+        assert!((cross_track_m((0.0, 0.0), (10.0, 0.0), (3.0, -1.5)) + 1.5).abs() < 1e-12);
+        assert!((cross_track_m((1.0, 1.0), (1.0, 1.0), (4.0, 5.0)) - 5.0).abs() < 1e-12);
+    }
+}
