@@ -426,7 +426,7 @@ impl LinkCore {
         match t {
             Timer::Staleness => {
                 if let Some(cmd) = self.command {
-                    if self.is_stale(&cmd, now) || cmd.at + self.command_staleness <= now {
+                    if cmd.at + self.command_staleness <= now {
                         self.stale_stop_sent = true;
                         self.queue_motor(MotorDuties::STOP, now);
                     } else {

@@ -158,7 +158,8 @@ impl Drop for LinkHandle {
 
 enum SessionEnd {
     Lost(String),
-    Shutdown(Option<ShutdownReply>),
+    /// Shutdown was asked; the result says whether stop was written and flushed.
+    Shutdown(Option<ShutdownReply>, Result<(), LinkError>),
 }
 
 struct Runner {
@@ -289,8 +290,8 @@ impl Runner {
                     connected_once = true;
                     backoff = self.cfg.reconnect_backoff_min();
                     match self.session(port) {
-                        SessionEnd::Shutdown(reply) => {
-                            self.finish(reply, Ok(()));
+                        SessionEnd::Shutdown(reply, result) => {
+                            self.finish(reply, result);
                             return;
                         }
                         SessionEnd::Lost(e) => {
@@ -430,16 +431,17 @@ impl Runner {
                         .and_then(|_| port.flush().map_err(|e| format!("flush: {e}")));
                     reader.stop();
                     drop(port);
-                    return match result {
-                        Ok(()) => SessionEnd::Shutdown(reply),
-                        Err(e) => {
-                            self.finish(reply, Err(LinkError::StopNotWritten(e)));
-                            SessionEnd::Shutdown(None)
-                        }
-                    };
+                    return SessionEnd::Shutdown(reply, result.map_err(LinkError::StopNotWritten));
                 }
                 Err(RecvTimeoutError::Timeout) => {}
-                Err(RecvTimeoutError::Disconnected) => break SessionEnd::Shutdown(None),
+                // Cannot happen (the runner holds a sender); end as a shutdown would.
+                Err(RecvTimeoutError::Disconnected) => {
+                    self.core.shutdown(Instant::now());
+                    let result = self
+                        .write_pending(port.as_mut())
+                        .map_err(LinkError::StopNotWritten);
+                    break SessionEnd::Shutdown(None, result);
+                }
             }
             self.core.handle_timeout(Instant::now());
         };
