@@ -442,3 +442,39 @@ fn invalid_config_is_refused_before_anything_starts() {
         Ok(_) => panic!("accepted"),
     }
 }
+
+#[test]
+fn handles_can_be_shared_with_the_control_thread() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<LinkHandle>();
+    send_sync::<scomber_daemon::sabertooth::link::DutySender>();
+}
+
+#[test]
+fn dropping_the_handle_still_stops_the_motors() {
+    let pty = PtyDriver::start();
+    let path = link_path();
+    point(&path, &pty.slave_name);
+    let link = match LinkHandle::spawn(config(&path, Protocol::Legacy)) {
+        Ok(l) => l,
+        Err(e) => panic!("{e}"),
+    };
+    let cmd = Commander::start(
+        &link,
+        MotorDuties {
+            channel_1: 0.9,
+            channel_2: 0.9,
+        },
+    );
+    wait_until("running", || close(pty.duty(Channel::One), 0.9));
+    cmd.stop();
+    let mut status = link.status();
+    drop(link);
+    wait_until("link shut down", || {
+        status.borrow_and_update().state == LinkState::ShutDown
+    });
+    wait_until("driver saw stop", || {
+        last_motor_values(&pty.frames()) == [Some(0.0), Some(0.0)]
+    });
+    let _ = std::fs::remove_file(&path);
+}
