@@ -45,13 +45,20 @@ impl PlantTable {
             if v.is_finite() && (lo..=hi).contains(&v) {
                 Ok(())
             } else {
-                Err(format!("plant.{key} = {v} is out of range: allowed [{lo}, {hi}]"))
+                Err(format!(
+                    "plant.{key} = {v} is out of range: allowed [{lo}, {hi}]"
+                ))
             }
         };
         check("step_s", self.step_s, 1e-4, 0.01)?;
         check("counter_write_hz", self.counter_write_hz, 10.0, 10_000.0)?;
         check("battery_v", self.battery_v, 6.0, 30.0)?;
-        check("driver_temperature_c", self.driver_temperature_c, -20.0, 100.0)?;
+        check(
+            "driver_temperature_c",
+            self.driver_temperature_c,
+            -20.0,
+            100.0,
+        )?;
         self.imu.validate()
     }
 }
@@ -60,19 +67,25 @@ impl SimConfig {
     /// Reads `path` (a daemon config with a `[plant]` table) and the vehicle file it names.
     pub fn load(path: &Path) -> Result<SimConfig, String> {
         let daemon = DaemonConfig::load(path).map_err(|e| e.to_string())?;
-        let table = daemon
-            .plant
-            .clone()
-            .ok_or_else(|| format!("config file {}: no [plant] table (is this sim.toml?)", path.display()))?;
-        let plant: PlantTable = toml::Value::Table(table)
-            .try_into()
-            .map_err(|e: toml::de::Error| format!("config file {}: [plant]: {e}", path.display()))?;
+        let table = daemon.plant.clone().ok_or_else(|| {
+            format!(
+                "config file {}: no [plant] table (is this sim.toml?)",
+                path.display()
+            )
+        })?;
+        let plant: PlantTable =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| {
+                    format!("config file {}: [plant]: {e}", path.display())
+                })?;
         plant
             .validate()
             .map_err(|e| format!("config file {}: {e}", path.display()))?;
         let base_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
         let vehicle_path = base_dir.join(&plant.vehicle);
-        let vehicle = VehicleParams::load(&vehicle_path).map_err(|e| format!("{}: {e}", vehicle_path.display()))?;
+        let vehicle = VehicleParams::load(&vehicle_path)
+            .map_err(|e| format!("{}: {e}", vehicle_path.display()))?;
         Ok(SimConfig {
             daemon,
             plant,

@@ -8,7 +8,9 @@
 //! Everything is a plain value stepped by a simulated clock: a run is deterministic, bit for
 //! bit, for a given configuration and seed.
 
-use scomber_daemon::ngc::{Command, Core, CoreInput, CoreOutput, EncoderReading, ImuMeasurement, NgcConfig, Rejection};
+use scomber_daemon::ngc::{
+    Command, Core, CoreInput, CoreOutput, EncoderReading, ImuMeasurement, NgcConfig, Rejection,
+};
 use scomber_daemon::sabertooth::packet::{SetCommand, SetKind};
 use scomber_daemon::sabertooth::scaling::duty_to_motor_value;
 use scomber_daemon::sabertooth::types::{Address, Channel, Framing, Target};
@@ -143,7 +145,10 @@ impl Lockstep {
     pub fn step(&mut self) -> &CoreOutput {
         let now_s = self.time_s;
         let plant = *self.vehicle.state();
-        if let Some(reading) = self.imu.sample(now_s, plant.heading_rad, plant.yaw_rate_rad_s) {
+        if let Some(reading) = self
+            .imu
+            .sample(now_s, plant.heading_rad, plant.yaw_rate_rad_s)
+        {
             self.last_imu = Some(ImuMeasurement {
                 stamp_s: now_s,
                 heading_rad: reading.heading_rad,
@@ -202,6 +207,7 @@ impl Lockstep {
             let _ = frame.encode(&mut self.frame_bytes);
         }
         self.replies.clear();
-        self.driver.receive_into(&self.frame_bytes, now_s, &mut self.replies);
+        self.driver
+            .receive_into(&self.frame_bytes, now_s, &mut self.replies);
     }
 }

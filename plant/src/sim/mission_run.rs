@@ -75,8 +75,14 @@ pub fn start_cruise(
     let body_length_m = sim.vehicle().body_length_m();
     sim.vehicle_mut().set_pose(x_m, y_m, heading_rad);
     sim.vehicle_mut().trim_cruise(speed_bl_s * body_length_m)?;
-    accept("the cruise speed", sim.command(Command::SetSpeed { speed_bl_s }))?;
-    accept("the start heading", sim.command(Command::SetHeading { heading_rad }))?;
+    accept(
+        "the cruise speed",
+        sim.command(Command::SetSpeed { speed_bl_s }),
+    )?;
+    accept(
+        "the start heading",
+        sim.command(Command::SetHeading { heading_rad }),
+    )?;
     let steps = (WARM_UP_S / sim.control_dt_s()).round() as usize;
     for _ in 0..steps {
         sim.step();
@@ -112,9 +118,20 @@ pub fn run_mission(
     let mut waypoints: Vec<Waypoint> = Vec::new();
     match &mission.plan {
         MissionPlan::Waypoints(list) => {
-            waypoints = list.iter().map(|w| Waypoint { x_m: w.x_m, y_m: w.y_m }).collect();
+            waypoints = list
+                .iter()
+                .map(|w| Waypoint {
+                    x_m: w.x_m,
+                    y_m: w.y_m,
+                })
+                .collect();
             trace.waypoints = list.iter().map(|w| (w.x_m, w.y_m)).collect();
-            accept("the mission", sim.command(Command::UploadMission { waypoints: waypoints.clone() }))?;
+            accept(
+                "the mission",
+                sim.command(Command::UploadMission {
+                    waypoints: waypoints.clone(),
+                }),
+            )?;
             accept("mission mode", sim.command(Command::SetMode(Mode::Mission)))?;
         }
         MissionPlan::HeadingLegs(list) => legs = list,
@@ -123,10 +140,16 @@ pub fn run_mission(
     let mut leg_started_s = t0;
     let mut leg_condition_met_s: Option<f64> = None;
     if let Some(first) = legs.first() {
-        accept("a heading leg", sim.command(Command::SetHeading { heading_rad: first.heading_deg.to_radians() }))?;
+        accept(
+            "a heading leg",
+            sim.command(Command::SetHeading {
+                heading_rad: first.heading_deg.to_radians(),
+            }),
+        )?;
     }
 
-    let (mut heading_sq, mut xt_sq, mut max_xt, mut n, mut engaged) = (0.0, 0.0, 0.0f64, 0usize, 0usize);
+    let (mut heading_sq, mut xt_sq, mut max_xt, mut n, mut engaged) =
+        (0.0, 0.0, 0.0f64, 0usize, 0usize);
     let mut complete = false;
     let mut next_progress_s = t0;
     let mut leg_from = (start.x_m, start.y_m);
@@ -167,7 +190,10 @@ pub fn run_mission(
             complete = tel.mission_complete;
         } else if let Some(leg) = legs.get(leg_index) {
             let met = match leg.until {
-                LegEnd::Reached => wrap_pi(tel.heading_est_rad - leg.heading_deg.to_radians()).abs() <= leg.tolerance_deg.to_radians(),
+                LegEnd::Reached => {
+                    wrap_pi(tel.heading_est_rad - leg.heading_deg.to_radians()).abs()
+                        <= leg.tolerance_deg.to_radians()
+                }
                 LegEnd::Elapsed => true,
             };
             if met && leg_condition_met_s.is_none() {
@@ -181,7 +207,12 @@ pub fn run_mission(
                 leg_started_s = now;
                 leg_condition_met_s = None;
                 match legs.get(leg_index) {
-                    Some(next) => accept("a heading leg", sim.command(Command::SetHeading { heading_rad: next.heading_deg.to_radians() }))?,
+                    Some(next) => accept(
+                        "a heading leg",
+                        sim.command(Command::SetHeading {
+                            heading_rad: next.heading_deg.to_radians(),
+                        }),
+                    )?,
                     None => complete = true,
                 }
             }
@@ -202,7 +233,13 @@ pub fn run_mission(
         mission_complete: complete,
         sim_time_s: sim.time_s() - t0,
         wall_time_s: 0.0,
-        waypoints_reached: if waypoints.is_empty() { 0 } else if complete { waypoints.len() as u32 } else { tel.waypoint_index },
+        waypoints_reached: if waypoints.is_empty() {
+            0
+        } else if complete {
+            waypoints.len() as u32
+        } else {
+            tel.waypoint_index
+        },
         waypoints_total: waypoints.len() as u32,
         heading_rmse_deg: (heading_sq / n_f).sqrt().to_degrees(),
         cross_track_rmse_m: (xt_sq / n_f).sqrt(),

@@ -3,4 +3,5 @@
 
 pub mod lockstep;
 pub mod mission_run;
+pub mod step_response;
 pub mod trace;
