@@ -35,7 +35,10 @@ pub enum ConfigError {
     Parse { path: String, reason: String },
     /// A value out of its range.
     #[error("vehicle config {path}: {source}")]
-    Param { path: String, source: ParamError },
+    Param {
+        path: String,
+        source: Box<ParamError>,
+    },
 }
 
 /// The default vehicle file shipped with the workspace.
@@ -61,7 +64,7 @@ impl VehicleParams {
         })?;
         p.validate().map_err(|source| ConfigError::Param {
             path: origin.to_owned(),
-            source,
+            source: Box::new(source),
         })?;
         Ok(p)
     }
