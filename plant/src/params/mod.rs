@@ -10,6 +10,9 @@ pub mod water;
 pub use error::{ParamError, check_closed, check_open_closed};
 pub use water::WaterParams;
 
+#[cfg(test)]
+mod config_file_tests;
+
 // --- PLANT-B: body, tail, caudal fin, sim sections and the whole-file loader ---
 pub mod body;
 pub mod sim;
