@@ -2,8 +2,6 @@
 //! body from the tail crank angle, and the assembled equations of motion (derivation in the
 //! [`crate::body`] module doc).
 
-use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
-
 use super::cylinder::Cylinder;
 use crate::tail::{CaudalLoads, TailShape};
 
@@ -19,6 +17,10 @@ pub struct ChainPose {
     pub d2centre_dphi2: [[f64; 2]; 4],
     /// Body angle β_i to the forebody axis (rad).
     pub angle_rad: [f64; 4],
+    /// sin β_i.
+    pub sin_angle: [f64; 4],
+    /// cos β_i.
+    pub cos_angle: [f64; 4],
     /// dβ_i/dφ.
     pub dangle_dphi: [f64; 4],
     /// d²β_i/dφ².
@@ -76,7 +78,10 @@ impl Chain {
 
     /// Poses from the tail shape (link angles at the crank angle).
     pub fn pose(&self, tail: &TailShape) -> ChainPose {
-        let mut p = ChainPose::default();
+        let mut p = ChainPose {
+            cos_angle: [1.0; 4],
+            ..ChainPose::default()
+        };
         let mut joint = [-0.5 * self.bodies[0].length_m, 0.0];
         let mut djoint = [0.0; 2];
         let mut d2joint = [0.0; 2];
@@ -101,6 +106,8 @@ impl Chain {
                 d2joint[k] -= l * d2e[k];
             }
             p.angle_rad[i] = b;
+            p.sin_angle[i] = s;
+            p.cos_angle[i] = c;
             p.dangle_dphi[i] = b1;
             p.d2angle_dphi2[i] = b2;
         }
@@ -134,7 +141,7 @@ impl Chain {
             xi[0] - xi[2] * rho[1] + drho[0] * phi_rate,
             xi[1] + xi[2] * rho[0] + drho[1] * phi_rate,
         ];
-        let (s, c) = pose.angle_rad[i].sin_cos();
+        let (s, c) = (pose.sin_angle[i], pose.cos_angle[i]);
         [
             c * w[0] + s * w[1],
             -s * w[0] + c * w[1],
@@ -153,13 +160,13 @@ impl Chain {
         ext: &ExternalLoads,
         tail: TailDof,
     ) -> Option<ChainAccel> {
-        let mut mass = Matrix4::<f64>::zeros();
-        let mut rhs = Vector4::<f64>::zeros();
+        let mut mass = [[0.0f64; 4]; 4];
+        let mut rhs = [0.0f64; 4];
         for (i, body) in self.bodies.iter().enumerate() {
             let rho = pose.centre_m[i];
             let drho = pose.dcentre_dphi[i];
             let d2rho = pose.d2centre_dphi2[i];
-            let (s, c) = pose.angle_rad[i].sin_cos();
+            let (s, c) = (pose.sin_angle[i], pose.cos_angle[i]);
             let beta_rate = pose.dangle_dphi[i] * phi_rate;
             let rho_rate = [drho[0] * phi_rate, drho[1] * phi_rate];
             let w = [
@@ -199,13 +206,13 @@ impl Chain {
                     for k in 0..3 {
                         sum += g[k][a] * md[k] * g[k][b];
                     }
-                    mass[(a, b)] += sum;
+                    mass[a][b] += sum;
                 }
             }
         }
         for a in 0..4 {
             for b in 0..a {
-                mass[(a, b)] = mass[(b, a)];
+                mass[a][b] = mass[b][a];
             }
         }
         // External loads.
@@ -222,11 +229,23 @@ impl Chain {
 
         match tail {
             TailDof::Prescribed { accel_rad_s2 } => {
-                let m3 = mass.fixed_view::<3, 3>(0, 0).into_owned();
-                let coupling = Vector3::new(mass[(0, 3)], mass[(1, 3)], mass[(2, 3)]);
-                let r3 = Vector3::new(rhs[0], rhs[1], rhs[2]) - coupling * accel_rad_s2;
-                let acc = Matrix3::cholesky(m3)?.solve(&r3);
-                let shaft = coupling.dot(&acc) + mass[(3, 3)] * accel_rad_s2 - rhs[3];
+                let m3 = [
+                    [mass[0][0], mass[0][1], mass[0][2]],
+                    [mass[1][0], mass[1][1], mass[1][2]],
+                    [mass[2][0], mass[2][1], mass[2][2]],
+                ];
+                let coupling = [mass[0][3], mass[1][3], mass[2][3]];
+                let r3 = [
+                    rhs[0] - coupling[0] * accel_rad_s2,
+                    rhs[1] - coupling[1] * accel_rad_s2,
+                    rhs[2] - coupling[2] * accel_rad_s2,
+                ];
+                let acc = cholesky_solve(m3, r3)?;
+                let shaft = coupling[0] * acc[0]
+                    + coupling[1] * acc[1]
+                    + coupling[2] * acc[2]
+                    + mass[3][3] * accel_rad_s2
+                    - rhs[3];
                 Some(ChainAccel {
                     body_accel: [acc[0], acc[1], acc[2]],
                     tail_accel_rad_s2: accel_rad_s2,
@@ -238,10 +257,10 @@ impl Chain {
                 torque_nm,
             } => {
                 let mut m4 = mass;
-                m4[(3, 3)] += inertia_kg_m2;
+                m4[3][3] += inertia_kg_m2;
                 let mut r4 = rhs;
                 r4[3] += torque_nm;
-                let acc = m4.cholesky()?.solve(&r4);
+                let acc = cholesky_solve(m4, r4)?;
                 Some(ChainAccel {
                     body_accel: [acc[0], acc[1], acc[2]],
                     tail_accel_rad_s2: acc[3],
@@ -250,6 +269,45 @@ impl Chain {
             }
         }
     }
+}
+
+/// Solve `m x = b` for a symmetric positive-definite `m` (Cholesky, `m = L Lᵀ`).
+/// `None` if `m` is not positive definite (or not finite).
+pub fn cholesky_solve<const N: usize>(m: [[f64; N]; N], b: [f64; N]) -> Option<[f64; N]> {
+    let mut l = [[0.0f64; N]; N];
+    for i in 0..N {
+        for j in 0..=i {
+            let mut sum = m[i][j];
+            for k in 0..j {
+                sum -= l[i][k] * l[j][k];
+            }
+            if i == j {
+                if !(sum > 0.0 && sum.is_finite()) {
+                    return None;
+                }
+                l[i][i] = sum.sqrt();
+            } else {
+                l[i][j] = sum / l[j][j];
+            }
+        }
+    }
+    let mut y = [0.0f64; N];
+    for i in 0..N {
+        let mut sum = b[i];
+        for k in 0..i {
+            sum -= l[i][k] * y[k];
+        }
+        y[i] = sum / l[i][i];
+    }
+    let mut x = [0.0f64; N];
+    for i in (0..N).rev() {
+        let mut sum = y[i];
+        for k in i + 1..N {
+            sum -= l[k][i] * x[k];
+        }
+        x[i] = sum / l[i][i];
+    }
+    Some(x)
 }
 
 #[cfg(test)]
@@ -349,6 +407,21 @@ mod tests {
             "yaw-rate swing {}",
             yaw_max - yaw_min
         );
+    }
+
+    #[test]
+    fn cholesky_solves_a_known_system_and_rejects_indefinite() {
+        let m = [[4.0, 2.0, 0.6], [2.0, 5.0, 1.0], [0.6, 1.0, 3.0]];
+        let x_true = [1.0, -2.0, 0.5];
+        let b: Vec<f64> = (0..3)
+            .map(|i| (0..3).map(|j| m[i][j] * x_true[j]).sum())
+            .collect();
+        let x = cholesky_solve(m, [b[0], b[1], b[2]]).expect("spd");
+        for i in 0..3 {
+            assert!((x[i] - x_true[i]).abs() < 1e-12);
+        }
+        assert!(cholesky_solve([[1.0, 2.0], [2.0, 1.0]], [1.0, 1.0]).is_none());
+        assert!(cholesky_solve([[f64::NAN]], [1.0]).is_none());
     }
 
     #[test]
