@@ -43,8 +43,11 @@ pub struct SweepSettings {
     pub steady_windows: u32,
     /// Give up after this much simulated time (s) without a steady turn.
     pub max_time_s: f64,
-    /// Length of the circle-fit window (s, rounded up to whole fin beats).
+    /// Minimum length of the circle-fit window (s); rounded up to whole phase-drift periods
+    /// (see [`phase_drift_period_s`]) and whole fin beats.
     pub fit_window_s: f64,
+    /// Longest fit window (s).
+    pub max_fit_window_s: f64,
     /// Samples per beat of the faster of fin and tail.
     pub samples_per_beat: u32,
     /// Keep the CoM path for plotting.
@@ -57,10 +60,11 @@ impl Default for SweepSettings {
             hold_window_s: 6.0,
             min_window_beats: 8,
             speed_tolerance: 0.02,
-            rate_tolerance: 0.1,
+            rate_tolerance: 0.2,
             steady_windows: 2,
             max_time_s: 600.0,
             fit_window_s: 30.0,
+            max_fit_window_s: 100.0,
             samples_per_beat: 16,
             record_path: false,
         }
@@ -140,14 +144,37 @@ pub fn run_cell(
     settings: &SweepSettings,
 ) -> Result<CellResult, SweepError> {
     validate_grid(&[motor_hz], &[speed_bl_s])?;
+    let (v, tail_hz) = trimmed_vehicle(params, speed_bl_s)?;
+    run_trimmed_cell(v, tail_hz, motor_hz, speed_bl_s, settings)
+}
+
+/// A vehicle in steady straight cruise at `speed_bl_s` (tail at constant frequency, fins
+/// parked), and its trimmed tail frequency (Hz). Shared by all cells of one speed.
+pub fn trimmed_vehicle(
+    params: &VehicleParams,
+    speed_bl_s: f64,
+) -> Result<(Vehicle, f64), SweepError> {
     let mut v = Vehicle::new(params)?;
     v.set_fin_mode(FinDriveMode::ConstantCrankRate {
         crank_rate_rad_s: 0.0,
     });
     v.set_tail_mode(TailDriveMode::ConstantFrequency { tail_hz: 1.0 });
+    let tail_hz = v.trim_cruise(speed_bl_s * v.body_length_m())?;
+    Ok((v, tail_hz))
+}
+
+/// Run one cell from a vehicle trimmed by [`trimmed_vehicle`] at `speed_bl_s`.
+pub fn run_trimmed_cell(
+    mut v: Vehicle,
+    trimmed_tail_hz: f64,
+    motor_hz: f64,
+    speed_bl_s: f64,
+    settings: &SweepSettings,
+) -> Result<CellResult, SweepError> {
+    validate_grid(&[motor_hz], &[speed_bl_s])?;
     let bl = v.body_length_m();
     let speed_m_s = speed_bl_s * bl;
-    let mut tail_hz = v.trim_cruise(speed_m_s)?;
+    let mut tail_hz = trimmed_tail_hz;
     v.set_fin_mode(FinDriveMode::ConstantCrankRate {
         crank_rate_rad_s: TAU * motor_hz,
     });
@@ -188,7 +215,8 @@ pub fn run_cell(
             });
         }
     }
-    let fit_beats = (settings.fit_window_s * motor_hz)
+    let fit_s = fit_window_s(motor_hz, tail_hz, settings);
+    let fit_beats = (fit_s * motor_hz)
         .ceil()
         .max(2.0 * f64::from(settings.min_window_beats)) as u32;
     let w = measure_window(&mut v, motor_hz, tail_hz, fit_beats, settings, &mut path);
@@ -206,6 +234,32 @@ pub fn run_cell(
         simulated_s: v.state().time_s,
         path_m: path,
     })
+}
+
+/// Slowest beat period (s) between low harmonics of the fin and tail frequencies,
+/// `1 / min |n f_fin − m f_tail|` over n, m ∈ 1..=3 (the relative-phase drift that modulates
+/// the turn), or infinity when they are locked.
+pub fn phase_drift_period_s(motor_hz: f64, tail_hz: f64) -> f64 {
+    let mut slowest = 0.0f64;
+    for n in 1..=3 {
+        for m in 1..=3 {
+            let d = (f64::from(n) * motor_hz - f64::from(m) * tail_hz).abs();
+            slowest = slowest.max(if d > 0.0 { 1.0 / d } else { f64::INFINITY });
+        }
+    }
+    slowest
+}
+
+/// Fit window (s): a whole number of phase-drift periods of at least `fit_window_s`, when that
+/// period is at most `max_fit_window_s`; otherwise `max_fit_window_s` (the phases are then nearly
+/// locked over the window and the turn is effectively steady at that phase).
+fn fit_window_s(motor_hz: f64, tail_hz: f64, settings: &SweepSettings) -> f64 {
+    let drift_s = phase_drift_period_s(motor_hz, tail_hz);
+    if drift_s <= settings.max_fit_window_s {
+        (settings.fit_window_s / drift_s).ceil().max(1.0) * drift_s
+    } else {
+        settings.max_fit_window_s
+    }
 }
 
 /// What one measurement window saw.
@@ -336,16 +390,22 @@ pub fn run_sweep(
     threads: usize,
 ) -> Result<Vec<CellResult>, SweepError> {
     validate_grid(motor_hz, speed_bl_s)?;
-    let cells: Vec<(f64, f64)> = motor_hz
+    // One straight-cruise trim per speed, shared by every motor frequency.
+    let trims: Vec<(Vehicle, f64)> = speed_bl_s
         .iter()
-        .flat_map(|&m| speed_bl_s.iter().map(move |&s| (m, s)))
+        .map(|&s| trimmed_vehicle(params, s))
+        .collect::<Result<_, _>>()?;
+    let cells: Vec<(f64, usize)> = motor_hz
+        .iter()
+        .flat_map(|&m| (0..speed_bl_s.len()).map(move |k| (m, k)))
         .collect();
+    let run = |&(m, k): &(f64, usize)| {
+        let (v, tail_hz) = &trims[k];
+        run_trimmed_cell(v.clone(), *tail_hz, m, speed_bl_s[k], settings)
+    };
     let threads = threads.clamp(1, cells.len().max(1));
     if threads == 1 {
-        return cells
-            .iter()
-            .map(|&(m, s)| run_cell(params, m, s, settings))
-            .collect();
+        return cells.iter().map(run).collect();
     }
     let mut out: Vec<Option<Result<CellResult, SweepError>>> = vec![None; cells.len()];
     std::thread::scope(|scope| {
@@ -353,10 +413,10 @@ pub fn run_sweep(
         let per = cells.len().div_ceil(threads);
         for (k, chunk) in chunks.into_iter().enumerate() {
             let cells = &cells;
+            let run = &run;
             scope.spawn(move || {
                 for (j, slot) in chunk.iter_mut().enumerate() {
-                    let (m, s) = cells[k * per + j];
-                    *slot = Some(run_cell(params, m, s, settings));
+                    *slot = Some(run(&cells[k * per + j]));
                 }
             });
         }

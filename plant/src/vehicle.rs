@@ -135,13 +135,6 @@ pub struct Vehicle {
     warned_nan: bool,
 }
 
-/// Derivative of the state plus the quantities reported alongside it.
-struct Eval {
-    ds: [f64; N],
-    fin_current_a: f64,
-    tail_current_a: f64,
-}
-
 impl Vehicle {
     /// Build the plant from validated parameters (validated again here).
     pub fn new(params: &VehicleParams) -> Result<Vehicle, PlantError> {
@@ -268,6 +261,17 @@ impl Vehicle {
         &self.fin_drive
     }
 
+    /// Overwrite the forebody's body-frame velocity (surge, sway in m/s, yaw rate in rad/s),
+    /// e.g. to apply a disturbance. Non-finite values are ignored.
+    pub fn set_body_velocity(&mut self, surge_m_s: f64, sway_m_s: f64, yaw_rate_rad_s: f64) {
+        if surge_m_s.is_finite() && sway_m_s.is_finite() && yaw_rate_rad_s.is_finite() {
+            self.s[IU] = surge_m_s;
+            self.s[IV] = sway_m_s;
+            self.s[IR] = yaw_rate_rad_s;
+            self.refresh_state(&PlantInput::default());
+        }
+    }
+
     /// Latest state.
     pub fn state(&self) -> &PlantState {
         &self.state
@@ -301,7 +305,7 @@ impl Vehicle {
 
     fn sub_step(&mut self, input: &PlantInput, h_s: f64) {
         let t0 = self.time_s;
-        let mut f = |_t: f64, s: &[f64; N]| self.eval(s, input).ds;
+        let mut f = |_t: f64, s: &[f64; N]| self.derivative(s, input);
         let next = rk4_step(&mut f, t0, &self.s, h_s);
         if next.iter().all(|x| x.is_finite()) {
             self.s = next;
@@ -311,7 +315,7 @@ impl Vehicle {
         self.time_s = t0 + h_s;
     }
 
-    fn eval(&self, s: &[f64; N], input: &PlantInput) -> Eval {
+    fn derivative(&self, s: &[f64; N], input: &PlantInput) -> [f64; N] {
         let (u, v, r) = (s[IU], s[IV], s[IR]);
         let mut ds = [0.0; N];
         let (sp, cp) = s[IPSI].sin_cos();
@@ -321,7 +325,7 @@ impl Vehicle {
         ds[IFIN] = s[IFIN_RATE];
         ds[ITAIL] = s[ITAIL_RATE];
         // Fin crank.
-        let (fin_accel, fin_loads, fin_current_a, fin_power_w) = match self.fin_mode {
+        let (fin_accel, fin_loads, fin_power_w) = match self.fin_mode {
             FinDriveMode::Motor => {
                 let e = self
                     .fin_drive
@@ -330,11 +334,11 @@ impl Vehicle {
                     .fin_drive
                     .motor
                     .electrical_power_w(input.fin_duty, s[IFIN_RATE]);
-                (e.crank_accel_rad_s2, e.loads, e.motor_current_a, power)
+                (e.crank_accel_rad_s2, e.loads, power)
             }
             FinDriveMode::ConstantCrankRate { .. } => {
                 let loads = self.fin_drive.loads(s[IFIN], s[IFIN_RATE], 0.0, u, r);
-                (0.0, loads, 0.0, 0.0)
+                (0.0, loads, 0.0)
             }
         };
         ds[IFIN_RATE] = fin_accel;
@@ -349,7 +353,7 @@ impl Vehicle {
             ],
             caudal: self.caudal.loads(s[ITAIL], s[ITAIL_RATE]),
         };
-        let (tail_dof, tail_current_a, tail_power_w) = match self.tail_mode {
+        let (tail_dof, tail_power_w) = match self.tail_mode {
             TailDriveMode::Motor => (
                 TailDof::Driven {
                     inertia_kg_m2: self.tail_motor.reflected_inertia_kg_m2(),
@@ -357,12 +361,11 @@ impl Vehicle {
                         .tail_motor
                         .output_torque_nm(input.tail_duty, s[ITAIL_RATE]),
                 },
-                self.tail_motor.current_a(input.tail_duty, s[ITAIL_RATE]),
                 self.tail_motor
                     .electrical_power_w(input.tail_duty, s[ITAIL_RATE]),
             ),
             TailDriveMode::ConstantFrequency { .. } => {
-                (TailDof::Prescribed { accel_rad_s2: 0.0 }, 0.0, 0.0)
+                (TailDof::Prescribed { accel_rad_s2: 0.0 }, 0.0)
             }
         };
         if let Some(a) = self
@@ -375,16 +378,19 @@ impl Vehicle {
             ds[ITAIL_RATE] = a.tail_accel_rad_s2;
         }
         ds[IENERGY] = fin_power_w + tail_power_w;
-        Eval {
-            ds,
-            fin_current_a,
-            tail_current_a,
-        }
+        ds
     }
 
     fn refresh_state(&mut self, input: &PlantInput) {
         let s = self.s;
-        let e = self.eval(&s, input);
+        let fin_current_a = match self.fin_mode {
+            FinDriveMode::Motor => self.fin_drive.motor.current_a(input.fin_duty, s[IFIN_RATE]),
+            FinDriveMode::ConstantCrankRate { .. } => 0.0,
+        };
+        let tail_current_a = match self.tail_mode {
+            TailDriveMode::Motor => self.tail_motor.current_a(input.tail_duty, s[ITAIL_RATE]),
+            TailDriveMode::ConstantFrequency { .. } => 0.0,
+        };
         let pose = self.chain.pose(&self.wave.shape(s[ITAIL]));
         let com = self.chain.centre_of_mass_m(&pose);
         let (sp, cp) = s[IPSI].sin_cos();
@@ -404,8 +410,8 @@ impl Vehicle {
             tail_crank_rate_rad_s: s[ITAIL_RATE],
             fin_encoder_count: self.fin_drive.motor.encoder_count(s[IFIN]),
             tail_encoder_count: self.tail_motor.encoder_count(s[ITAIL]),
-            fin_motor_current_a: e.fin_current_a,
-            tail_motor_current_a: e.tail_current_a,
+            fin_motor_current_a: fin_current_a,
+            tail_motor_current_a: tail_current_a,
             battery_v: self.fin_drive.motor.params().supply_voltage_v,
             electrical_energy_j: s[IENERGY],
         };

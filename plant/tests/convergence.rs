@@ -44,6 +44,7 @@ fn smooth_forcing_converges_at_fourth_order() {
 fn error_falls_with_step_size_and_configured_step_is_converged() {
     let duration = 3.0;
     let reference = run(0.25e-3, duration);
+    let configured = VehicleParams::default_vehicle().expect("p").sim.step_s;
     let steps = [0.02, 0.01, 0.005];
     let errors: Vec<f64> = steps
         .iter()
@@ -54,8 +55,11 @@ fn error_falls_with_step_size_and_configured_step_is_converged() {
     eprintln!("errors {errors:?}, order {order:.2}");
     assert!(errors[0] > errors[1] && errors[1] > errors[2], "{errors:?}");
     assert!(order > 2.5, "observed order {order:.2} (errors {errors:?})");
-    // The configured step (5 ms) is converged to well under a millimetre over 3 s.
-    let configured = VehicleParams::default_vehicle().expect("p").sim.step_s;
-    assert!(configured <= 0.005);
-    assert!(errors[2] < 1e-3, "{errors:?}");
+    // The configured step (8 ms) is converged to a hundredth of a millimetre over 3 s.
+    assert!(configured <= 0.01, "configured step {configured} s");
+    let at_configured = err(run(configured, duration), reference);
+    assert!(
+        at_configured < 1e-5,
+        "error {at_configured} m at the configured step"
+    );
 }

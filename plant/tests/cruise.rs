@@ -120,3 +120,49 @@ fn motor_driven_vehicle_swims_and_counts_encoder_and_energy() {
     );
     assert!(w.state().heading_rad > 0.05, "{:?}", w.state());
 }
+
+/// Mean yaw rates (rad/s) over 0–50 s and 250–300 s of straight cruise at 0.4 m/s after a
+/// 0.1 rad/s yaw kick, for a given Munk-moment factor.
+fn yaw_after_kick(munk_moment_factor: f64) -> (f64, f64) {
+    let mut p = VehicleParams::default_vehicle().expect("default params");
+    p.body.munk_moment_factor = munk_moment_factor;
+    let mut v = Vehicle::new(&p).expect("vehicle");
+    v.set_fin_mode(FinDriveMode::ConstantCrankRate {
+        crank_rate_rad_s: 0.0,
+    });
+    v.set_tail_mode(TailDriveMode::ConstantFrequency { tail_hz: 1.0 });
+    v.trim_cruise(0.4).expect("trim");
+    let s = *v.state();
+    v.set_body_velocity(s.surge_m_s, s.sway_m_s, s.yaw_rate_rad_s + 0.1);
+    let mut mean_yaw = |from_s: f64| {
+        let now = v.state().time_s - s.time_s;
+        v.step(&PlantInput::default(), from_s - now);
+        let h0 = v.state().heading_rad;
+        v.step(&PlantInput::default(), 50.0);
+        (v.state().heading_rad - h0) / 50.0
+    };
+    let early = mean_yaw(0.0);
+    let late = mean_yaw(250.0);
+    (early, late)
+}
+
+#[test]
+fn straight_swimming_is_directionally_stable_with_the_calibrated_munk_factor() {
+    // [5]'s robot swims straight: a yaw disturbance must die out without fin input.
+    // Lightly damped (the calibration cell sits near the stability boundary, see vehicle.toml).
+    let (early, late) = yaw_after_kick(
+        VehicleParams::default_vehicle()
+            .expect("p")
+            .body
+            .munk_moment_factor,
+    );
+    eprintln!("calibrated: early {early} late {late} rad/s");
+    assert!(
+        late.abs() < 0.3 * early.abs(),
+        "no decay: {early} -> {late} rad/s"
+    );
+    assert!(late.abs() < 0.002, "mean yaw rate {late} rad/s");
+    // The check can fail: with the full ideal-flow Munk moment the fish spirals.
+    let (_, ideal_late) = yaw_after_kick(1.0);
+    assert!(ideal_late.abs() > 0.05, "mean yaw rate {ideal_late} rad/s");
+}

@@ -152,6 +152,7 @@ impl Chain {
     /// Equations of motion (virtual power over the chain, see [`crate::body`]):
     /// forebody-frame accelerations and the tail crank's acceleration / shaft torque.
     /// Returns `None` only if the mass matrix is not positive definite (non-finite state).
+    #[allow(clippy::needless_range_loop)] // index form mirrors the matrix algebra
     pub fn accelerations(
         &self,
         pose: &ChainPose,
@@ -273,6 +274,7 @@ impl Chain {
 
 /// Solve `m x = b` for a symmetric positive-definite `m` (Cholesky, `m = L Lᵀ`).
 /// `None` if `m` is not positive definite (or not finite).
+#[allow(clippy::needless_range_loop)] // index form mirrors the matrix algebra
 pub fn cholesky_solve<const N: usize>(m: [[f64; N]; N], b: [f64; N]) -> Option<[f64; N]> {
     let mut l = [[0.0f64; N]; N];
     for i in 0..N {
