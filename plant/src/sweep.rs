@@ -14,9 +14,15 @@
 //! is steady when, for `steady_windows` consecutive windows of `hold_window_s`, the mean CoM
 //! speed is within `speed_tolerance` of V and the mean yaw rate within `rate_tolerance` of the
 //! previous window's. The radius is then a least-squares (Kåsa) circle fit to the smoothed CoM
-//! path over `fit_window_s` (whole fin beats). The fin and tail phases drift relative to each
-//! other, which modulates the turn slowly by a few percent; the 40 s fit window averages that
-//! to about 1%.
+//! path over the fit window. The fin and tail phases drift relative to each other, which
+//! modulates the turn slowly (±10% in 16 s windows when the frequencies are near a low-order
+//! ratio); the fit window is therefore a whole number of the slowest drift periods
+//! `1/|n f_fin − m f_tail|` (n, m ≤ 3) of at least `fit_window_s` (30 s), capped at
+//! `max_fit_window_s` (100 s, beyond which the phases are nearly locked over the window).
+//!
+//! Note: with quadratic (Eq. 12) damping, quadratic fin forces and the tail trimmed so f ∝ U,
+//! the equations are invariant under scaling time by the fin frequency and velocities with it,
+//! so the radius depends (almost) only on V / f_fin: e.g. (1 Hz, 0.25 BL/s) ≈ (2 Hz, 0.5 BL/s).
 
 use std::f64::consts::TAU;
 
