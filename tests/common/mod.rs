@@ -1,0 +1,40 @@
+//! Shared set-up of the root package's closed-loop suites.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use scomber_plant::sim::lockstep::LockstepSetup;
+use scomber_plant::sim_config::SimConfig;
+
+/// The repository root.
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The simulation configuration the README's commands use.
+pub fn sim_config() -> SimConfig {
+    SimConfig::load(&repo().join("configs/sim.toml")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+pub fn setup() -> LockstepSetup {
+    sim_config().lockstep_setup()
+}
+
+pub fn mission_path(name: &str) -> PathBuf {
+    repo().join("configs/missions").join(name)
+}
+
+pub fn missions() -> Vec<PathBuf> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(repo().join("configs/missions"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    paths.sort();
+    paths
+}
+
+pub fn name(p: &Path) -> String {
+    p.file_name().unwrap().to_string_lossy().into_owned()
+}
