@@ -25,5 +25,8 @@ fn daemon_parks_the_fins_where_the_plant_feathers_them() {
     let plant_park = vehicle.fin_drive().mechanism.parking_crank_rad();
     let daemon_park = cfg.daemon.ngc.fin_drive.park_crank_rad;
     let diff = scomber_daemon::ngc::table::wrap_pi(plant_park - daemon_park);
-    assert!(diff.abs() < 0.01, "plant parks at {plant_park} rad, daemon at {daemon_park} rad");
+    assert!(
+        diff.abs() < 0.01,
+        "plant parks at {plant_park} rad, daemon at {daemon_park} rad"
+    );
 }

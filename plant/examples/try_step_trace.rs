@@ -1,15 +1,35 @@
 use scomber_daemon::ngc::Command;
 fn main() {
-    let cfg = scomber_plant::sim_config::SimConfig::load(std::path::Path::new("configs/sim.toml")).unwrap();
+    let cfg = scomber_plant::sim_config::SimConfig::load(std::path::Path::new("configs/sim.toml"))
+        .unwrap();
     let setup = cfg.lockstep_setup();
-    let mut sim = scomber_plant::sim::mission_run::start_cruise(&setup, 0.0, 0.0, 0.0, 0.25).unwrap();
-    sim.command(Command::SetHeading { heading_rad: 90f64.to_radians() }).unwrap();
+    let mut sim =
+        scomber_plant::sim::mission_run::start_cruise(&setup, 0.0, 0.0, 0.0, 0.25).unwrap();
+    sim.command(Command::SetHeading {
+        heading_rad: 90f64.to_radians(),
+    })
+    .unwrap();
     for k in 0..3000 {
         let o = *sim.step();
         let p = *sim.plant();
         if k % 25 == 0 {
             let t = o.telemetry;
-            println!("t={:.2} true={:.1} est={:.1} r={:.3} est_r={:.3} eng={} dir={:?} fcmd={:.2} fmeas={:.2} fduty={:.2} crank={:.2} u={:.3} tail={:.2}", k as f64*0.01, p.heading_rad.to_degrees(), t.heading_est_rad.to_degrees(), p.yaw_rate_rad_s, t.yaw_rate_est_rad_s, t.fin_engaged, t.fin_direction, t.fin_hz_commanded, t.fin_hz_measured, t.fin_duty, p.fin_crank_rate_rad_s/6.283, p.surge_m_s, t.tail_hz_measured);
+            println!(
+                "t={:.2} true={:.1} est={:.1} r={:.3} est_r={:.3} eng={} dir={:?} fcmd={:.2} fmeas={:.2} fduty={:.2} crank={:.2} u={:.3} tail={:.2}",
+                k as f64 * 0.01,
+                p.heading_rad.to_degrees(),
+                t.heading_est_rad.to_degrees(),
+                p.yaw_rate_rad_s,
+                t.yaw_rate_est_rad_s,
+                t.fin_engaged,
+                t.fin_direction,
+                t.fin_hz_commanded,
+                t.fin_hz_measured,
+                t.fin_duty,
+                p.fin_crank_rate_rad_s / 6.283,
+                p.surge_m_s,
+                t.tail_hz_measured
+            );
         }
     }
 }

@@ -13,7 +13,7 @@ use scomber_daemon::ngc::{Command, Rejection, Waypoint};
 use scomber_daemon::vocabulary::{FaultSet, Mode};
 
 use super::lockstep::{Lockstep, LockstepError, LockstepSetup};
-use super::trace::{Trace, TraceSample};
+use super::trace::{Trace, TraceSample, beat_average, beat_window};
 
 /// Seconds of heading hold before the plan starts.
 pub const WARM_UP_S: f64 = 5.0;
@@ -30,8 +30,11 @@ pub struct MissionReport {
     pub wall_time_s: f64,
     pub waypoints_reached: u32,
     pub waypoints_total: u32,
-    /// RMS of true heading minus the core's setpoint, degrees.
+    /// RMS of the true heading, averaged over one tail beat, minus the core's setpoint, degrees
+    /// (see [`beat_average`]: the yaw ripple at the tail frequency is not a heading error).
     pub heading_rmse_deg: f64,
+    /// The same with the instantaneous true heading (ripple included), degrees.
+    pub heading_rmse_raw_deg: f64,
     /// RMS / max distance of the true centre of mass from the active leg, m (0 for heading legs).
     pub cross_track_rmse_m: f64,
     pub max_cross_track_m: f64,
@@ -148,8 +151,7 @@ pub fn run_mission(
         )?;
     }
 
-    let (mut heading_sq, mut xt_sq, mut max_xt, mut n, mut engaged) =
-        (0.0, 0.0, 0.0f64, 0usize, 0usize);
+    let (mut xt_sq, mut max_xt, mut n, mut engaged) = (0.0, 0.0f64, 0usize, 0usize);
     let mut complete = false;
     let mut next_progress_s = t0;
     let mut leg_from = (start.x_m, start.y_m);
@@ -159,9 +161,6 @@ pub fn run_mission(
         let plant = *sim.plant();
         let now = sim.time_s();
         faults_seen.0 |= tel.faults.0;
-        if tel.heading_setpoint_rad.is_finite() {
-            heading_sq += wrap_pi(plant.heading_rad - tel.heading_setpoint_rad).powi(2);
-        }
         if !waypoints.is_empty() {
             if tel.waypoint_index > last_waypoint_index {
                 let reached = &waypoints[(last_waypoint_index as usize).min(waypoints.len() - 1)];
@@ -184,6 +183,7 @@ pub fn run_mission(
             fin_engaged: tel.fin_engaged,
             fin_hz: tel.fin_hz_measured,
             tail_hz: tel.tail_hz_measured,
+            true_tail_hz: plant.tail_crank_rate_rad_s / std::f64::consts::TAU,
         });
 
         if !waypoints.is_empty() {
@@ -227,6 +227,7 @@ pub fn run_mission(
     }
     let tel = sim.output().telemetry;
     let n_f = n.max(1) as f64;
+    let (heading_rmse_deg, heading_rmse_raw_deg) = heading_rmse_deg(&trace, sim.control_dt_s());
     let report = MissionReport {
         mission: mission.name.clone(),
         seed,
@@ -241,7 +242,8 @@ pub fn run_mission(
             tel.waypoint_index
         },
         waypoints_total: waypoints.len() as u32,
-        heading_rmse_deg: (heading_sq / n_f).sqrt().to_degrees(),
+        heading_rmse_deg,
+        heading_rmse_raw_deg,
         cross_track_rmse_m: (xt_sq / n_f).sqrt(),
         max_cross_track_m: max_xt,
         fin_engagements: tel.fin_engagements - engagements0,
@@ -250,6 +252,30 @@ pub fn run_mission(
         faults: faults_seen.iter().map(|f| f.name().to_string()).collect(),
     };
     Ok((report, trace))
+}
+
+/// RMS heading error over the trace, tail-beat averaged and raw, degrees.
+fn heading_rmse_deg(trace: &Trace, dt_s: f64) -> (f64, f64) {
+    let s = &trace.samples;
+    if s.is_empty() {
+        return (0.0, 0.0);
+    }
+    let mean_tail_hz = s.iter().map(|x| x.true_tail_hz).sum::<f64>() / s.len() as f64;
+    let headings: Vec<f64> = s.iter().map(|x| x.heading_rad).collect();
+    let averaged = beat_average(&headings, beat_window(mean_tail_hz, dt_s));
+    let (mut sq, mut raw_sq, mut n) = (0.0, 0.0, 0usize);
+    for (x, avg) in s.iter().zip(&averaged) {
+        if x.heading_setpoint_rad.is_finite() {
+            sq += wrap_pi(avg - x.heading_setpoint_rad).powi(2);
+            raw_sq += wrap_pi(x.heading_rad - x.heading_setpoint_rad).powi(2);
+            n += 1;
+        }
+    }
+    let n = n.max(1) as f64;
+    (
+        (sq / n).sqrt().to_degrees(),
+        (raw_sq / n).sqrt().to_degrees(),
+    )
 }
 
 /// Signed distance of `p` from the line through `a` and `b` (left positive), m.

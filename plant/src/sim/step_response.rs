@@ -2,8 +2,10 @@
 //!
 //! The controller's run: trimmed straight cruise at the requested speed, heading hold at 0 for
 //! the warm-up, then a step to the target heading. Settling time is the time from the step to
-//! entering the ±5° band around the target on the plant's true heading and staying in it to the
-//! end of the run; overshoot is the largest excursion past the target in the turn's direction.
+//! entering the ±5° band around the target on the plant's true heading, averaged over one tail
+//! beat ([`beat_average`]: the body's yaw ripple at the tail frequency is not a heading error),
+//! and staying in it to the end of the run; overshoot is the largest excursion of that heading
+//! past the target in the turn's direction.
 //!
 //! The limit ([`min_turn_time_s`]) is computed by the plant itself from the same state at the
 //! moment of the step: the fin crank driven at the mechanism's top frequency in the turn's
@@ -18,6 +20,7 @@ use scomber_daemon::ngc::Command;
 
 use super::lockstep::LockstepSetup;
 use super::mission_run::{MissionRunError, start_cruise};
+use super::trace::{beat_average, beat_window};
 use crate::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
 
 /// Band the heading must enter and stay in, degrees.
@@ -64,28 +67,33 @@ pub fn run_step(
         reason: e.message,
     })?;
     let t0 = sim.time_s();
-    let band = SETTLE_BAND_DEG.to_radians();
-    let mut last_outside_s = Some(0.0);
-    let mut overshoot = 0.0f64;
     // The plant's heading is unwrapped: the target in its frame is start + the step.
     let target_unwrapped = start_heading + wrap_to_pi(target_rad - start_heading);
+    let dt = sim.control_dt_s();
+    let mut headings = Vec::with_capacity((run_s / dt) as usize + 1);
+    let mut tail_hz_sum = 0.0;
     while sim.time_s() - t0 < run_s {
         sim.step();
-        let err = sim.plant().heading_rad - target_unwrapped;
-        if err.abs() > band {
-            last_outside_s = Some(sim.time_s() - t0);
-        }
-        overshoot = overshoot.max(turn_sign * err);
+        headings.push(sim.plant().heading_rad);
+        tail_hz_sum += sim.plant().tail_crank_rate_rad_s / TAU;
     }
+    let mean_tail_hz = tail_hz_sum / headings.len().max(1) as f64;
+    let (settled_at, overshoot) = judge(
+        &headings,
+        target_unwrapped,
+        turn_sign,
+        beat_window(mean_tail_hz, dt),
+        dt,
+    );
     let tail_hz = sim.output().telemetry.tail_hz_measured;
-    let settled = last_outside_s.filter(|t| *t < run_s - 1.0);
+    let settled = settled_at.filter(|t| *t < run_s - 1.0);
     let max_hz = setup.ngc.fin_drive.max_hz;
     let min_time = min_turn_time_s(&at_step, target_unwrapped, max_hz, tail_hz.max(0.0), run_s);
     Ok(StepReport {
         heading_deg,
         speed_bl_s,
         settling_time_s: settled,
-        overshoot_deg: overshoot.to_degrees(),
+        overshoot_deg: overshoot,
         fin_engagements: sim.output().telemetry.fin_engagements - engagements0,
         min_time_s: min_time,
         ratio_to_min: settled.zip(min_time).map(|(s, m)| s / m),
@@ -93,29 +101,59 @@ pub fn run_step(
     })
 }
 
+/// Settling time (entering the band for good; `None` if outside at the end) and overshoot of a
+/// heading series sampled every `dt_s`, judged on its tail-beat average.
+fn judge(
+    headings: &[f64],
+    target_rad: f64,
+    turn_sign: f64,
+    window: usize,
+    dt_s: f64,
+) -> (Option<f64>, f64) {
+    let band = SETTLE_BAND_DEG.to_radians();
+    let averaged = beat_average(headings, window);
+    let mut last_outside = Some(0.0);
+    let mut overshoot = 0.0f64;
+    for (k, h) in averaged.iter().enumerate() {
+        let err = h - target_rad;
+        if err.abs() > band {
+            last_outside = Some((k + 1) as f64 * dt_s);
+        }
+        overshoot = overshoot.max(turn_sign * err);
+    }
+    if averaged
+        .last()
+        .is_some_and(|h| (h - target_rad).abs() > band)
+    {
+        last_outside = None;
+    }
+    (last_outside, overshoot.to_degrees())
+}
+
 fn wrap_to_pi(a: f64) -> f64 {
     scomber_daemon::ngc::table::wrap_pi(a)
 }
 
-/// Where the ideal bang-bang turn stops (heading when the yaw rate returns to zero) and when it
-/// first entered the band, for a reversal at `switch_s` after the start.
+/// The ideal bang-bang turn with a reversal at `switch_s` after the start: the heading where it
+/// stops (yaw rate back to zero), and the heading series (every plant step) to that point plus
+/// `tail_beats_after` tail beats with the crank stopped.
 fn bang_bang(
     start: &Vehicle,
-    target_rad: f64,
     crank_rate_rad_s: f64,
     switch_s: f64,
     horizon_s: f64,
-) -> (f64, Option<f64>) {
+    extra_s: f64,
+) -> (f64, Vec<f64>) {
     let mut v = start.clone();
     let dt = v.step_size_s();
     let sign = crank_rate_rad_s.signum();
-    let band = SETTLE_BAND_DEG.to_radians();
     let t_start = v.state().time_s;
-    let mut entered = None;
     let mut reversed = false;
     v.set_fin_mode(FinDriveMode::ConstantCrankRate { crank_rate_rad_s });
     let none = PlantInput::default();
     let mut moving = false;
+    let mut series = Vec::new();
+    let mut stopped: Option<(f64, f64)> = None;
     loop {
         let t = v.state().time_s - t_start;
         if !reversed && t >= switch_s {
@@ -125,26 +163,35 @@ fn bang_bang(
             reversed = true;
         }
         v.step(&none, dt);
-        let s = v.state();
-        if entered.is_none() && (s.heading_rad - target_rad).abs() <= band {
-            entered = Some(s.time_s - t_start);
+        let s = *v.state();
+        series.push(s.heading_rad);
+        let t = s.time_s - t_start;
+        match stopped {
+            None => {
+                // The yaw rate, averaged over the turn, is positive in the turn's direction; the
+                // turn has stopped when it is back to zero after the reversal.
+                let rate = sign * s.yaw_rate_rad_s;
+                moving |= rate > 1e-3;
+                if reversed && moving && rate <= 0.0 {
+                    stopped = Some((s.heading_rad, t));
+                    v.set_fin_mode(FinDriveMode::ConstantCrankRate {
+                        crank_rate_rad_s: 0.0,
+                    });
+                }
+            }
+            Some((heading, at)) if t - at >= extra_s => return (heading, series),
+            Some(_) => {}
         }
-        // The yaw rate is positive in the turn's direction once under way; the turn has stopped
-        // when it is back to zero after the reversal.
-        let rate = sign * s.yaw_rate_rad_s;
-        moving |= rate > 1e-3;
-        if reversed && moving && rate <= 0.0 {
-            return (s.heading_rad, entered);
-        }
-        if s.time_s - t_start > horizon_s {
-            return (s.heading_rad, entered);
+        if t > horizon_s {
+            return (stopped.map_or(s.heading_rad, |(h, _)| h), series);
         }
     }
 }
 
 /// The ideal minimum time to turn from `start` to `target_rad` (unwrapped, the plant's frame)
-/// at crank frequency `max_hz`, with the tail held at `tail_hz`; `None` if the plant cannot make
-/// the turn within `horizon_s`.
+/// at crank frequency `max_hz`, with the tail held at `tail_hz`: when the tail-beat-averaged
+/// heading of the best bang-bang turn enters the ±5° band. `None` if the plant cannot make the
+/// turn within `horizon_s`.
 pub fn min_turn_time_s(
     start: &Vehicle,
     target_rad: f64,
@@ -158,7 +205,7 @@ pub fn min_turn_time_s(
     let crank = delta.signum() * TAU * max_hz;
     // Overshoot past the target (positive: stopped beyond it) for a reversal at `switch_s`.
     let overshoot = |switch_s: f64| {
-        let (stop, _) = bang_bang(&start, target_rad, crank, switch_s, horizon_s);
+        let (stop, _) = bang_bang(&start, crank, switch_s, horizon_s, 0.0);
         delta.signum() * (stop - target_rad)
     };
     let (mut lo, mut hi) = (0.0, 1.0);
@@ -169,7 +216,7 @@ pub fn min_turn_time_s(
             return None;
         }
     }
-    for _ in 0..30 {
+    for _ in 0..40 {
         let mid = 0.5 * (lo + hi);
         if overshoot(mid) < 0.0 {
             lo = mid
@@ -180,5 +227,39 @@ pub fn min_turn_time_s(
             break;
         }
     }
-    bang_bang(&start, target_rad, crank, hi, horizon_s).1
+    let beat_s = if tail_hz > 0.05 { 1.0 / tail_hz } else { 0.0 };
+    let (_, series) = bang_bang(&start, crank, hi, horizon_s, 2.0 * beat_s);
+    let dt = start.step_size_s();
+    let averaged = beat_average(&series, beat_window(tail_hz, dt));
+    let band = SETTLE_BAND_DEG.to_radians();
+    averaged
+        .iter()
+        .position(|h| (h - target_rad).abs() <= band)
+        .map(|k| (k + 1) as f64 * dt)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn judge_finds_entry_for_good_and_overshoot() {
+        // Ramp past 1.0 rad to 1.0395 (2.3° over, inside the band), back to 1.0; window 1 = no
+        // averaging.
+        let mut h: Vec<f64> = (0..100).map(|k| k as f64 * 0.0105).collect();
+        h.extend((0..50).map(|_| 1.0));
+        let (settle, over) = judge(&h, 1.0, 1.0, 1, 0.1);
+        let band = SETTLE_BAND_DEG.to_radians();
+        let first_inside = h.iter().position(|x| (x - 1.0).abs() <= band).unwrap();
+        assert!(
+            (settle.unwrap() - first_inside as f64 * 0.1).abs() < 1e-9,
+            "{settle:?}"
+        );
+        assert!(
+            (over - (1.089f64 - 1.0).to_degrees()).abs() < 1e-6,
+            "{over}"
+        );
+        let (never, _) = judge(&[0.0, 0.0], 1.0, 1.0, 1, 0.1);
+        assert_eq!(never, None);
+    }
 }

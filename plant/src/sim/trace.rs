@@ -16,6 +16,8 @@ pub struct TraceSample {
     pub fin_hz: f64,
     /// Measured tail-beat frequency, Hz.
     pub tail_hz: f64,
+    /// True tail-beat frequency (the plant's tail crank), Hz.
+    pub true_tail_hz: f64,
 }
 
 /// The recorded run.
@@ -24,4 +26,63 @@ pub struct Trace {
     pub samples: Vec<TraceSample>,
     /// Waypoints of the mission, if any (for the plot).
     pub waypoints: Vec<(f64, f64)>,
+}
+
+/// Centred moving average of `series` over `window` samples (shrinking at the ends): the
+/// tail-beat average of a heading. The body yaws back and forth at the tail-beat frequency
+/// (the paper's caudal moment, Eq. 13); that ripple is not a heading error, and the controller
+/// must not chase it, so headings are judged on their average over one tail beat.
+pub fn beat_average(series: &[f64], window: usize) -> Vec<f64> {
+    let n = series.len();
+    let half = window.max(1) / 2;
+    let mut prefix = Vec::with_capacity(n + 1);
+    prefix.push(0.0);
+    for v in series {
+        prefix.push(prefix[prefix.len() - 1] + v);
+    }
+    (0..n)
+        .map(|i| {
+            let lo = i.saturating_sub(half);
+            let hi = (i + half + 1).min(n);
+            (prefix[hi] - prefix[lo]) / (hi - lo) as f64
+        })
+        .collect()
+}
+
+/// Samples in one tail beat at `tail_hz`, for control period `dt_s` (1 if the tail is stopped).
+pub fn beat_window(tail_hz: f64, dt_s: f64) -> usize {
+    if tail_hz.is_finite() && tail_hz > 0.05 {
+        ((1.0 / tail_hz) / dt_s).round().max(1.0) as usize
+    } else {
+        1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn beat_average_removes_a_ripple_of_its_period_and_keeps_a_ramp() {
+        let dt = 0.01;
+        let f = 1.25;
+        let series: Vec<f64> = (0..2000)
+            .map(|k| {
+                let t = k as f64 * dt;
+                0.1 * t + 0.05 * (std::f64::consts::TAU * f * t).sin()
+            })
+            .collect();
+        let avg = beat_average(&series, beat_window(f, dt));
+        for k in 100..1900 {
+            let t = k as f64 * dt;
+            assert!(
+                (avg[k] - 0.1 * t).abs() < 2e-3,
+                "k={k}: {} vs {}",
+                avg[k],
+                0.1 * t
+            );
+        }
+        assert_eq!(beat_window(0.0, dt), 1);
+        assert_eq!(beat_average(&[1.0, 2.0], 1), vec![1.0, 2.0]);
+    }
 }
