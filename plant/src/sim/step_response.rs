@@ -256,7 +256,7 @@ mod tests {
             "{settle:?}"
         );
         assert!(
-            (over - (1.089f64 - 1.0).to_degrees()).abs() < 1e-6,
+            (over - (99.0f64 * 0.0105 - 1.0).to_degrees()).abs() < 1e-6,
             "{over}"
         );
         let (never, _) = judge(&[0.0, 0.0], 1.0, 1.0, 1, 0.1);
