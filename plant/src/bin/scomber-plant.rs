@@ -1,7 +1,7 @@
 //! `scomber-plant`: the simulated vehicle's command-line front end.
 //!
-//! Subcommands: `sweep` (the manoeuvring map of paper Table 3). `hil`, `sim` and `step` are
-//! added by the lead on the same `Command` enum.
+//! Subcommands: `sweep` (the manoeuvring map of paper Table 3), `sim` (a mission with the
+//! daemon's core in lockstep), `step` (a heading step judged against the plant's own limit).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -9,8 +9,13 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+use scomber_daemon::mission_file::Mission;
 use scomber_plant::params::VehicleParams;
 use scomber_plant::plot;
+use scomber_plant::sim::mission_run::{MissionReport, run_mission};
+use scomber_plant::sim::plot::draw_mission;
+use scomber_plant::sim::step_response;
+use scomber_plant::sim_config::SimConfig;
 use scomber_plant::sweep::{self, CellResult, SweepSettings};
 
 #[derive(Debug, Parser)]
@@ -24,6 +29,53 @@ struct Cli {
 enum Command {
     /// Sweep the turnabout radius over fin-motor frequency x swimming speed (paper Table 3).
     Sweep(SweepArgs),
+    /// Run a mission: the daemon's core in lockstep with the plant, as fast as the CPU allows.
+    Sim(SimArgs),
+    /// A heading step at a steady cruise, with the plant's own minimum turn time.
+    Step(StepArgs),
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Report {
+    Json,
+}
+
+#[derive(Debug, clap::Args)]
+struct SimArgs {
+    /// Mission file (configs/missions/*.toml).
+    #[arg(long, value_name = "FILE")]
+    mission: PathBuf,
+    /// Simulation config: the daemon's config with a [plant] table.
+    #[arg(long, value_name = "FILE", default_value = "configs/sim.toml")]
+    config: PathBuf,
+    /// Seed of the IMU noise (overrides [plant.imu] seed).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Print the report as JSON on stdout (otherwise a summary).
+    #[arg(long, value_enum)]
+    report: Option<Report>,
+    /// Draw the path, heading and fin activity to this PNG file.
+    #[arg(long, value_name = "FILE.png")]
+    plot: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+struct StepArgs {
+    /// Heading step, degrees (counter-clockwise positive), from a cruise at heading 0.
+    #[arg(long, allow_negative_numbers = true)]
+    heading_deg: f64,
+    /// Cruise speed, body lengths per second.
+    #[arg(long)]
+    speed_bl_s: f64,
+    /// Simulation config: the daemon's config with a [plant] table.
+    #[arg(long, value_name = "FILE", default_value = "configs/sim.toml")]
+    config: PathBuf,
+    /// Seconds simulated after the step.
+    #[arg(long, default_value_t = 60.0)]
+    run_s: f64,
+    /// Print the report as JSON on stdout (otherwise a summary).
+    #[arg(long, value_enum)]
+    report: Option<Report>,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -58,6 +110,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Sweep(args) => run_sweep(&args),
+        Command::Sim(args) => run_sim(&args),
+        Command::Step(args) => run_step(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -139,4 +193,159 @@ fn render(cells: &[CellResult], format: Format) -> String {
             s
         }
     }
+}
+
+fn check_png(path: &Option<PathBuf>) -> Result<(), String> {
+    match path {
+        Some(p) if p.extension().and_then(|e| e.to_str()) != Some("png") => Err(format!(
+            "--plot {}: the file name must end in .png",
+            p.display()
+        )),
+        _ => Ok(()),
+    }
+}
+
+fn run_sim(args: &SimArgs) -> Result<(), String> {
+    check_png(&args.plot)?;
+    let cfg = SimConfig::load(&args.config)?;
+    let mission = Mission::load(&args.mission).map_err(|e| e.to_string())?;
+    let wall = Instant::now();
+    let interactive = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut last_percent = -1i64;
+    let (mut report, trace) = run_mission(&cfg.lockstep_setup(), &mission, args.seed, |fraction| {
+        let percent = (fraction * 100.0) as i64;
+        if interactive && percent != last_percent {
+            eprint!(
+                "\rscomber-plant: {} {percent:3}% of the time limit",
+                mission.name
+            );
+            last_percent = percent;
+        }
+    })
+    .map_err(|e| e.to_string())?;
+    if interactive {
+        eprintln!();
+    }
+    report.wall_time_s = wall.elapsed().as_secs_f64();
+    match args.report {
+        Some(Report::Json) => println!(
+            "{}",
+            serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
+        ),
+        None => print_mission_summary(&report),
+    }
+    if let Some(path) = &args.plot {
+        let title = format!("mission {} (seed {})", report.mission, report.seed);
+        draw_mission(path, &trace, &title).map_err(|e| e.to_string())?;
+        eprintln!("scomber-plant: plot written to {}", path.display());
+    }
+    if report.mission_complete {
+        Ok(())
+    } else {
+        Err(format!(
+            "mission {} did not complete within {} s",
+            report.mission, mission.time_limit_s
+        ))
+    }
+}
+
+fn print_mission_summary(r: &MissionReport) {
+    println!(
+        "mission {}: {}",
+        r.mission,
+        if r.mission_complete {
+            "complete"
+        } else {
+            "NOT complete"
+        }
+    );
+    println!(
+        "  simulated {:.1} s in {:.3} s wall ({:.0}x real time)",
+        r.sim_time_s,
+        r.wall_time_s,
+        r.sim_time_s / r.wall_time_s.max(1e-9)
+    );
+    if r.waypoints_total > 0 {
+        println!(
+            "  waypoints {}/{}, cross-track RMS {:.2} m, max {:.2} m",
+            r.waypoints_reached, r.waypoints_total, r.cross_track_rmse_m, r.max_cross_track_m
+        );
+    }
+    println!(
+        "  heading error RMS {:.2} deg (tail-beat averaged; {:.2} deg raw)",
+        r.heading_rmse_deg, r.heading_rmse_raw_deg
+    );
+    println!(
+        "  fin drive: {} engagements, engaged {:.0} % of the time; energy {:.0} J",
+        r.fin_engagements,
+        100.0 * r.fin_duty,
+        r.energy_j
+    );
+    println!(
+        "  faults: {}",
+        if r.faults.is_empty() {
+            "none".to_string()
+        } else {
+            r.faults.join(", ")
+        }
+    );
+}
+
+fn run_step(args: &StepArgs) -> Result<(), String> {
+    if !(args.heading_deg.is_finite() && args.heading_deg.abs() <= 180.0 && args.heading_deg != 0.0)
+    {
+        return Err(format!(
+            "--heading-deg {} is out of range: allowed [-180, 180], not 0",
+            args.heading_deg
+        ));
+    }
+    if !(args.speed_bl_s.is_finite() && (0.05..=2.0).contains(&args.speed_bl_s)) {
+        return Err(format!(
+            "--speed-bl-s {} is out of range: allowed [0.05, 2]",
+            args.speed_bl_s
+        ));
+    }
+    if !(args.run_s.is_finite() && (5.0..=3600.0).contains(&args.run_s)) {
+        return Err(format!(
+            "--run-s {} is out of range: allowed [5, 3600]",
+            args.run_s
+        ));
+    }
+    let cfg = SimConfig::load(&args.config)?;
+    let r = step_response::run_step(
+        &cfg.lockstep_setup(),
+        args.heading_deg,
+        args.speed_bl_s,
+        args.run_s,
+    )
+    .map_err(|e| e.to_string())?;
+    match args.report {
+        Some(Report::Json) => println!(
+            "{}",
+            serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?
+        ),
+        None => {
+            let fmt = |v: Option<f64>| v.map_or("never".to_string(), |v| format!("{v:.2} s"));
+            println!(
+                "heading step {:+.1} deg at {:.3} BL/s:",
+                r.heading_deg, r.speed_bl_s
+            );
+            println!(
+                "  settling time (within 5 deg for good) {}",
+                fmt(r.settling_time_s)
+            );
+            println!(
+                "  plant's minimum time                 {}",
+                fmt(r.min_time_s)
+            );
+            if let Some(ratio) = r.ratio_to_min {
+                println!("  ratio                                {ratio:.2}");
+            }
+            println!(
+                "  overshoot {:.2} deg, fin engagements {}",
+                r.overshoot_deg, r.fin_engagements
+            );
+        }
+    }
+    Ok(())
 }

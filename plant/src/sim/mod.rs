@@ -3,5 +3,6 @@
 
 pub mod lockstep;
 pub mod mission_run;
+pub mod plot;
 pub mod step_response;
 pub mod trace;
