@@ -99,9 +99,13 @@ fn draw(path: &Path, trace: &Trace, title: &str) -> Result<(), Box<dyn std::erro
     // Heading against setpoint.
     let t_end = s.last().map_or(1.0, |p| p.time_s.max(1.0));
     let deg = |r: f64| r.to_degrees();
+    // The plant's heading is unwrapped; draw the setpoint on the same branch.
+    let setpoint = |p: &super::trace::TraceSample| {
+        p.heading_rad + scomber_daemon::ngc::table::wrap_pi(p.heading_setpoint_rad - p.heading_rad)
+    };
     let (h0, h1) = bounds(
         s.iter()
-            .flat_map(|p| [deg(p.heading_rad), deg(p.heading_setpoint_rad)]),
+            .flat_map(|p| [deg(p.heading_rad), deg(setpoint(p))]),
     );
     let mut chart = ChartBuilder::on(&top)
         .caption("heading (true) and setpoint", ("sans-serif", 18))
