@@ -75,7 +75,7 @@ fn monitor_sees_states_and_a_late_monitor_gets_recent_events() {
     assert!(early.wait_for_events(Duration::from_secs(5)).expect("wait"));
     assert_eq!(early.events().expect("receive").len(), 40);
 
-    // A monitor attaching now gets the history (32) and the newest state (history 1).
+    // A monitor attaching now gets the event history (32) and the newest state (history 1).
     let mut late = MonitorBus::<Local>::open(&prefix, "late").expect("monitor opens");
     daemon
         .publish_event(&Event::new(77, EventKind::MissionComplete, 0, 3))
@@ -88,10 +88,17 @@ fn monitor_sees_states_and_a_late_monitor_gets_recent_events() {
         "history (last 32) then the new one"
     );
     assert_eq!(events[32].kind(), Some(EventKind::MissionComplete));
-    assert_eq!(
-        late.latest_state().expect("receive").map(|s| s.sequence),
-        Some(3)
-    );
+    // The state history (the newest state) is handed over at the daemon's next publish.
+    daemon
+        .publish_state(&VehicleState::unknown())
+        .expect("publish");
+    let late_states: Vec<u64> = late
+        .states()
+        .expect("receive")
+        .iter()
+        .map(|s| s.sequence)
+        .collect();
+    assert_eq!(late_states, [3, 4]);
     assert_eq!(daemon.state_subscribers(), 2);
 }
 

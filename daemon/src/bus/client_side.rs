@@ -47,9 +47,12 @@ impl<S: Service> MonitorBus<S> {
         let events_service = node::open_pubsub::<S, Event>(&node, &names.events, &EVENTS_QOS)?;
         let events_wakeup = node::open_event::<S>(&node, &names.events)?;
         let command_service = node::open_command::<S>(&node, &names.command)?;
+        // Events first: by the time the first state arrives, the daemon has connected the
+        // event subscriber too and handed it the event history.
+        let events_sub = node::subscriber(&events_service, &names.events, &EVENTS_QOS)?;
         Ok(MonitorBus {
             state_sub: node::subscriber(&state_service, &names.state, &STATE_QOS)?,
-            events_sub: node::subscriber(&events_service, &names.events, &EVENTS_QOS)?,
+            events_sub,
             events_listener: node::listener(&events_wakeup, &names.events)?,
             client: node::command_client(&command_service, &names.command)?,
             state_service,

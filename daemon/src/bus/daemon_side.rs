@@ -4,6 +4,7 @@
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::Node;
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::PortFactory as _;
@@ -110,6 +111,12 @@ impl<S: Service> DaemonBus<S> {
 
     /// Publishes `state` with the next state sequence number (`state.sequence` is ignored).
     pub fn publish_state(&mut self, state: &VehicleState) -> Result<Published, BusError> {
+        // First hand the event history to monitors that attached since the last event
+        // (iceoryx2 delivers history when a publisher updates its connections; cheap if none),
+        // so a monitor that sees its first state also has the recent events.
+        if let Err(e) = self.events_pub.update_connections() {
+            tracing::debug!(error = ?e, "event publisher could not reach a new subscriber");
+        }
         let sequence = self.stats.states_published + 1;
         let sample = VehicleState { sequence, ..*state };
         let receivers = self
