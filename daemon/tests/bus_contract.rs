@@ -67,6 +67,8 @@ fn monitor_sees_states_and_a_late_monitor_gets_recent_events() {
     assert!(states[2].battery_v.is_nan());
     assert_eq!(early.latest_state().expect("receive"), None);
 
+    // The wake-up listener attaches on the first wait; nothing has happened yet.
+    assert!(!early.wait_for_events(Duration::ZERO).expect("wait"));
     for i in 0..40 {
         daemon
             .publish_event(&Event::mode_changed(i, Mode::Idle, Mode::Manual))
@@ -130,7 +132,7 @@ fn commands_are_answered_and_replies_echo_the_request_sequence() {
     });
     ready_rx.recv().expect("server started");
     let mut monitor = MonitorBus::<Local>::open(&prefix, "ctl").expect("monitor opens");
-    assert!(monitor.daemon_attached());
+    assert!(monitor.daemon_attached().expect("command service"));
     let t = Duration::from_secs(10);
 
     let reply = monitor
@@ -171,7 +173,7 @@ fn commands_are_answered_and_replies_echo_the_request_sequence() {
 fn no_daemon_is_reported_without_waiting_for_the_timeout() {
     let prefix = unique_prefix("nodaemon");
     let mut monitor = MonitorBus::<Local>::open(&prefix, "ctl").expect("monitor opens");
-    assert!(!monitor.daemon_attached());
+    assert!(!monitor.daemon_attached().expect("command service"));
     // A timeout of an hour: if this waited for it, the test would never finish.
     let err = monitor
         .send_command(&CommandRequest::stop(), Duration::from_secs(3600))
@@ -220,6 +222,6 @@ fn the_contract_works_over_shared_memory() {
         monitor.latest_state().expect("receive").map(|s| s.x_m),
         Some(3.5)
     );
-    assert!(monitor.daemon_attached());
+    assert!(monitor.daemon_attached().expect("command service"));
     assert_eq!(monitor.state_publishers(), 1);
 }

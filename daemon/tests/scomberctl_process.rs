@@ -311,7 +311,11 @@ fn a_monitor_killed_mid_read_leaves_nothing_stale_after_cleanup() {
     assert!(seen.windows(2).all(|w| w[0] < w[1]), "{seen:?}");
     assert_eq!(daemon.state_subscribers(), 1);
     assert_eq!(daemon.event_subscribers(), 1);
-    assert_eq!(daemon.command_clients(), 1);
+    assert_eq!(
+        daemon.command_clients(),
+        0,
+        "a pure monitor opens no command client"
+    );
 
     child.kill().expect("SIGKILL");
     child.wait().expect("reaped");

@@ -23,45 +23,53 @@ type CommandPending<S> =
 /// How often [`MonitorBus::send_command`] polls for the reply.
 const REPLY_POLL: Duration = Duration::from_micros(200);
 
-/// A monitor / operator tool on the bus.
+/// A monitor / operator tool on the bus. The command client and the event wake-up listener
+/// are created on first use, so a pure monitor costs the daemon only two subscriber slots.
 pub struct MonitorBus<S: Service> {
     names: ServiceNames,
     state_sub: Subscriber<S, VehicleState, ()>,
     events_sub: Subscriber<S, Event, ()>,
-    events_listener: Listener<S>,
-    client: CommandClient<S>,
+    events_listener: Option<(Listener<S>, EventFactory<S>)>,
+    command: Option<(CommandClient<S>, CommandService<S>)>,
     state_service: PubSubService<S, VehicleState>,
     _events_service: PubSubService<S, Event>,
-    _events_wakeup: EventFactory<S>,
-    command_service: CommandService<S>,
     requests_sent: u64,
-    _node: Node<S>,
+    node: Node<S>,
 }
 
 impl<S: Service> MonitorBus<S> {
-    /// Attaches to the services under `prefix` (creating them if no daemon has yet).
+    /// Attaches to the state and event services under `prefix` (creating them if no daemon
+    /// has yet).
     pub fn open(prefix: &str, node_name: &str) -> Result<Self, BusError> {
         let names = ServiceNames::new(prefix)?;
         let node = node::create_node::<S>(node_name)?;
         let state_service = node::open_pubsub::<S, VehicleState>(&node, &names.state, &STATE_QOS)?;
         let events_service = node::open_pubsub::<S, Event>(&node, &names.events, &EVENTS_QOS)?;
-        let events_wakeup = node::open_event::<S>(&node, &names.events)?;
-        let command_service = node::open_command::<S>(&node, &names.command)?;
         // Events first: by the time the first state arrives, the daemon has connected the
         // event subscriber too and handed it the event history.
         let events_sub = node::subscriber(&events_service, &names.events, &EVENTS_QOS)?;
         Ok(MonitorBus {
             state_sub: node::subscriber(&state_service, &names.state, &STATE_QOS)?,
             events_sub,
-            events_listener: node::listener(&events_wakeup, &names.events)?,
-            client: node::command_client(&command_service, &names.command)?,
+            events_listener: None,
+            command: None,
             state_service,
             _events_service: events_service,
-            _events_wakeup: events_wakeup,
-            command_service,
             requests_sent: 0,
             names,
-            _node: node,
+            node,
+        })
+    }
+
+    fn command(&mut self) -> Result<&(CommandClient<S>, CommandService<S>), BusError> {
+        if self.command.is_none() {
+            let service = node::open_command::<S>(&self.node, &self.names.command)?;
+            let client = node::command_client(&service, &self.names.command)?;
+            self.command = Some((client, service));
+        }
+        self.command.as_ref().ok_or_else(|| BusError::Open {
+            service: self.names.command.clone(),
+            detail: "command client missing".to_string(),
         })
     }
 
@@ -111,20 +119,36 @@ impl<S: Service> MonitorBus<S> {
     }
 
     /// Sleeps until the daemon signals a new event or `timeout` passes; `true` if woken.
-    pub fn wait_for_events(&self, timeout: Duration) -> Result<bool, BusError> {
+    /// The listener attaches on the first call: events published before it do not wake it
+    /// (they are still returned by [`Self::events`]).
+    pub fn wait_for_events(&mut self, timeout: Duration) -> Result<bool, BusError> {
+        if self.events_listener.is_none() {
+            let service = node::open_event::<S>(&self.node, &self.names.events)?;
+            let listener = node::listener(&service, &self.names.events)?;
+            self.events_listener = Some((listener, service));
+        }
+        let Some((listener, _)) = &self.events_listener else {
+            return Ok(false);
+        };
         let mut woken = false;
-        self.events_listener
-            .timed_wait(|_| woken = true, timeout)
-            .map_err(|e| BusError::Receive {
-                service: self.names.events.clone(),
-                detail: format!("{e:?}"),
-            })?;
+        // (A zero timeout must not reach `timed_wait`: the underlying wait may treat it as
+        // "forever".)
+        let result = if timeout.is_zero() {
+            listener.try_wait(|_| woken = true)
+        } else {
+            listener.timed_wait(|_| woken = true, timeout)
+        };
+        result.map_err(|e| BusError::Receive {
+            service: self.names.events.clone(),
+            detail: format!("{e:?}"),
+        })?;
         Ok(woken)
     }
 
     /// Whether a command server (scomberd) is attached.
-    pub fn daemon_attached(&self) -> bool {
-        self.command_service.dynamic_config().number_of_servers() > 0
+    pub fn daemon_attached(&mut self) -> Result<bool, BusError> {
+        let (_, service) = self.command()?;
+        Ok(service.dynamic_config().number_of_servers() > 0)
     }
 
     /// Whether a state publisher is attached.
@@ -139,10 +163,11 @@ impl<S: Service> MonitorBus<S> {
         request: &CommandRequest,
         timeout: Duration,
     ) -> Result<CommandReply, BusError> {
+        let prefix = self.names.prefix.clone();
         let no_daemon = || BusError::NoDaemon {
-            prefix: self.names.prefix.clone(),
+            prefix: prefix.clone(),
         };
-        if !self.daemon_attached() {
+        if !self.daemon_attached()? {
             return Err(no_daemon());
         }
         let sequence = self.requests_sent + 1;
@@ -151,8 +176,10 @@ impl<S: Service> MonitorBus<S> {
             stamp_ns: monotonic_ns(),
             ..*request
         };
-        let pending = self.client.send_copy(request).map_err(|e| BusError::Send {
-            service: self.names.command.clone(),
+        let command_name = self.names.command.clone();
+        let (client, _) = self.command()?;
+        let pending = client.send_copy(request).map_err(|e| BusError::Send {
+            service: command_name.clone(),
             detail: format!("{e:?}"),
         })?;
         self.requests_sent = sequence;
@@ -166,7 +193,7 @@ impl<S: Service> MonitorBus<S> {
                     .receive()
                     .map(|r| r.map(|r| *r.payload()))
                     .map_err(|e| BusError::Receive {
-                        service: self.names.command.clone(),
+                        service: command_name.clone(),
                         detail: format!("{e:?}"),
                     })
             };
@@ -177,14 +204,12 @@ impl<S: Service> MonitorBus<S> {
                 // The server may have answered and released the request just now.
                 return match receive(&pending)? {
                     Some(reply) => Ok(reply),
-                    None => Err(BusError::Dropped {
-                        prefix: self.names.prefix.clone(),
-                    }),
+                    None => Err(BusError::Dropped { prefix }),
                 };
             }
             if Instant::now() >= deadline {
                 return Err(BusError::Timeout {
-                    prefix: self.names.prefix.clone(),
+                    prefix,
                     timeout_ms: timeout.as_millis() as u64,
                 });
             }
