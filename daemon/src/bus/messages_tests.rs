@@ -222,3 +222,16 @@ fn enums_decode_and_unknowns_are_none() {
     assert!(unknown.battery_v.is_nan() && unknown.heading_rad.is_nan());
     assert_eq!(unknown.mode(), Some(Mode::Idle));
 }
+
+#[test]
+fn sizes_are_the_documented_ones() {
+    use core::mem::{align_of, size_of};
+    // These numbers are in bus/README.md for third-party decoders.
+    assert_eq!(size_of::<ImuSample>(), 40);
+    assert_eq!(size_of::<VehicleState>(), 240);
+    assert_eq!(size_of::<Event>(), 40);
+    assert_eq!(size_of::<CommandRequest>(), 1088);
+    assert_eq!(size_of::<CommandReply>(), 160);
+    assert_eq!(align_of::<VehicleState>(), 8);
+    assert_eq!(align_of::<CommandReply>(), 8);
+}
