@@ -1,5 +1,6 @@
 //! Monitors do no harm (issue 6 item 3): eight monitors that never read, a reference monitor
-//! that reads everything and one monitor attaching and leaving a hundred times leave the
+//! that reads everything and one monitor attaching and leaving a hundred times (thirty over
+//! shared memory) leave the
 //! publisher's sequence numbers gap-free, every publish delivered to every attached monitor
 //! (full queues lose their *oldest* sample instead of holding the publisher back), and the
 //! counts of attached ports exact. Counts and sequence numbers only, no timings.
@@ -19,10 +20,9 @@ fn unique_prefix(test: &str) -> String {
 }
 
 const IDLE_MONITORS: usize = 8;
-const CHURN_CYCLES: u64 = 100;
 const PUBLISHES_PER_CYCLE: u64 = 3;
 
-fn monitors_do_no_harm<S: iceoryx2::service::Service>(prefix: &str) {
+fn monitors_do_no_harm<S: iceoryx2::service::Service>(prefix: &str, churn_cycles: u64) {
     let mut daemon = DaemonBus::<S>::open(prefix, "daemon").expect("daemon opens");
     let mut idle: Vec<MonitorBus<S>> = (0..IDLE_MONITORS)
         .map(|i| MonitorBus::<S>::open(prefix, &format!("idle-{i}")).expect("monitor opens"))
@@ -52,7 +52,7 @@ fn monitors_do_no_harm<S: iceoryx2::service::Service>(prefix: &str) {
         published_states
     };
 
-    for cycle in 0..CHURN_CYCLES {
+    for cycle in 0..churn_cycles {
         let mut churn =
             MonitorBus::<S>::open(prefix, &format!("churn-{cycle}")).expect("monitor opens");
         assert_eq!(daemon.state_subscribers(), attached + 1);
@@ -86,16 +86,16 @@ fn monitors_do_no_harm<S: iceoryx2::service::Service>(prefix: &str) {
         );
     }
 
-    let total = CHURN_CYCLES * (PUBLISHES_PER_CYCLE + 1);
+    let total = churn_cycles * (PUBLISHES_PER_CYCLE + 1);
     assert_eq!(published_states, total);
     assert_eq!(daemon.stats().states_published, total);
-    assert_eq!(daemon.stats().events_published, CHURN_CYCLES);
+    assert_eq!(daemon.stats().events_published, churn_cycles);
     assert_eq!(
         reference_states,
         (1..=total).collect::<Vec<_>>(),
         "reader saw every state"
     );
-    assert_eq!(reference_events, (1..=CHURN_CYCLES).collect::<Vec<_>>());
+    assert_eq!(reference_events, (1..=churn_cycles).collect::<Vec<_>>());
     // Each churning monitor saw the newest state at the time it read.
     for (cycle, seen) in churn_saw.iter().enumerate() {
         assert_eq!(
@@ -105,7 +105,7 @@ fn monitors_do_no_harm<S: iceoryx2::service::Service>(prefix: &str) {
     }
     // Idle monitors never read: their queues hold the newest samples, the oldest were dropped.
     let keep = STATE_QOS.subscriber_buffer as u64;
-    let keep_events = (EVENTS_QOS.subscriber_buffer as u64).min(CHURN_CYCLES);
+    let keep_events = (EVENTS_QOS.subscriber_buffer as u64).min(churn_cycles);
     for monitor in &mut idle {
         let seqs: Vec<u64> = monitor
             .states()
@@ -122,7 +122,7 @@ fn monitors_do_no_harm<S: iceoryx2::service::Service>(prefix: &str) {
             .collect();
         assert_eq!(
             events,
-            (CHURN_CYCLES - keep_events + 1..=CHURN_CYCLES).collect::<Vec<_>>()
+            (churn_cycles - keep_events + 1..=churn_cycles).collect::<Vec<_>>()
         );
     }
     drop(idle);
@@ -131,10 +131,12 @@ fn monitors_do_no_harm<S: iceoryx2::service::Service>(prefix: &str) {
 
 #[test]
 fn monitors_do_no_harm_in_process() {
-    monitors_do_no_harm::<Local>(&unique_prefix("harm-local"));
+    monitors_do_no_harm::<Local>(&unique_prefix("harm-local"), 100);
 }
 
 #[test]
 fn monitors_do_no_harm_over_shared_memory() {
-    monitors_do_no_harm::<Ipc>(&unique_prefix("harm-ipc"));
+    // The same over shared memory with fewer attach/leave cycles (each opens a node and two
+    // services in shared memory: the hundred run in process above).
+    monitors_do_no_harm::<Ipc>(&unique_prefix("harm-ipc"), 30);
 }
