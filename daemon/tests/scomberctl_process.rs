@@ -385,3 +385,108 @@ fn publish_until_exit(
         std::thread::sleep(Duration::from_millis(1));
     }
 }
+
+fn temp_path(name: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("scomberctl-{}-{name}", std::process::id()))
+}
+
+fn sequences_from_csv(csv: &str) -> Vec<u64> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "sequence")
+        .expect("sequence column");
+    lines
+        .map(|l| {
+            l.split(',')
+                .nth(col)
+                .expect("field")
+                .parse()
+                .expect("number")
+        })
+        .collect()
+}
+
+#[test]
+fn record_writes_a_valid_mcap_that_exports_to_csv() {
+    let prefix = unique_prefix("record");
+    let daemon = FakeDaemon::start(&prefix);
+    let file = temp_path("rec.mcap");
+    let out = scomberctl(
+        &prefix,
+        &[
+            "record",
+            file.to_str().expect("utf-8"),
+            "--max-states",
+            "20",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains("recorded 20 states and 1 events"),
+        "{}",
+        text(&out.stdout)
+    );
+    let bytes = std::fs::read(&file).expect("recording");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("readable")
+        .expect("finished file has a summary");
+    assert_eq!(summary.channels.len(), 2);
+
+    let out = scomberctl(&prefix, &["export", file.to_str().expect("utf-8"), "--csv"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let seqs = sequences_from_csv(&text(&out.stdout));
+    assert_eq!(seqs.len(), 20);
+    assert!(seqs.windows(2).all(|w| w[0] < w[1]), "{seqs:?}");
+
+    let out = scomberctl(
+        &prefix,
+        &["export", file.to_str().expect("utf-8"), "--csv", "--events"],
+    );
+    let csv = text(&out.stdout);
+    assert!(csv.lines().next().expect("header").contains("kind"));
+    assert!(csv.contains("fault-raised"), "{csv}");
+
+    let out = scomberctl(&prefix, &["export", "/nonexistent.mcap", "--csv"]);
+    assert_eq!(out.status.code(), Some(3));
+    assert_eq!(daemon.finish().commands_served, 0);
+    let _ = std::fs::remove_file(&file);
+}
+
+#[test]
+fn record_stops_cleanly_on_sigint_with_a_valid_file() {
+    let prefix = unique_prefix("sigint");
+    let daemon = FakeDaemon::start(&prefix);
+    let file = temp_path("sigint.mcap");
+    let _ = std::fs::remove_file(&file);
+    let child = Command::new(env!("CARGO_BIN_EXE_scomberctl"))
+        .args(["--prefix", &prefix, "record", file.to_str().expect("utf-8")])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("recorder starts");
+    // The file appears once the recorder got its first state (its signal handler is
+    // installed before it opens the bus).
+    for _ in 0..10_000 {
+        if file.exists() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert!(file.exists(), "recorder never started writing");
+    // SAFETY: plain kill(2) on our own child.
+    assert_eq!(
+        unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) },
+        0
+    );
+    let out = child.wait_with_output().expect("recorder exits");
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let bytes = std::fs::read(&file).expect("recording");
+    assert!(mcap::Summary::read(&bytes).expect("readable").is_some());
+    let states = scomber_daemon::ctl::record::read_topic(&file, "/scomber/state").expect("states");
+    assert!(!states.is_empty());
+    let stats = daemon.finish();
+    assert!(stats.states_published >= states.len() as u64);
+    let _ = std::fs::remove_file(&file);
+}

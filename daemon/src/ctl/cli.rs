@@ -70,6 +70,27 @@ pub enum CtlCommand {
     },
     /// Stop both motors, park the fins, mode idle.
     Stop,
+    /// Record states and events to an MCAP file (JSON messages with JSON Schemas, opens in
+    /// Foxglove) until Ctrl-C / SIGTERM; the file is finished and valid.
+    Record {
+        file: PathBuf,
+        /// Stop after this many states.
+        #[arg(long)]
+        max_states: Option<u64>,
+    },
+    /// Export a recording.
+    Export {
+        file: PathBuf,
+        /// As CSV (one row per message, nested fields as `a.b` columns).
+        #[arg(long, required = true)]
+        csv: bool,
+        /// Export the events instead of the states.
+        #[arg(long)]
+        events: bool,
+        /// Write here instead of standard output.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

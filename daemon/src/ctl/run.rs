@@ -11,6 +11,7 @@ use crate::bus::{
 
 use super::cli::{Cli, CtlCommand};
 use super::mission::load_mission;
+use super::record::{EVENTS_TOPIC, Recorder, STATE_TOPIC, read_topic, write_csv};
 use super::view;
 
 pub const EXIT_OK: i32 = 0;
@@ -98,7 +99,11 @@ fn request_for(cli: &Cli) -> Result<Option<CommandRequest>, Failure> {
             CommandRequest::upload_mission(&waypoints)
                 .map_err(|r| Failure::BadInput(format!("mission rejected locally: {}", r.name())))?
         }
-        CtlCommand::Monitor { .. } | CtlCommand::Status { .. } | CtlCommand::Faults { .. } => {
+        CtlCommand::Monitor { .. }
+        | CtlCommand::Status { .. }
+        | CtlCommand::Faults { .. }
+        | CtlCommand::Record { .. }
+        | CtlCommand::Export { .. } => {
             return Ok(None);
         }
     }))
@@ -106,6 +111,12 @@ fn request_for(cli: &Cli) -> Result<Option<CommandRequest>, Failure> {
 
 fn run_inner(cli: &Cli, io: &mut Io<'_>) -> Result<i32, Failure> {
     let timeout = Duration::from_millis(cli.timeout_ms);
+    if let CtlCommand::Export {
+        file, events, out, ..
+    } = &cli.command
+    {
+        return export(file, *events, out.as_deref(), io);
+    }
     // Build (and validate) the request before touching the bus.
     let request = request_for(cli)?;
     let mut bus = open(cli)?;
@@ -158,6 +169,9 @@ fn run_inner(cli: &Cli, io: &mut Io<'_>) -> Result<i32, Failure> {
             Ok(EXIT_OK)
         }
         CtlCommand::Monitor { json, once } => monitor(cli, &mut bus, io, *json, *once, timeout),
+        CtlCommand::Record { file, max_states } => {
+            record(cli, &mut bus, io, file, *max_states, timeout)
+        }
         _ => Ok(EXIT_OK),
     }
 }
@@ -247,4 +261,73 @@ fn monitor(
             return Ok(EXIT_NO_DAEMON);
         }
     }
+}
+
+fn record(
+    cli: &Cli,
+    bus: &mut MonitorBus<Ipc>,
+    io: &mut Io<'_>,
+    file: &std::path::Path,
+    max_states: Option<u64>,
+    timeout: Duration,
+) -> Result<i32, Failure> {
+    let first = first_state(cli, bus, timeout)?;
+    let bad = |e: super::record::RecordError| Failure::BadInput(e.to_string());
+    let mut recorder = Recorder::create(file).map_err(bad)?;
+    let limit = max_states.unwrap_or(u64::MAX);
+    let mut pending = vec![first];
+    let mut daemon_left = false;
+    loop {
+        for e in bus.events()? {
+            recorder.event(&e).map_err(bad)?;
+        }
+        for s in pending.drain(..) {
+            if u64::from(recorder.counts().0) < limit {
+                recorder.state(&s).map_err(bad)?;
+            }
+        }
+        if u64::from(recorder.counts().0) >= limit || io.stop.load(Ordering::Relaxed) {
+            break;
+        }
+        std::thread::sleep(MONITOR_POLL);
+        pending = bus.states()?;
+        if pending.is_empty() && bus.state_publishers() == 0 {
+            daemon_left = true;
+            break;
+        }
+    }
+    let (states, events) = recorder.finish().map_err(bad)?;
+    if daemon_left {
+        writeln!(
+            io.err,
+            "scomberctl: scomberd left the bus prefix {:?}",
+            cli.prefix
+        )?;
+    }
+    writeln!(
+        io.out,
+        "recorded {states} states and {events} events to {}",
+        file.display()
+    )?;
+    Ok(EXIT_OK)
+}
+
+fn export(
+    file: &std::path::Path,
+    events: bool,
+    out: Option<&std::path::Path>,
+    io: &mut Io<'_>,
+) -> Result<i32, Failure> {
+    let topic = if events { EVENTS_TOPIC } else { STATE_TOPIC };
+    let messages = read_topic(file, topic).map_err(|e| Failure::BadInput(e.to_string()))?;
+    match out {
+        Some(path) => {
+            let mut f = std::fs::File::create(path)
+                .map_err(|e| Failure::BadInput(format!("cannot create {}: {e}", path.display())))?;
+            write_csv(&messages, &mut f)
+                .map_err(|e| Failure::BadInput(format!("cannot write {}: {e}", path.display())))?;
+        }
+        None => write_csv(&messages, io.out)?,
+    }
+    Ok(EXIT_OK)
 }
