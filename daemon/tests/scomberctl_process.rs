@@ -448,6 +448,21 @@ fn record_writes_a_valid_mcap_that_exports_to_csv() {
     assert!(csv.lines().next().expect("header").contains("kind"));
     assert!(csv.contains("fault-raised"), "{csv}");
 
+    let png = temp_path("rec.png");
+    let out = scomberctl(
+        &prefix,
+        &[
+            "plot",
+            file.to_str().expect("utf-8"),
+            "--out",
+            png.to_str().expect("utf-8"),
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let image = std::fs::read(&png).expect("png written");
+    assert_eq!(&image[..8], b"\x89PNG\r\n\x1a\n");
+    let _ = std::fs::remove_file(&png);
+
     let out = scomberctl(&prefix, &["export", "/nonexistent.mcap", "--csv"]);
     assert_eq!(out.status.code(), Some(3));
     assert_eq!(daemon.finish().commands_served, 0);

@@ -78,6 +78,13 @@ pub enum CtlCommand {
         #[arg(long)]
         max_states: Option<u64>,
     },
+    /// Plot a recording: path, heading against setpoint, fin activity, motor frequencies.
+    Plot {
+        file: PathBuf,
+        /// PNG file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Export a recording.
     Export {
         file: PathBuf,

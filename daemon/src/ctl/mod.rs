@@ -3,6 +3,7 @@
 
 pub mod cli;
 pub mod mission;
+pub mod plot;
 pub mod record;
 pub mod run;
 pub mod view;

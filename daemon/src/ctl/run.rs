@@ -103,7 +103,8 @@ fn request_for(cli: &Cli) -> Result<Option<CommandRequest>, Failure> {
         | CtlCommand::Status { .. }
         | CtlCommand::Faults { .. }
         | CtlCommand::Record { .. }
-        | CtlCommand::Export { .. } => {
+        | CtlCommand::Export { .. }
+        | CtlCommand::Plot { .. } => {
             return Ok(None);
         }
     }))
@@ -116,6 +117,11 @@ fn run_inner(cli: &Cli, io: &mut Io<'_>) -> Result<i32, Failure> {
     } = &cli.command
     {
         return export(file, *events, out.as_deref(), io);
+    }
+    if let CtlCommand::Plot { file, out } = &cli.command {
+        super::plot::plot(file, out).map_err(|e| Failure::BadInput(e.to_string()))?;
+        writeln!(io.out, "wrote {}", out.display())?;
+        return Ok(EXIT_OK);
     }
     // Build (and validate) the request before touching the bus.
     let request = request_for(cli)?;
