@@ -67,6 +67,8 @@ fn monitor_sees_states_and_a_late_monitor_gets_recent_events() {
     assert!(states[2].battery_v.is_nan());
     assert_eq!(early.latest_state().expect("receive"), None);
 
+    // The wake-up listener attaches on the first wait; nothing has happened yet.
+    assert!(!early.wait_for_events(Duration::ZERO).expect("wait"));
     for i in 0..40 {
         daemon
             .publish_event(&Event::mode_changed(i, Mode::Idle, Mode::Manual))
@@ -75,7 +77,7 @@ fn monitor_sees_states_and_a_late_monitor_gets_recent_events() {
     assert!(early.wait_for_events(Duration::from_secs(5)).expect("wait"));
     assert_eq!(early.events().expect("receive").len(), 40);
 
-    // A monitor attaching now gets the history (32) and the newest state (history 1).
+    // A monitor attaching now gets the event history (32) and the newest state (history 1).
     let mut late = MonitorBus::<Local>::open(&prefix, "late").expect("monitor opens");
     daemon
         .publish_event(&Event::new(77, EventKind::MissionComplete, 0, 3))
@@ -88,10 +90,17 @@ fn monitor_sees_states_and_a_late_monitor_gets_recent_events() {
         "history (last 32) then the new one"
     );
     assert_eq!(events[32].kind(), Some(EventKind::MissionComplete));
-    assert_eq!(
-        late.latest_state().expect("receive").map(|s| s.sequence),
-        Some(3)
-    );
+    // The state history (the newest state) is handed over at the daemon's next publish.
+    daemon
+        .publish_state(&VehicleState::unknown())
+        .expect("publish");
+    let late_states: Vec<u64> = late
+        .states()
+        .expect("receive")
+        .iter()
+        .map(|s| s.sequence)
+        .collect();
+    assert_eq!(late_states, [3, 4]);
     assert_eq!(daemon.state_subscribers(), 2);
 }
 
@@ -123,7 +132,7 @@ fn commands_are_answered_and_replies_echo_the_request_sequence() {
     });
     ready_rx.recv().expect("server started");
     let mut monitor = MonitorBus::<Local>::open(&prefix, "ctl").expect("monitor opens");
-    assert!(monitor.daemon_attached());
+    assert!(monitor.daemon_attached().expect("command service"));
     let t = Duration::from_secs(10);
 
     let reply = monitor
@@ -164,7 +173,7 @@ fn commands_are_answered_and_replies_echo_the_request_sequence() {
 fn no_daemon_is_reported_without_waiting_for_the_timeout() {
     let prefix = unique_prefix("nodaemon");
     let mut monitor = MonitorBus::<Local>::open(&prefix, "ctl").expect("monitor opens");
-    assert!(!monitor.daemon_attached());
+    assert!(!monitor.daemon_attached().expect("command service"));
     // A timeout of an hour: if this waited for it, the test would never finish.
     let err = monitor
         .send_command(&CommandRequest::stop(), Duration::from_secs(3600))
@@ -213,6 +222,6 @@ fn the_contract_works_over_shared_memory() {
         monitor.latest_state().expect("receive").map(|s| s.x_m),
         Some(3.5)
     );
-    assert!(monitor.daemon_attached());
+    assert!(monitor.daemon_attached().expect("command service"));
     assert_eq!(monitor.state_publishers(), 1);
 }
