@@ -24,6 +24,12 @@ struct Cli {
 enum Command {
     /// Sweep the turnabout radius over fin-motor frequency x swimming speed (paper Table 3).
     Sweep(SweepArgs),
+    /// Run the plant in real time as emulated hardware for scomberd (pty, counters, IMU on the bus).
+    Hil {
+        /// The daemon's config file with a [plant] table (configs/sim.toml).
+        #[arg(long, value_name = "FILE")]
+        config: PathBuf,
+    },
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -58,6 +64,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Sweep(args) => run_sweep(&args),
+        Command::Hil { config } => scomber_plant::hil::run_hil(&config).map_err(|e| e.to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

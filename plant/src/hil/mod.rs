@@ -1,4 +1,23 @@
 //! Hardware-in-the-loop emulation: the physics in real time behind the hardware interfaces the
-//! daemon uses on the vehicle (serial port, counter files, IMU samples on the bus).
+//! daemon uses on the vehicle (serial port, counter files, IMU samples on the bus), plus the
+//! plant's ground truth on `<prefix>/plant/truth`.
+//!
+//! - [`config`]: `[plant]` of sim.toml and the daemon's sections the plant reads.
+//! - [`core`]: vehicle + emulated Sabertooth + IMU stepped with the plant clock (sans-IO).
+//! - [`truth`]: the ground-truth payload and its publisher/subscriber.
+//! - [`counters`]: the emulated Linux counter `count` files.
+//! - [`pty`]: the driver's serial port (a pty behind a symlink).
+//! - [`signals`], [`run`]: the real-time shell (`scomber-plant hil`).
 
+pub mod config;
+pub mod core;
+pub mod counters;
 pub mod pty;
+pub mod run;
+pub mod signals;
+pub mod truth;
+
+pub use config::{HilConfig, HilConfigError, PlantTable};
+pub use core::{HilCore, TickOutput};
+pub use run::{HilError, run_hil};
+pub use truth::{PlantTruth, TRUTH_QOS, TruthPublisher, TruthSubscriber, truth_service_name};

@@ -25,7 +25,12 @@ impl EmulatedPort {
     /// `link_path` (left by a crashed run) is replaced; any other kind of file is an error, so
     /// a real device is never clobbered.
     pub fn create(link_path: &Path) -> io::Result<EmulatedPort> {
-        let (master, slave) = TTYPort::pair().map_err(io::Error::other)?;
+        let (mut master, slave) = TTYPort::pair().map_err(io::Error::other)?;
+        // serialport's `read` polls for the port timeout (default 100 ms) before reading, even
+        // on a non-blocking fd: a zero timeout makes `read_available` really non-blocking.
+        master
+            .set_timeout(std::time::Duration::ZERO)
+            .map_err(io::Error::other)?;
         let slave_path = PathBuf::from(
             slave
                 .name()

@@ -1,0 +1,247 @@
+//! The emulated encoder counters: one `count` file per channel, laid out like the Linux generic
+//! counter interface (`.../counter0/count0/count`, one decimal integer and a newline), rewritten
+//! atomically (write + rename, [`write_count_atomically`]) so the daemon never reads half a
+//! number. Dropping [`CounterFiles`] removes the files and any directories it created, so to
+//! the daemon the encoders vanish with the plant.
+//!
+//! [`CounterWriter`] does the writing on its own thread at `plant.counter_write_hz`, from the
+//! latest counts the real-time loop stores in atomics: file I/O can block (on ext4 mounted with
+//! `discard`, replacing a file's inode waits for the discard, ~100 ms measured) and must never
+//! stall the physics.
+
+use std::io;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
+use std::thread::JoinHandle;
+
+use scomber_daemon::service::clock::{monotonic_ns, sleep_until_ns};
+
+use scomber_daemon::service::encoder_file::write_count_atomically;
+
+/// The two emulated `count` files.
+#[derive(Debug)]
+pub struct CounterFiles {
+    fin: PathBuf,
+    tail: PathBuf,
+    /// Directories this process created, deepest first.
+    created_dirs: Vec<PathBuf>,
+}
+
+impl CounterFiles {
+    /// Creates the directories and writes a count of 0 to both files.
+    pub fn create(fin: &Path, tail: &Path) -> io::Result<CounterFiles> {
+        if fin == tail {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "the fin and tail count files are the same file {}",
+                    fin.display()
+                ),
+            ));
+        }
+        let mut files = CounterFiles {
+            fin: fin.to_path_buf(),
+            tail: tail.to_path_buf(),
+            created_dirs: Vec::new(),
+        };
+        for path in [fin, tail] {
+            if let Some(parent) = path.parent() {
+                files.create_dirs(parent)?;
+            }
+        }
+        files.write(0, 0)?;
+        Ok(files)
+    }
+
+    fn create_dirs(&mut self, dir: &Path) -> io::Result<()> {
+        let mut missing = Vec::new();
+        let mut d = Some(dir);
+        while let Some(p) = d {
+            if p.as_os_str().is_empty() || p.exists() {
+                break;
+            }
+            missing.push(p.to_path_buf());
+            d = p.parent();
+        }
+        std::fs::create_dir_all(dir)?;
+        // `missing` is deepest first: the order to remove them in.
+        for p in missing {
+            if !self.created_dirs.contains(&p) {
+                self.created_dirs.push(p);
+            }
+        }
+        self.created_dirs
+            .sort_by_key(|p| std::cmp::Reverse(p.components().count()));
+        Ok(())
+    }
+
+    /// Rewrites both counts.
+    pub fn write(&self, fin_count: i64, tail_count: i64) -> io::Result<()> {
+        write_count_atomically(&self.fin, fin_count)?;
+        write_count_atomically(&self.tail, tail_count)
+    }
+
+    pub fn fin_path(&self) -> &Path {
+        &self.fin
+    }
+
+    pub fn tail_path(&self) -> &Path {
+        &self.tail
+    }
+}
+
+impl Drop for CounterFiles {
+    fn drop(&mut self) {
+        for path in [&self.fin, &self.tail] {
+            let _ = std::fs::remove_file(path);
+            let _ = std::fs::remove_file(path.with_extension("tmp"));
+        }
+        for dir in &self.created_dirs {
+            // Only if empty: someone else's files are never removed.
+            let _ = std::fs::remove_dir(dir);
+        }
+    }
+}
+
+/// State shared between the real-time loop and the writer thread.
+#[derive(Debug, Default)]
+struct Shared {
+    fin: AtomicI64,
+    tail: AtomicI64,
+    stop: AtomicBool,
+    writes: AtomicU64,
+    errors: AtomicU64,
+}
+
+/// Writes the latest counts to the [`CounterFiles`] at a fixed rate on its own thread; dropping
+/// it stops the thread and removes the files.
+#[derive(Debug)]
+pub struct CounterWriter {
+    shared: Arc<Shared>,
+    thread: Option<JoinHandle<()>>,
+    fin_path: PathBuf,
+    tail_path: PathBuf,
+}
+
+impl CounterWriter {
+    /// Creates the files (count 0) here, so a bad path is a start-up error, then starts the
+    /// writer at `rate_hz` (validated by the caller, > 0).
+    pub fn start(fin: &Path, tail: &Path, rate_hz: f64) -> io::Result<CounterWriter> {
+        let files = CounterFiles::create(fin, tail)?;
+        let shared = Arc::new(Shared::default());
+        let period_ns = (1e9 / rate_hz).round().max(1.0) as u64;
+        let thread = {
+            let shared = shared.clone();
+            std::thread::Builder::new()
+                .name("scomber-counters".into())
+                .spawn(move || write_loop(files, &shared, period_ns))?
+        };
+        Ok(CounterWriter {
+            shared,
+            thread: Some(thread),
+            fin_path: fin.to_path_buf(),
+            tail_path: tail.to_path_buf(),
+        })
+    }
+
+    /// Hands the latest counts to the writer (two atomic stores; never blocks).
+    pub fn update(&self, fin_count: i64, tail_count: i64) {
+        self.shared.fin.store(fin_count, Ordering::Relaxed);
+        self.shared.tail.store(tail_count, Ordering::Relaxed);
+    }
+
+    /// Completed writes and failed writes so far.
+    pub fn stats(&self) -> (u64, u64) {
+        (
+            self.shared.writes.load(Ordering::Relaxed),
+            self.shared.errors.load(Ordering::Relaxed),
+        )
+    }
+
+    pub fn fin_path(&self) -> &Path {
+        &self.fin_path
+    }
+
+    pub fn tail_path(&self) -> &Path {
+        &self.tail_path
+    }
+}
+
+fn write_loop(files: CounterFiles, shared: &Shared, period_ns: u64) {
+    let mut deadline_ns = monotonic_ns();
+    while !shared.stop.load(Ordering::Acquire) {
+        deadline_ns += period_ns;
+        sleep_until_ns(deadline_ns);
+        let now_ns = monotonic_ns();
+        if now_ns > deadline_ns + 10 * period_ns {
+            deadline_ns = now_ns; // a slow write: skip, do not burst
+        }
+        let (fin, tail) = (
+            shared.fin.load(Ordering::Relaxed),
+            shared.tail.load(Ordering::Relaxed),
+        );
+        match files.write(fin, tail) {
+            Ok(()) => shared.writes.fetch_add(1, Ordering::Relaxed),
+            Err(e) => {
+                if shared.errors.fetch_add(1, Ordering::Relaxed) == 0 {
+                    tracing::warn!("counter file write failed: {e}");
+                }
+                0
+            }
+        };
+    }
+    drop(files);
+}
+
+impl Drop for CounterWriter {
+    fn drop(&mut self) {
+        self.shared.stop.store(true, Ordering::Release);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn files_are_created_rewritten_and_removed_with_their_directories() {
+        let root = std::env::temp_dir().join(format!("scomber-counters-{}", std::process::id()));
+        let fin = root.join("counter0/count0/count");
+        let tail = root.join("counter0/count1/count");
+        let files = CounterFiles::create(&fin, &tail).unwrap();
+        assert_eq!(std::fs::read_to_string(&fin).unwrap(), "0\n");
+        files.write(1234, -5).unwrap();
+        assert_eq!(std::fs::read_to_string(&fin).unwrap(), "1234\n");
+        assert_eq!(std::fs::read_to_string(&tail).unwrap(), "-5\n");
+        drop(files);
+        assert!(!fin.exists() && !tail.exists());
+        assert!(!root.exists(), "created directories are removed");
+        assert!(CounterFiles::create(&fin, &fin).is_err());
+    }
+
+    #[test]
+    fn the_writer_thread_writes_the_latest_counts_and_cleans_up() {
+        let root = std::env::temp_dir().join(format!("scomber-cwriter-{}", std::process::id()));
+        let fin = root.join("count0/count");
+        let tail = root.join("count1/count");
+        let writer = CounterWriter::start(&fin, &tail, 200.0).unwrap();
+        writer.update(77, -3);
+        let mut seen = String::new();
+        for _ in 0..500 {
+            seen = std::fs::read_to_string(&fin).unwrap_or_default();
+            if seen == "77\n" {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        assert_eq!(seen, "77\n");
+        assert_eq!(std::fs::read_to_string(&tail).unwrap(), "-3\n");
+        assert!(writer.stats().0 >= 1);
+        drop(writer);
+        assert!(!fin.exists() && !root.exists());
+    }
+}
