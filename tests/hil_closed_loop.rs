@@ -1,0 +1,174 @@
+//! Across processes (issue 5): `scomber-plant hil` and `scomberd` as real processes over the pty
+//! and shared memory, each test on its own bus prefix and paths (see `hil_support`).
+//!
+//! Bounds: every wait is bounded; the only time bound asserted is the serial-timeout stop,
+//! derived from the configured `link.serial_timeout_ms` plus one truth period and one plant
+//! tick, plus [`SCHEDULING_SLACK`] for a loaded machine (the plant and this test are ordinary
+//! processes on a shared 2-core box).
+
+mod hil_support;
+
+use std::f64::consts::FRAC_PI_2;
+use std::time::Duration;
+
+use hil_support::{Rig, angle_diff};
+use scomber_daemon::bus::CommandRequest;
+use scomber_daemon::bus::messages::link_state_from_u32;
+use scomber_daemon::service::clock::monotonic_ns;
+use scomber_daemon::vocabulary::{LinkState, Mode};
+
+/// Heading tolerance for "reached", rad (5°, the step-response band of issue 5).
+const REACHED_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
+/// Longest a 60–90° turn at 0.25 BL/s may take here (measured ~6–8 s on a loaded machine).
+const TURN_TIMEOUT: Duration = Duration::from_secs(40);
+/// Allowance for the OS scheduling the plant late on a loaded machine.
+const SCHEDULING_SLACK: Duration = Duration::from_millis(150);
+const CRUISE_BL_S: f64 = 0.25;
+
+/// Commands cruise and `target_rad`; returns once the daemon's estimate and the truth are
+/// both within 5° of it.
+fn turn_to(rig: &mut Rig, target_rad: f64) {
+    let commanded_ns = monotonic_ns();
+    rig.command(
+        CommandRequest::set_speed(CRUISE_BL_S),
+        Duration::from_secs(5),
+    );
+    rig.command(
+        CommandRequest::set_heading(target_rad),
+        Duration::from_secs(5),
+    );
+    let state = rig.wait_state(TURN_TIMEOUT, "the daemon's heading at the setpoint", |s| {
+        s.stamp_ns > commanded_ns
+            && s.mode() == Some(Mode::HeadingHold)
+            && angle_diff(s.heading_setpoint_rad, target_rad).abs() < 1e-6
+            && angle_diff(s.heading_rad, target_rad).abs() < REACHED_RAD
+    });
+    assert!(state.speed_setpoint_bl_s == CRUISE_BL_S, "{state:?}");
+    let truth = rig.wait_truth(
+        Duration::from_secs(10),
+        "the true heading at the setpoint",
+        |t| {
+            t.stamp_ns > state.stamp_ns && angle_diff(t.heading_rad, target_rad).abs() < REACHED_RAD
+        },
+    );
+    assert_eq!(truth.driver_timed_out, 0, "{truth:?}");
+}
+
+/// Waits until the driver runs the tail motor for the daemon.
+fn wait_tail_driven(rig: &mut Rig) {
+    let started = monotonic_ns();
+    rig.wait_truth(Duration::from_secs(10), "the tail motor driven", |t| {
+        t.stamp_ns > started && t.driver_timed_out == 0 && t.tail_duty > 0.05
+    });
+}
+
+#[test]
+fn a_commanded_heading_is_reached_on_the_bus_and_in_the_truth() {
+    let mut rig = Rig::new("heading");
+    rig.start_plant();
+    rig.start_daemon();
+    let start = rig.last_truth.expect("truth seen").heading_rad;
+    assert!(start.abs() < REACHED_RAD, "starts near heading 0: {start}");
+    turn_to(&mut rig, FRAC_PI_2);
+}
+
+#[test]
+fn killing_the_daemon_stops_the_motors_within_the_serial_timeout_and_a_restart_takes_over() {
+    let mut rig = Rig::new("kill");
+    rig.start_plant();
+    rig.start_daemon();
+    rig.command(
+        CommandRequest::set_speed(CRUISE_BL_S),
+        Duration::from_secs(5),
+    );
+    rig.command(CommandRequest::set_heading(0.0), Duration::from_secs(5));
+    wait_tail_driven(&mut rig);
+
+    let daemon = rig.daemon.as_mut().expect("daemon running");
+    let kill_ns = monotonic_ns();
+    daemon.signal(libc::SIGKILL);
+    let status = daemon
+        .wait_exit(Duration::from_secs(5))
+        .expect("SIGKILL ends scomberd");
+    assert!(!status.success());
+    rig.daemon = None;
+    let bound = rig.serial_timeout + rig.truth_period + rig.plant_step + SCHEDULING_SLACK;
+    let stopped = rig.wait_truth(
+        bound + Duration::from_secs(5),
+        "the driver's serial timeout",
+        |t| t.stamp_ns > kill_ns && t.driver_timed_out == 1,
+    );
+    assert_eq!(
+        (stopped.fin_duty, stopped.tail_duty),
+        (0.0, 0.0),
+        "{stopped:?}"
+    );
+    let after = Duration::from_nanos(stopped.stamp_ns - kill_ns);
+    assert!(
+        after <= bound,
+        "motors stopped {after:?} after the kill; allowed {bound:?} (serial timeout {:?})",
+        rig.serial_timeout
+    );
+    assert!(
+        stopped.since_last_frame_s >= rig.serial_timeout.as_secs_f64(),
+        "stopped by silence, not by a command: {stopped:?}"
+    );
+    assert!(stopped.driver_serial_timeouts >= 1);
+
+    // A new daemon takes over: link up, commands accepted, motors driven, heading control.
+    rig.start_daemon();
+    let here = rig.last_truth.expect("truth").heading_rad;
+    let target = scomber_plant::imu::wrap_pi(here + 60f64.to_radians());
+    rig.command(
+        CommandRequest::set_mode(Mode::HeadingHold),
+        Duration::from_secs(5),
+    );
+    turn_to(&mut rig, target);
+    wait_tail_driven(&mut rig);
+}
+
+#[test]
+fn the_pty_vanishing_and_returning_is_survived() {
+    let mut rig = Rig::new("pty");
+    rig.start_plant();
+    rig.start_daemon();
+    rig.command(
+        CommandRequest::set_speed(CRUISE_BL_S),
+        Duration::from_secs(5),
+    );
+    rig.command(CommandRequest::set_heading(0.0), Duration::from_secs(5));
+    wait_tail_driven(&mut rig);
+
+    // The plant goes away cleanly: exit 0, symlink and counter files gone.
+    let plant = rig.plant.as_mut().expect("plant running");
+    plant.signal(libc::SIGTERM);
+    let status = plant
+        .wait_exit(Duration::from_secs(5))
+        .expect("the plant stops on SIGTERM");
+    assert!(status.success(), "plant exit status {status}");
+    rig.plant = None;
+    assert!(
+        std::fs::symlink_metadata(&rig.device).is_err(),
+        "the pty symlink is removed"
+    );
+    assert!(!rig.fin_count.exists() && !rig.tail_count.exists());
+    let gone_ns = monotonic_ns();
+    rig.wait_state(
+        Duration::from_secs(10),
+        "the daemon noticing the line is gone",
+        |s| s.stamp_ns > gone_ns && link_state_from_u32(s.link_state) != Some(LinkState::Up),
+    );
+
+    // The pty comes back (a new plant): the daemon reconnects and control resumes.
+    rig.start_plant();
+    let back_ns = monotonic_ns();
+    rig.wait_state(Duration::from_secs(15), "the link back up", |s| {
+        s.stamp_ns > back_ns && link_state_from_u32(s.link_state) == Some(LinkState::Up)
+    });
+    rig.command(
+        CommandRequest::set_mode(Mode::HeadingHold),
+        Duration::from_secs(10),
+    );
+    turn_to(&mut rig, 60f64.to_radians());
+    wait_tail_driven(&mut rig);
+}
