@@ -52,6 +52,13 @@ fn turn_to(rig: &mut Rig, target_rad: f64) {
         },
     );
     assert_eq!(truth.driver_timed_out, 0, "{truth:?}");
+    eprintln!(
+        "[{}] heading {:.1} deg reached: estimate after {:.2} s, truth after {:.2} s",
+        rig.tag,
+        target_rad.to_degrees(),
+        (state.stamp_ns - commanded_ns) as f64 * 1e-9,
+        (truth.stamp_ns - commanded_ns) as f64 * 1e-9
+    );
 }
 
 /// Waits until the driver runs the tail motor for the daemon.
@@ -104,6 +111,10 @@ fn killing_the_daemon_stops_the_motors_within_the_serial_timeout_and_a_restart_t
         "{stopped:?}"
     );
     let after = Duration::from_nanos(stopped.stamp_ns - kill_ns);
+    eprintln!(
+        "[kill] motors stopped {after:?} after SIGKILL (serial timeout {:?}, last frame {:.3} s before)",
+        rig.serial_timeout, stopped.since_last_frame_s
+    );
     assert!(
         after <= bound,
         "motors stopped {after:?} after the kill; allowed {bound:?} (serial timeout {:?})",

@@ -342,12 +342,11 @@ impl Rig {
                 }
             }
             // Keep the truth queue drained too, so last_truth is current in messages.
-            if let Some(t) = self.truth.as_mut() {
-                if let Ok(ts) = t.samples() {
-                    if let Some(last) = ts.last() {
-                        self.last_truth = Some(*last);
-                    }
-                }
+            if let Some(t) = self.truth.as_mut()
+                && let Ok(ts) = t.samples()
+                && let Some(last) = ts.last()
+            {
+                self.last_truth = Some(*last);
             }
             self.check_alive();
             assert!(
