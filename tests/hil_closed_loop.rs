@@ -11,7 +11,7 @@ mod hil_support;
 use std::f64::consts::FRAC_PI_2;
 use std::time::Duration;
 
-use hil_support::{Rig, angle_diff};
+use hil_support::{Rig, angle_diff, wait_until};
 use scomber_daemon::bus::CommandRequest;
 use scomber_daemon::bus::messages::link_state_from_u32;
 use scomber_daemon::service::clock::monotonic_ns;
@@ -77,6 +77,35 @@ fn a_commanded_heading_is_reached_on_the_bus_and_in_the_truth() {
     let start = rig.last_truth.expect("truth seen").heading_rad;
     assert!(start.abs() < REACHED_RAD, "starts near heading 0: {start}");
     turn_to(&mut rig, FRAC_PI_2);
+
+    // Clean stops: scomberd on SIGTERM stops the motors itself (no serial timeout needed) and
+    // exits 0; the plant on SIGINT removes its pty link and counter files and exits 0.
+    let daemon = rig.daemon.as_mut().expect("daemon running");
+    let term_ns = monotonic_ns();
+    daemon.signal(libc::SIGTERM);
+    let status = daemon
+        .wait_exit(Duration::from_secs(5))
+        .expect("scomberd stops on SIGTERM");
+    assert!(status.success(), "scomberd exit status {status}");
+    rig.daemon = None;
+    let stopped = rig.wait_truth(
+        Duration::from_secs(5),
+        "the motors stopped by scomberd",
+        |t| t.stamp_ns > term_ns && t.fin_duty == 0.0 && t.tail_duty == 0.0,
+    );
+    assert!(
+        stopped.since_last_frame_s < rig.serial_timeout.as_secs_f64(),
+        "stopped by the daemon's stop command, before any serial timeout: {stopped:?}"
+    );
+    let plant = rig.plant.as_mut().expect("plant running");
+    plant.signal(libc::SIGINT);
+    let status = plant
+        .wait_exit(Duration::from_secs(5))
+        .expect("the plant stops on SIGINT");
+    assert!(status.success(), "plant exit status {status}");
+    rig.plant = None;
+    assert!(std::fs::symlink_metadata(&rig.device).is_err());
+    assert!(!rig.fin_count.exists() && !rig.tail_count.exists());
 }
 
 #[test]
@@ -181,5 +210,50 @@ fn the_pty_vanishing_and_returning_is_survived() {
         Duration::from_secs(10),
     );
     turn_to(&mut rig, 60f64.to_radians());
+    wait_tail_driven(&mut rig);
+}
+
+#[test]
+fn the_serial_cable_pulled_and_plugged_while_the_plant_runs_is_survived() {
+    let mut rig = Rig::new("cable");
+    rig.start_plant();
+    rig.start_daemon();
+    rig.command(
+        CommandRequest::set_speed(CRUISE_BL_S),
+        Duration::from_secs(5),
+    );
+    rig.command(CommandRequest::set_heading(0.0), Duration::from_secs(5));
+    wait_tail_driven(&mut rig);
+
+    // Pull: the pty and its symlink vanish; the daemon's link goes down; with nobody talking
+    // to it the driver's serial timeout stops the motors. IMU and counters carry on.
+    let pulled_ns = monotonic_ns();
+    rig.plant.as_ref().expect("plant").signal(libc::SIGUSR1);
+    let device = rig.device.clone();
+    wait_until(Duration::from_secs(5), "the pty symlink removed", || {
+        std::fs::symlink_metadata(&device).is_err()
+    });
+    rig.wait_state(Duration::from_secs(10), "the daemon's link down", |s| {
+        s.stamp_ns > pulled_ns && link_state_from_u32(s.link_state) != Some(LinkState::Up)
+    });
+    rig.wait_truth(Duration::from_secs(10), "the motors stopped", |t| {
+        t.stamp_ns > pulled_ns && t.driver_timed_out == 1 && t.tail_duty == 0.0
+    });
+
+    // Plug: a new pty at the same path; the daemon reconnects and control resumes.
+    let plugged_ns = monotonic_ns();
+    rig.plant.as_ref().expect("plant").signal(libc::SIGUSR1);
+    rig.wait_state(Duration::from_secs(15), "the link back up", |s| {
+        s.stamp_ns > plugged_ns && link_state_from_u32(s.link_state) == Some(LinkState::Up)
+    });
+    rig.command(
+        CommandRequest::set_mode(Mode::HeadingHold),
+        Duration::from_secs(10),
+    );
+    let here = rig.last_truth.expect("truth").heading_rad;
+    turn_to(
+        &mut rig,
+        scomber_plant::imu::wrap_pi(here - 60f64.to_radians()),
+    );
     wait_tail_driven(&mut rig);
 }

@@ -415,6 +415,18 @@ impl Drop for Rig {
     }
 }
 
+/// Polls `cond` until it holds; panics after `timeout` naming `what`.
+pub fn wait_until(timeout: Duration, what: &str, mut cond: impl FnMut() -> bool) {
+    let end = Instant::now() + timeout;
+    while !cond() {
+        assert!(
+            Instant::now() < end,
+            "timed out after {timeout:?} waiting for {what}"
+        );
+        std::thread::sleep(POLL);
+    }
+}
+
 /// `a - b` wrapped to (-π, π].
 pub fn angle_diff(a_rad: f64, b_rad: f64) -> f64 {
     scomber_plant::imu::wrap_pi(a_rad - b_rad)

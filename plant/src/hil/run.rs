@@ -5,7 +5,8 @@
 //! physics; write the counters, publish IMU samples and the ground truth when due.
 //!
 //! Falling behind real time is counted and logged, never fatal. SIGTERM/SIGINT end the loop:
-//! the pty symlink and counter files are removed and the bus ports dropped; exit 0.
+//! the pty symlink and counter files are removed and the bus ports dropped; exit 0. SIGUSR1
+//! pulls or plugs the emulated serial cable (see [`super::signals`]).
 
 use std::path::Path;
 
@@ -101,7 +102,7 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
     )
     .map_err(io_error("create counter files at", &files.fin_count_path))?;
     let device = &cfg.daemon.link.device_path;
-    let mut port = EmulatedPort::create(device).map_err(io_error("create the pty at", device))?;
+    let port = EmulatedPort::create(device).map_err(io_error("create the pty at", device))?;
     tracing::info!(
         config = %cfg.path.display(),
         vehicle = %cfg.vehicle_path.display(),
@@ -120,6 +121,7 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
     let mut deadline_ns = start_ns;
     let mut next_status_s = STATUS_EVERY_S;
     let mut health = Health::default();
+    let mut port = Some(port);
     let mut rx = [0u8; READ_CHUNK];
     let mut replies = Vec::with_capacity(256);
     while !signals::stop_requested() {
@@ -137,9 +139,13 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
         }
         let now_s = woke_ns.saturating_sub(start_ns) as f64 * 1e-9;
 
+        if signals::take_cable_toggle() {
+            port = toggle_cable(port, device);
+        }
         replies.clear();
         for _ in 0..MAX_READS_PER_TICK {
-            match port.read_available(&mut rx) {
+            let Some(p) = port.as_mut() else { break };
+            match p.read_available(&mut rx) {
                 Ok(0) => break,
                 Ok(n) => core.receive(&rx[..n], now_s, &mut replies),
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => break,
@@ -153,7 +159,8 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
             }
         }
         if !replies.is_empty()
-            && let Err(e) = port.write_all(&replies)
+            && let Some(p) = port.as_mut()
+            && let Err(e) = p.write_all(&replies)
         {
             if health.write_errors == 0 {
                 tracing::warn!("pty write failed: {e}");
@@ -204,6 +211,31 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
     drop(imu_bus);
     tracing::info!("scomber-plant hil stopped");
     Ok(())
+}
+
+/// Pulls the cable (drops the pty, its symlink vanishes) or plugs it (a new pty at `device`).
+fn toggle_cable(port: Option<EmulatedPort>, device: &Path) -> Option<EmulatedPort> {
+    match port {
+        Some(p) => {
+            tracing::warn!(device = %device.display(), "SIGUSR1: serial cable pulled (pty removed)");
+            drop(p);
+            None
+        }
+        None => match EmulatedPort::create(device) {
+            Ok(p) => {
+                tracing::warn!(
+                    device = %device.display(),
+                    pty = %p.slave_path().display(),
+                    "SIGUSR1: serial cable plugged (new pty)"
+                );
+                Some(p)
+            }
+            Err(e) => {
+                tracing::error!(device = %device.display(), "SIGUSR1: cannot create the pty: {e}");
+                None
+            }
+        },
+    }
 }
 
 fn log_status(
