@@ -78,6 +78,18 @@ fn a_commanded_heading_is_reached_on_the_bus_and_in_the_truth() {
     assert!(start.abs() < REACHED_RAD, "starts near heading 0: {start}");
     turn_to(&mut rig, FRAC_PI_2);
 
+    // The other emulated hardware, end to end: the driver's battery read-back (packet Get) and
+    // the tail encoder's counter file both reach the daemon's state.
+    let battery_v = scomber_plant::hil::HilConfig::load(&rig.config)
+        .expect("config")
+        .plant
+        .battery_v;
+    rig.wait_state(
+        Duration::from_secs(5),
+        "battery and tail encoder in the state",
+        |s| (s.battery_v - battery_v).abs() < 0.11 && s.tail_hz_measured > 0.3,
+    );
+
     // Clean stops: scomberd on SIGTERM stops the motors itself (no serial timeout needed) and
     // exits 0; the plant on SIGINT removes its pty link and counter files and exits 0.
     let daemon = rig.daemon.as_mut().expect("daemon running");
