@@ -7,7 +7,10 @@
 //! - [`truth`]: the ground-truth payload and its publisher/subscriber.
 //! - [`counters`]: the emulated Linux counter `count` files.
 //! - [`pty`]: the driver's serial port (a pty behind a symlink).
-//! - [`signals`], [`run`]: the real-time shell (`scomber-plant hil`).
+//! - [`signals`], [`run`]: the real-time shell (`scomber-plant hil`; SIGTERM/SIGINT stop it,
+//!   SIGUSR1 pulls/plugs the emulated serial cable).
+//!
+//! The cross-process suite is `tests/hil_closed_loop.rs` in the root package.
 
 pub mod config;
 pub mod core;

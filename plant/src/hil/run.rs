@@ -63,8 +63,8 @@ struct Health {
     publish_errors: u64,
 }
 
-/// Runs the plant until SIGTERM/SIGINT (installs the tracing subscriber if none is). Errors are start-up failures; once running, I/O
-/// trouble is logged and the loop goes on.
+/// Runs the plant until SIGTERM/SIGINT (installs the tracing subscriber if none is). Errors
+/// are start-up failures; once running, I/O trouble is logged and the loop goes on.
 pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
     // Journal-friendly (no colour or timestamps off a terminal); RUST_LOG overrides; a no-op
     // if the caller installed a subscriber already.
