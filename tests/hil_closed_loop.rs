@@ -269,3 +269,24 @@ fn the_serial_cable_pulled_and_plugged_while_the_plant_runs_is_survived() {
     );
     wait_tail_driven(&mut rig);
 }
+
+#[test]
+fn a_second_plant_on_the_same_prefix_refuses_and_leaves_the_first_alone() {
+    let mut rig = Rig::new("second");
+    rig.start_plant();
+    let link_before = std::fs::read_link(&rig.device).expect("pty symlink");
+    let (status, log) = rig.run_second_plant(Duration::from_secs(10));
+    let status = status.expect("the second plant exits by itself");
+    assert_eq!(status.code(), Some(2), "{log}");
+    assert!(log.contains("another scomber-plant hil"), "{log}");
+    assert_eq!(
+        std::fs::read_link(&rig.device).expect("symlink kept"),
+        link_before
+    );
+    assert!(rig.fin_count.is_file() && rig.tail_count.is_file());
+    // The first plant still runs and publishes.
+    let now = monotonic_ns();
+    rig.wait_truth(Duration::from_secs(5), "the first plant's truth", |t| {
+        t.stamp_ns > now
+    });
+}

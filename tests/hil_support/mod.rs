@@ -268,6 +268,15 @@ impl Rig {
         assert!(self.fin_count.is_file() && self.tail_count.is_file());
     }
 
+    /// Runs a second `scomber-plant hil` on the same config and returns its exit status and log
+    /// (it is expected to refuse to start).
+    pub fn run_second_plant(&mut self, timeout: Duration) -> (Option<ExitStatus>, String) {
+        let mut p = self.spawn("plant-2", "scomber-plant", &["hil"]);
+        let status = p.wait_exit(timeout);
+        let log = p.log_tail(10);
+        (status, log)
+    }
+
     /// Starts `scomberd` and waits until it publishes a state with the link up.
     pub fn start_daemon(&mut self) {
         assert!(self.daemon.is_none(), "daemon already running");

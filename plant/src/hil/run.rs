@@ -38,6 +38,10 @@ pub enum HilError {
     Plant(#[from] PlantError),
     #[error("vehicle bus: {0}")]
     Bus(#[from] BusError),
+    #[error(
+        "cannot publish on {service} (is another scomber-plant hil running on this prefix?): {source}"
+    )]
+    Truth { service: String, source: BusError },
     #[error("cannot {what} {path}: {source}")]
     Io {
         what: &'static str,
@@ -93,7 +97,15 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
     let mut core = HilCore::new(&cfg)?;
     let prefix = &cfg.daemon.bus.prefix;
     let mut imu_bus = ImuPublisherBus::<Ipc>::open(prefix, "scomber-plant-imu")?;
-    let mut truth_bus = TruthPublisher::<Ipc>::open(prefix, "scomber-plant-truth")?;
+    // One truth publisher per prefix: a second plant stops here, before touching the pty or
+    // the counter files of the first.
+    let mut truth_bus =
+        TruthPublisher::<Ipc>::open(prefix, "scomber-plant-truth").map_err(|source| {
+            HilError::Truth {
+                service: truth_service_name(prefix),
+                source,
+            }
+        })?;
     let files = &cfg.daemon.encoder_files;
     let counters = CounterWriter::start(
         &files.fin_count_path,
