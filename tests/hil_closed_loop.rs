@@ -43,7 +43,10 @@ fn turn_to(rig: &mut Rig, target_rad: f64) {
             && angle_diff(s.heading_setpoint_rad, target_rad).abs() < 1e-6
             && angle_diff(s.heading_rad, target_rad).abs() < REACHED_RAD
     });
-    assert!(state.speed_setpoint_bl_s == CRUISE_BL_S, "{state:?}");
+    assert!(
+        (state.speed_setpoint_bl_s - CRUISE_BL_S).abs() < 1e-9,
+        "{state:?}"
+    );
     let truth = rig.wait_truth(
         Duration::from_secs(10),
         "the true heading at the setpoint",
