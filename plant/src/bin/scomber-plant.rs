@@ -29,6 +29,12 @@ struct Cli {
 enum Command {
     /// Sweep the turnabout radius over fin-motor frequency x swimming speed (paper Table 3).
     Sweep(SweepArgs),
+    /// Run the plant in real time as emulated hardware for scomberd (pty, counters, IMU on the bus).
+    Hil {
+        /// The daemon's config file with a [plant] table (configs/sim.toml).
+        #[arg(long, value_name = "FILE")]
+        config: PathBuf,
+    },
     /// Run a mission: the daemon's core in lockstep with the plant, as fast as the CPU allows.
     Sim(SimArgs),
     /// A heading step at a steady cruise, with the plant's own minimum turn time.
@@ -110,6 +116,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Sweep(args) => run_sweep(&args),
+        Command::Hil { config } => scomber_plant::hil::run_hil(&config).map_err(|e| e.to_string()),
         Command::Sim(args) => run_sim(&args),
         Command::Step(args) => run_step(&args),
     };
