@@ -9,6 +9,7 @@ pub mod params;
 
 // --- PLANT-B: body, tail, integrator, assembled vehicle, sweep ---
 pub mod body;
+pub mod calibration;
 pub mod integrator;
 pub mod plot;
 pub mod sweep;

@@ -1,0 +1,43 @@
+//! Heading steps of ±30°, ±90°, ±170° at 0.125-1 BL/s against the plant's own limit:
+//! `cargo run -p scomber-plant --example step_grid [configs/sim.toml]`. Prints settling time,
+//! `min_time_s`, their ratio, overshoot and fin engagements per cell.
+
+use scomber_plant::sim::step_response::run_step;
+use scomber_plant::sim_config::SimConfig;
+
+fn main() {
+    let path = std::env::args().nth(1).unwrap_or_else(|| "configs/sim.toml".to_string());
+    let cfg = match SimConfig::load(std::path::Path::new(&path)) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("{path}: {e}");
+            std::process::exit(2);
+        }
+    };
+    let setup = cfg.lockstep_setup();
+    let headings: Vec<f64> = std::env::var("GRID_HEADINGS")
+        .ok()
+        .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
+        .unwrap_or_else(|| vec![30.0, -30.0, 90.0, -90.0, 170.0, -170.0]);
+    let speeds: Vec<f64> = std::env::var("GRID_SPEEDS")
+        .ok()
+        .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
+        .unwrap_or_else(|| vec![0.125, 0.25, 0.5, 1.0]);
+    println!("| heading deg | speed BL/s | settle s | min s | ratio | overshoot deg | engagements |");
+    println!("|---|---|---|---|---|---|---|");
+    for &v in &speeds {
+        for &h in &headings {
+            match run_step(&setup, h, v, 60.0) {
+                Ok(r) => println!(
+                    "| {h} | {v} | {} | {} | {} | {:.2} | {} |",
+                    r.settling_time_s.map_or("never".into(), |x| format!("{x:.2}")),
+                    r.min_time_s.map_or("none".into(), |x| format!("{x:.2}")),
+                    r.ratio_to_min.map_or("-".into(), |x| format!("{x:.2}")),
+                    r.overshoot_deg,
+                    r.fin_engagements
+                ),
+                Err(e) => println!("| {h} | {v} | error: {e} |"),
+            }
+        }
+    }
+}

@@ -1,0 +1,183 @@
+//! Calibration of the controller's maps on the simulated plant (the provenance of the
+//! `[ngc.*]` maps in configs/ngc.toml; on the vehicle the same quantities come from trials).
+//!
+//! Everything is measured the way the controller experiences it: the tail at the constant
+//! frequency that trims straight cruise at the speed ([`Vehicle::trim_cruise`], paper Eq. 12/13
+//! thrust–drag balance), the fin crank at a constant frequency (the speed loop's job), the
+//! heading judged on whole tail beats (the ripple is not a turn).
+//! - [`cruise_tail_hz`]: tail Hz that trims straight cruise at each speed (cruise map and its
+//!   inverse, the tail map).
+//! - [`steady_turn_rate_rad_s`]: the steady yaw rate with the fins at `motor_hz` and the tail
+//!   held at the cruise trim (manoeuvring map). Unlike the Table 3 sweep (plant/src/sweep.rs)
+//!   the tail is not re-trimmed to hold the speed in the turn: the daemon holds the tail
+//!   frequency, and indexes the map by the speed of that tail frequency.
+//! - [`yaw_accel_rad_s2`]: the mean yaw acceleration over the first `window_s` of a turn from
+//!   straight cruise, fin-induced part only (the straight run's heading is subtracted).
+//! - [`crank_hz_per_duty`]: mean crank frequency per duty of a gearmotor under its real load.
+
+use std::f64::consts::TAU;
+
+use crate::params::VehicleParams;
+use crate::vehicle::{FinDriveMode, PlantError, PlantInput, TailDriveMode, Vehicle};
+
+/// A vehicle in trimmed straight cruise at `speed_m_s`, tail at constant frequency, fins
+/// parked (prescribed crank rate 0). Returns it and the trimmed tail frequency, Hz.
+pub fn cruising(params: &VehicleParams, speed_m_s: f64) -> Result<(Vehicle, f64), PlantError> {
+    let mut v = Vehicle::new(params)?;
+    v.set_fin_mode(FinDriveMode::ConstantCrankRate {
+        crank_rate_rad_s: 0.0,
+    });
+    v.set_tail_mode(TailDriveMode::ConstantFrequency { tail_hz: 1.0 });
+    let tail_hz = v.trim_cruise(speed_m_s)?;
+    Ok((v, tail_hz))
+}
+
+/// Tail-beat frequency (Hz) of straight cruise at `speed_m_s`.
+pub fn cruise_tail_hz(params: &VehicleParams, speed_m_s: f64) -> Result<f64, PlantError> {
+    cruising(params, speed_m_s).map(|(_, f)| f)
+}
+
+/// Heading (rad, unwrapped) after running `v` for whole tail beats covering `duration_s`,
+/// and the run's exact length, s.
+fn run_for(v: &mut Vehicle, duration_s: f64) {
+    let dt = v.step_size_s();
+    let none = PlantInput::default();
+    let steps = (duration_s / dt).round().max(1.0) as usize;
+    for _ in 0..steps {
+        v.step(&none, dt);
+    }
+}
+
+/// Mean of the heading over the last whole tail beat of a run, rad.
+fn beat_mean_heading(v: &mut Vehicle, tail_hz: f64) -> f64 {
+    let dt = v.step_size_s();
+    let n = ((1.0 / tail_hz) / dt).round().max(1.0) as usize;
+    let none = PlantInput::default();
+    let mut sum = 0.0;
+    for _ in 0..n {
+        v.step(&none, dt);
+        sum += v.state().heading_rad;
+    }
+    sum / n as f64
+}
+
+/// Steady yaw rate (rad/s, magnitude) at fin crank `motor_hz` from trimmed cruise at
+/// `speed_m_s`, tail held at the trim: after `settle_s`, the beat-averaged heading change over
+/// `measure_s`.
+pub fn steady_turn_rate_rad_s(
+    params: &VehicleParams,
+    motor_hz: f64,
+    speed_m_s: f64,
+    settle_s: f64,
+    measure_s: f64,
+) -> Result<f64, PlantError> {
+    let (mut v, tail_hz) = cruising(params, speed_m_s)?;
+    v.set_fin_mode(FinDriveMode::ConstantCrankRate {
+        crank_rate_rad_s: TAU * motor_hz,
+    });
+    run_for(&mut v, settle_s);
+    let t0 = v.state().time_s;
+    let h0 = beat_mean_heading(&mut v, tail_hz);
+    run_for(&mut v, measure_s);
+    let h1 = beat_mean_heading(&mut v, tail_hz);
+    let t1 = v.state().time_s;
+    Ok((h1 - h0).abs() / (t1 - t0 - 0.0).max(1e-9))
+}
+
+/// Mean yaw acceleration (rad/s²) in the first `window_s` of a turn at `motor_hz` from
+/// trimmed cruise at `speed_m_s`: `2 Δψ / T²`, Δψ the heading difference to the same run
+/// without fins (which cancels the tail's ripple exactly).
+pub fn yaw_accel_rad_s2(
+    params: &VehicleParams,
+    motor_hz: f64,
+    speed_m_s: f64,
+    window_s: f64,
+) -> Result<f64, PlantError> {
+    let (straight, _) = cruising(params, speed_m_s)?;
+    let mut turning = straight.clone();
+    let mut straight = straight;
+    turning.set_fin_mode(FinDriveMode::ConstantCrankRate {
+        crank_rate_rad_s: TAU * motor_hz,
+    });
+    run_for(&mut straight, window_s);
+    run_for(&mut turning, window_s);
+    let d = turning.state().heading_rad - straight.state().heading_rad;
+    Ok(2.0 * d.abs() / (window_s * window_s))
+}
+
+/// Which gearmotor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Channel {
+    Fin,
+    Tail,
+}
+
+/// Mean crank frequency per unit duty (Hz) of a gearmotor driving its real load at `duty`,
+/// from trimmed cruise at `speed_m_s` (the other drive at its cruise state: tail at the trim,
+/// fins parked), measured over `measure_s` after `settle_s`.
+pub fn crank_hz_per_duty(
+    params: &VehicleParams,
+    channel: Channel,
+    duty: f64,
+    speed_m_s: f64,
+    settle_s: f64,
+    measure_s: f64,
+) -> Result<f64, PlantError> {
+    let (mut v, _) = cruising(params, speed_m_s)?;
+    let input = match channel {
+        Channel::Fin => {
+            v.set_fin_mode(FinDriveMode::Motor);
+            PlantInput {
+                fin_duty: duty,
+                tail_duty: 0.0,
+            }
+        }
+        Channel::Tail => {
+            v.set_tail_mode(TailDriveMode::Motor);
+            PlantInput {
+                fin_duty: 0.0,
+                tail_duty: duty,
+            }
+        }
+    };
+    let dt = v.step_size_s();
+    let angle = |v: &Vehicle| match channel {
+        Channel::Fin => v.state().fin_crank_rad,
+        Channel::Tail => v.state().tail_crank_rad,
+    };
+    for _ in 0..(settle_s / dt).round() as usize {
+        v.step(&input, dt);
+    }
+    let (a0, t0) = (angle(&v), v.state().time_s);
+    for _ in 0..(measure_s / dt).round().max(1.0) as usize {
+        v.step(&input, dt);
+    }
+    let hz = (angle(&v) - a0) / TAU / (v.state().time_s - t0);
+    Ok(hz / duty)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::VehicleParams;
+    use std::path::PathBuf;
+
+    fn params() -> VehicleParams {
+        let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/vehicle.toml");
+        VehicleParams::load(&p).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn faster_fins_turn_faster_and_the_turn_starts_with_a_positive_acceleration() {
+        let p = params();
+        let v = 0.2;
+        let slow = steady_turn_rate_rad_s(&p, 1.0, v, 6.0, 4.0).unwrap();
+        let fast = steady_turn_rate_rad_s(&p, 3.0, v, 6.0, 4.0).unwrap();
+        assert!(slow > 0.01 && fast > 1.5 * slow, "slow {slow} fast {fast}");
+        let a = yaw_accel_rad_s2(&p, 3.0, v, 1.0).unwrap();
+        assert!(a > 0.05 && a < 5.0, "{a}");
+        let f1 = cruise_tail_hz(&p, 0.1).unwrap();
+        let f2 = cruise_tail_hz(&p, 0.2).unwrap();
+        assert!(f2 > 1.5 * f1, "{f1} {f2}");
+    }
+}
