@@ -24,7 +24,10 @@ fn main() {
         eprintln!("calibration failed: {e}");
         std::process::exit(1)
     };
-    println!("# gear ratios (vehicle.toml): fin {} tail {}", p.fin_motor.gear_ratio, p.tail_motor.gear_ratio);
+    println!(
+        "# gear ratios (vehicle.toml): fin {} tail {}",
+        p.fin_motor.gear_ratio, p.tail_motor.gear_ratio
+    );
     let speeds_bl = [0.0625, 0.125, 0.25, 0.375, 0.5, 0.75, 1.0, 1.25];
     let mut tail = vec![0.0];
     let mut speed = vec![0.0];
@@ -33,17 +36,38 @@ fn main() {
         tail.push(cruise_tail_hz(&p, v).unwrap_or_else(|e| fail(e)));
         speed.push(v);
     }
-    let row = |xs: &[f64]| xs.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(", ");
-    println!("[ngc.navigation.cruise_map]\ntail_hz   = [{}]\nspeed_m_s = [{}]", row(&tail), row(&speed));
-    println!("[ngc.tail]\nspeed_m_s = [{}]\ntail_hz   = [{}]", row(&speed), row(&tail));
+    let row = |xs: &[f64]| {
+        xs.iter()
+            .map(|x| format!("{x:.4}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    println!(
+        "[ngc.navigation.cruise_map]\ntail_hz   = [{}]\nspeed_m_s = [{}]",
+        row(&tail),
+        row(&speed)
+    );
+    println!(
+        "[ngc.tail]\nspeed_m_s = [{}]\ntail_hz   = [{}]",
+        row(&speed),
+        row(&tail)
+    );
     let motor_hz = [0.5, 1.0, 1.5, 2.0, 3.0];
     let map_speeds_bl = [0.125, 0.25, 0.5, 1.0];
-    println!("[ngc.heading_control.manoeuvring_map]\nmotor_hz  = [{}]", row(&motor_hz));
-    println!("speed_m_s = [{}]\nturn_rate_rad_s = [", row(&map_speeds_bl.map(|s| s * BL_M)));
+    println!(
+        "[ngc.heading_control.manoeuvring_map]\nmotor_hz  = [{}]",
+        row(&motor_hz)
+    );
+    println!(
+        "speed_m_s = [{}]\nturn_rate_rad_s = [",
+        row(&map_speeds_bl.map(|s| s * BL_M))
+    );
     for s in map_speeds_bl {
         let rates: Vec<f64> = motor_hz
             .iter()
-            .map(|&f| steady_turn_rate_rad_s(&p, f, s * BL_M, 15.0, 10.0).unwrap_or_else(|e| fail(e)))
+            .map(|&f| {
+                steady_turn_rate_rad_s(&p, f, s * BL_M, 15.0, 10.0).unwrap_or_else(|e| fail(e))
+            })
             .collect();
         println!("  [{}],", row(&rates));
     }

@@ -6,7 +6,9 @@ use scomber_plant::sim::step_response::run_step;
 use scomber_plant::sim_config::SimConfig;
 
 fn main() {
-    let path = std::env::args().nth(1).unwrap_or_else(|| "configs/sim.toml".to_string());
+    let path = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "configs/sim.toml".to_string());
     let cfg = match SimConfig::load(std::path::Path::new(&path)) {
         Ok(c) => c,
         Err(e) => {
@@ -23,14 +25,17 @@ fn main() {
         .ok()
         .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
         .unwrap_or_else(|| vec![0.125, 0.25, 0.5, 1.0]);
-    println!("| heading deg | speed BL/s | settle s | min s | ratio | overshoot deg | engagements |");
+    println!(
+        "| heading deg | speed BL/s | settle s | min s | ratio | overshoot deg | engagements |"
+    );
     println!("|---|---|---|---|---|---|---|");
     for &v in &speeds {
         for &h in &headings {
             match run_step(&setup, h, v, 60.0) {
                 Ok(r) => println!(
                     "| {h} | {v} | {} | {} | {} | {:.2} | {} |",
-                    r.settling_time_s.map_or("never".into(), |x| format!("{x:.2}")),
+                    r.settling_time_s
+                        .map_or("never".into(), |x| format!("{x:.2}")),
                     r.min_time_s.map_or("none".into(), |x| format!("{x:.2}")),
                     r.ratio_to_min.map_or("-".into(), |x| format!("{x:.2}")),
                     r.overshoot_deg,

@@ -10,8 +10,9 @@
 //! The limit ([`min_turn_time_s`]) is computed by the plant itself from the same state at the
 //! moment of the step: the fin crank driven at the mechanism's top frequency in the turn's
 //! direction from that instant, then reversed (instantly) at the moment that brings the yaw rate
-//! to zero exactly on the target, found by bisection; the minimum time is when that ideal
-//! trajectory enters the ±5° band. The tail keeps its trimmed cruise frequency. Instant crank
+//! (averaged over a tail beat, like the headings) to zero exactly on the target, found by
+//! bisection; the minimum time is when that ideal
+//! trajectory enters the ±5° band. The tail beats at the run's mean frequency. Instant crank
 //! starts and reversals make it a lower bound no real motor reaches.
 
 use std::f64::consts::TAU;
@@ -85,7 +86,9 @@ pub fn run_step(
         beat_window(mean_tail_hz, dt),
         dt,
     );
-    let tail_hz = sim.output().telemetry.tail_hz_measured;
+    // The tail of the ideal turn beats at the run's mean frequency (the encoder's instantaneous
+    // reading ripples with the tail's load within a beat).
+    let tail_hz = mean_tail_hz;
     let settled = settled_at.filter(|t| *t < run_s - 1.0);
     let max_hz = setup.ngc.fin_drive.max_hz;
     let min_time = min_turn_time_s(&at_step, target_unwrapped, max_hz, tail_hz.max(0.0), run_s);
@@ -135,14 +138,19 @@ fn wrap_to_pi(a: f64) -> f64 {
 }
 
 /// The ideal bang-bang turn with a reversal at `switch_s` after the start: the heading where it
-/// stops (yaw rate back to zero), and the heading series (every plant step) to that point plus
-/// `tail_beats_after` tail beats with the crank stopped.
+/// stops, and the heading series (every plant step) up to the moment the stop was detected.
+///
+/// The body's yaw rate ripples at the tail frequency (and reverses sign within a beat), so the
+/// stop is judged on the tail-beat average, as the headings are: the turn has stopped where the
+/// centred beat average of the yaw rate crosses zero after the reversal. That is detected when
+/// the trailing average over one beat (`window` plant steps) crosses zero, half a beat later;
+/// the stop heading is the centred beat-averaged heading at the crossing.
 fn bang_bang(
     start: &Vehicle,
     crank_rate_rad_s: f64,
     switch_s: f64,
     horizon_s: f64,
-    extra_s: f64,
+    window: usize,
 ) -> (f64, Vec<f64>) {
     let mut v = start.clone();
     let dt = v.step_size_s();
@@ -151,9 +159,11 @@ fn bang_bang(
     let mut reversed = false;
     v.set_fin_mode(FinDriveMode::ConstantCrankRate { crank_rate_rad_s });
     let none = PlantInput::default();
+    let window = window.max(1);
     let mut moving = false;
     let mut series = Vec::new();
-    let mut stopped: Option<(f64, f64)> = None;
+    let mut rates = Vec::new();
+    let mut rate_sum = 0.0;
     loop {
         let t = v.state().time_s - t_start;
         if !reversed && t >= switch_s {
@@ -165,25 +175,23 @@ fn bang_bang(
         v.step(&none, dt);
         let s = *v.state();
         series.push(s.heading_rad);
-        let t = s.time_s - t_start;
-        match stopped {
-            None => {
-                // The yaw rate, averaged over the turn, is positive in the turn's direction; the
-                // turn has stopped when it is back to zero after the reversal.
-                let rate = sign * s.yaw_rate_rad_s;
-                moving |= rate > 1e-3;
-                if reversed && moving && rate <= 0.0 {
-                    stopped = Some((s.heading_rad, t));
-                    v.set_fin_mode(FinDriveMode::ConstantCrankRate {
-                        crank_rate_rad_s: 0.0,
-                    });
-                }
-            }
-            Some((heading, at)) if t - at >= extra_s => return (heading, series),
-            Some(_) => {}
+        rates.push(sign * s.yaw_rate_rad_s);
+        rate_sum += sign * s.yaw_rate_rad_s;
+        if rates.len() > window {
+            rate_sum -= rates[rates.len() - 1 - window];
         }
-        if t > horizon_s {
-            return (stopped.map_or(s.heading_rad, |(h, _)| h), series);
+        let rate = rate_sum / rates.len().min(window) as f64;
+        moving |= rate > 1e-3;
+        if reversed && moving && rate <= 0.0 && rates.len() >= window {
+            let k = series.len().saturating_sub(window / 2 + 1);
+            let half = window / 2;
+            let lo = k.saturating_sub(half);
+            let hi = (k + half + 1).min(series.len());
+            let stop = series[lo..hi].iter().sum::<f64>() / (hi - lo) as f64;
+            return (stop, series);
+        }
+        if s.time_s - t_start > horizon_s {
+            return (s.heading_rad, series);
         }
     }
 }
@@ -204,8 +212,10 @@ pub fn min_turn_time_s(
     let delta = target_rad - start.state().heading_rad;
     let crank = delta.signum() * TAU * max_hz;
     // Overshoot past the target (positive: stopped beyond it) for a reversal at `switch_s`.
+    let dt = start.step_size_s();
+    let window = beat_window(tail_hz, dt);
     let overshoot = |switch_s: f64| {
-        let (stop, _) = bang_bang(&start, crank, switch_s, horizon_s, 0.0);
+        let (stop, _) = bang_bang(&start, crank, switch_s, horizon_s, window);
         delta.signum() * (stop - target_rad)
     };
     let (mut lo, mut hi) = (0.0, 1.0);
@@ -227,10 +237,8 @@ pub fn min_turn_time_s(
             break;
         }
     }
-    let beat_s = if tail_hz > 0.05 { 1.0 / tail_hz } else { 0.0 };
-    let (_, series) = bang_bang(&start, crank, hi, horizon_s, 2.0 * beat_s);
-    let dt = start.step_size_s();
-    let averaged = beat_average(&series, beat_window(tail_hz, dt));
+    let (_, series) = bang_bang(&start, crank, hi, horizon_s, window);
+    let averaged = beat_average(&series, window);
     let band = SETTLE_BAND_DEG.to_radians();
     averaged
         .iter()
