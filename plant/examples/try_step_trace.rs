@@ -1,12 +1,16 @@
+//! Time series of one heading step on the full plant, every 0.25 s:
+//! `STEP_DEG=90 STEP_BL_S=0.25 cargo run -p scomber-plant --example try_step_trace`.
 use scomber_daemon::ngc::Command;
 fn main() {
+    let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
+    let (deg, bl_s) = (env("STEP_DEG", 90.0), env("STEP_BL_S", 0.25));
     let cfg = scomber_plant::sim_config::SimConfig::load(std::path::Path::new("configs/sim.toml"))
         .unwrap();
     let setup = cfg.lockstep_setup();
     let mut sim =
-        scomber_plant::sim::mission_run::start_cruise(&setup, 0.0, 0.0, 0.0, 0.25).unwrap();
+        scomber_plant::sim::mission_run::start_cruise(&setup, 0.0, 0.0, 0.0, bl_s).unwrap();
     sim.command(Command::SetHeading {
-        heading_rad: 90f64.to_radians(),
+        heading_rad: deg.to_radians(),
     })
     .unwrap();
     for k in 0..3000 {
