@@ -15,7 +15,9 @@ fn config() -> NgcConfig {
     let text = include_str!("../../configs/ngc.toml");
     let f: File = toml::from_str(text).expect("example config parses");
     f.ngc.validate().expect("example config valid");
-    f.ngc
+    let c = scomber_daemon::ngc::sim_test::test_plant_config(&f.ngc);
+    c.validate().expect("test-plant config valid");
+    c
 }
 
 const DT: f64 = 0.01;

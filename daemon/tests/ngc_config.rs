@@ -60,8 +60,8 @@ fn out_of_range_values_name_key_value_and_range() {
             "navigation.imu_stale_s",
         ),
         (
-            "tail_hz   = [0.0, 0.5, 1.0, 2.0, 3.0, 4.0]\nspeed_m_s",
-            "tail_hz   = [0.0, 0.5, 0.4, 2.0, 3.0, 4.0]\nspeed_m_s",
+            "tail_hz   = [0.0, 0.1898, 0.3797, 0.7594, 1.1391, 1.5187, 2.2781, 3.0375, 3.7968]\nspeed_m_s",
+            "tail_hz   = [0.0, 0.1898, 0.1, 0.7594, 1.1391, 1.5187, 2.2781, 3.0375, 3.7968]\nspeed_m_s",
             "navigation.cruise_map.tail_hz[2]",
         ),
         (
@@ -70,8 +70,8 @@ fn out_of_range_values_name_key_value_and_range() {
             "heading_control.manoeuvring_map.motor_hz",
         ),
         (
-            "  [0.0238, 0.0476, 0.0715, 0.0953, 0.1429],",
-            "  [0.0238, 0.0476, 0.0715, 0.0953],",
+            "  [0.0259, 0.0515, 0.0861, 0.1294, 0.2439],",
+            "  [0.0259, 0.0515, 0.0861, 0.1294],",
             "heading_control.manoeuvring_map.turn_rate_rad_s[3]",
         ),
         (

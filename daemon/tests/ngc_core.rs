@@ -12,7 +12,8 @@ struct File {
 
 fn config() -> NgcConfig {
     let f: File = toml::from_str(include_str!("../../configs/ngc.toml")).unwrap();
-    f.ngc
+    // The maps of configs/ngc.toml describe the physics plant; these tests run the simple one.
+    scomber_daemon::ngc::sim_test::test_plant_config(&f.ngc)
 }
 
 const DT: f64 = 0.01;

@@ -2,7 +2,12 @@
 //! `STEP_DEG=90 STEP_BL_S=0.25 cargo run -p scomber-plant --example try_step_trace`.
 use scomber_daemon::ngc::Command;
 fn main() {
-    let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
+    let env = |k: &str, d: f64| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
     let (deg, bl_s) = (env("STEP_DEG", 90.0), env("STEP_BL_S", 0.25));
     let cfg = scomber_plant::sim_config::SimConfig::load(std::path::Path::new("configs/sim.toml"))
         .unwrap();

@@ -329,3 +329,34 @@ impl Harness {
         }
     }
 }
+
+/// The controller configuration for this test plant: `base` (e.g. configs/ngc.toml, whose maps
+/// and tuning are calibrated on the full physics plant) with the maps and tuning the core's
+/// closed-loop tests were tuned with against [`SimPlantParams::default`] (turn rate ~0.24 rad/s
+/// at 3 Hz, 0.2 m/s per tail Hz, a 20:1 tail gearbox). The manoeuvring map stays deliberately
+/// a little off this plant (the map is an estimate on the vehicle too).
+pub fn test_plant_config(base: &super::config::NgcConfig) -> super::config::NgcConfig {
+    let mut c = base.clone();
+    c.navigation.cruise_map.tail_hz = vec![0.0, 0.5, 1.0, 2.0, 3.0, 4.0];
+    c.navigation.cruise_map.speed_m_s = vec![0.0, 0.1, 0.2, 0.4, 0.6, 0.8];
+    c.tail.speed_m_s = c.navigation.cruise_map.speed_m_s.clone();
+    c.tail.tail_hz = c.navigation.cruise_map.tail_hz.clone();
+    c.tail.max_hz = 4.5;
+    let hc = &mut c.heading_control;
+    hc.min_dwell_s = 1.5;
+    hc.rate_gain_hz_per_rad_s = 20.0;
+    hc.yaw_accel_max_rad_s2 = 0.3;
+    hc.approach_time_s = 1.5;
+    hc.manoeuvring_map.motor_hz = vec![0.5, 1.0, 1.5, 2.0, 3.0];
+    hc.manoeuvring_map.speed_m_s = vec![0.1, 0.2, 0.4, 0.8];
+    hc.manoeuvring_map.turn_rate_rad_s = vec![
+        vec![0.0417, 0.0834, 0.1251, 0.1667, 0.2501],
+        vec![0.0397, 0.0794, 0.1191, 0.1588, 0.2382],
+        vec![0.0337, 0.0675, 0.1012, 0.1350, 0.2025],
+        vec![0.0238, 0.0476, 0.0715, 0.0953, 0.1429],
+    ];
+    c.speed_loops.fin.hz_per_duty = 4.0;
+    c.speed_loops.tail.hz_per_duty = 5.0;
+    c.encoders.tail.gear_ratio = 20.0;
+    c
+}
