@@ -35,7 +35,7 @@ fn main() {
                 t.fin_hz_commanded,
                 t.fin_hz_measured,
                 t.fin_duty,
-                p.fin_crank_rate_rad_s / 6.283,
+                p.fin_crank_rate_rad_s / std::f64::consts::TAU,
                 p.surge_m_s,
                 t.tail_hz_measured
             );

@@ -73,14 +73,9 @@ mod tests {
             })
             .collect();
         let avg = beat_average(&series, beat_window(f, dt));
-        for k in 100..1900 {
+        for (k, a) in avg.iter().enumerate().take(1900).skip(100) {
             let t = k as f64 * dt;
-            assert!(
-                (avg[k] - 0.1 * t).abs() < 2e-3,
-                "k={k}: {} vs {}",
-                avg[k],
-                0.1 * t
-            );
+            assert!((a - 0.1 * t).abs() < 2e-3, "k={k}: {a} vs {}", 0.1 * t);
         }
         assert_eq!(beat_window(0.0, dt), 1);
         assert_eq!(beat_average(&[1.0, 2.0], 1), vec![1.0, 2.0]);
