@@ -2,8 +2,9 @@
 //!
 //! Carangiform cruising speed grows with tail-beat frequency (the caudal-fin thrust of paper
 //! eq. 13 goes as `f^2`, balanced by the quadratic surge drag `X_u|u|` of eq. 12, so steady
-//! speed is about proportional to `f`). The map in config holds that relation, assumed until
-//! calibrated on the vehicle or the simulated plant; the navigation cruise map is its inverse.
+//! speed is about proportional to `f`). The map in config holds that relation (configs/ngc.toml:
+//! measured on the simulated plant; on the vehicle, from trials); the navigation cruise map is
+//! its inverse.
 
 use super::config::TailConfig;
 use super::table::interp;
