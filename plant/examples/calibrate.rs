@@ -72,6 +72,14 @@ fn main() {
         println!("  [{}],", row(&rates));
     }
     println!("]");
+    // The map is used for both directions; the starboard (reversed crank) rate at 3 Hz:
+    for s in map_speeds_bl {
+        let port =
+            steady_turn_rate_rad_s(&p, 3.0, s * BL_M, 15.0, 10.0).unwrap_or_else(|e| fail(e));
+        let stbd =
+            steady_turn_rate_rad_s(&p, -3.0, s * BL_M, 15.0, 10.0).unwrap_or_else(|e| fail(e));
+        println!("# 3 Hz at {s} BL/s: port {port:.4} rad/s, starboard {stbd:.4} rad/s");
+    }
     for s in map_speeds_bl {
         for w in [0.5, 1.0, 2.0] {
             let a = yaw_accel_rad_s2(&p, 3.0, s * BL_M, w).unwrap_or_else(|e| fail(e));
