@@ -4,15 +4,23 @@ use scomber_daemon::ngc::sim_test::{Harness, SimPlant, SimPlantParams};
 use scomber_daemon::ngc::{Command, Core, NgcConfig, Waypoint};
 use scomber_daemon::vocabulary::Mode;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 static COUNT: AtomicUsize = AtomicUsize::new(0);
-static ARMED: AtomicBool = AtomicBool::new(false);
+thread_local! {
+    // Armed on the test's own thread only: the test harness's other threads may allocate.
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn armed() -> bool {
+    ARMED.try_with(Cell::get).unwrap_or(false)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
+        if armed() {
             COUNT.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { System.alloc(layout) }
@@ -21,7 +29,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
+        if armed() {
             COUNT.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { System.realloc(ptr, layout, new_size) }
@@ -58,13 +66,13 @@ fn step_does_not_allocate() {
     h.core.command(Command::SetMode(Mode::Mission)).unwrap();
     // Warm up (the first steps fill buffers that were allocated in Core::new).
     h.run_for(1.0, |_, _| {});
-    ARMED.store(true, Ordering::SeqCst);
+    ARMED.with(|a| a.set(true));
     let mut engaged = false;
     for _ in 0..6000 {
         let out = h.step();
         engaged |= out.telemetry.fin_engaged;
     }
-    ARMED.store(false, Ordering::SeqCst);
+    ARMED.with(|a| a.set(false));
     assert!(engaged, "the run exercised the fin drive");
     assert_eq!(COUNT.load(Ordering::SeqCst), 0, "allocations during step");
 }
