@@ -413,20 +413,29 @@ pub fn run_sweep(
     if threads == 1 {
         return cells.iter().map(run).collect();
     }
-    let mut out: Vec<Option<Result<CellResult, SweepError>>> = vec![None; cells.len()];
+    // Dynamic scheduling: cells differ in length by 10x, so workers take the next cell from a
+    // shared counter and send (index, result) back.
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let (tx, rx) = std::sync::mpsc::channel();
     std::thread::scope(|scope| {
-        let chunks: Vec<_> = out.chunks_mut(cells.len().div_ceil(threads)).collect();
-        let per = cells.len().div_ceil(threads);
-        for (k, chunk) in chunks.into_iter().enumerate() {
-            let cells = &cells;
-            let run = &run;
+        for _ in 0..threads {
+            let (cells, run, next, tx) = (&cells, &run, &next, tx.clone());
             scope.spawn(move || {
-                for (j, slot) in chunk.iter_mut().enumerate() {
-                    *slot = Some(run(&cells[k * per + j]));
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(cell) = cells.get(i) else { break };
+                    if tx.send((i, run(cell))).is_err() {
+                        break;
+                    }
                 }
             });
         }
     });
+    drop(tx);
+    let mut out: Vec<Option<Result<CellResult, SweepError>>> = vec![None; cells.len()];
+    for (i, r) in rx {
+        out[i] = Some(r);
+    }
     out.into_iter()
         .map(|r| {
             r.unwrap_or(Err(SweepError::NoTurn {
