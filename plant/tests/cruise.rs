@@ -166,3 +166,26 @@ fn straight_swimming_is_directionally_stable_with_the_calibrated_munk_factor() {
     let (_, ideal_late) = yaw_after_kick(1.0);
     assert!(ideal_late.abs() > 0.05, "mean yaw rate {ideal_late} rad/s");
 }
+
+#[test]
+fn bad_step_intervals_do_nothing_and_odd_intervals_are_exact() {
+    let p = VehicleParams::default_vehicle().expect("default params");
+    let mut v = Vehicle::new(&p).expect("vehicle");
+    let input = PlantInput {
+        fin_duty: 0.2,
+        tail_duty: 0.5,
+    };
+    for dt in [f64::NAN, -1.0, 0.0, f64::INFINITY] {
+        v.step(&input, dt);
+        assert_eq!(v.state().time_s, 0.0, "dt {dt}");
+    }
+    // 0.0123 s is not a multiple of the 8 ms step: time must still advance exactly.
+    for _ in 0..10 {
+        v.step(&input, 0.0123);
+    }
+    assert!(
+        (v.state().time_s - 0.123).abs() < 1e-12,
+        "{}",
+        v.state().time_s
+    );
+}

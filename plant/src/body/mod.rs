@@ -20,8 +20,9 @@
 //! (`c_i = R(β_i)ᵀ(g_i)`, `g_i = (−r ρ̇_iy + ρ''_ix φ̇² + β̇_i w_y , r ρ̇_ix + ρ''_iy φ̇² − β̇_i w_x)`,
 //! rotational part `β''_i φ̇²`, with w the bracket above). Each body obeys its own Kirchhoff
 //! equations in its own frame, `M_i ν̇_i + C_i(ν_i) ν_i = τ_i + τ_i^joint`, with M_i the rigid plus
-//! Table 2 added mass ([`cylinder`]), C_i the rigid-body and added-mass Coriolis terms (including
-//! the Munk moment) and τ_i the Eq. 12 quadratic damping from ν_i. Joint reactions do no work
+//! Table 2 added mass ([`cylinder`]), C_i the rigid-body and added-mass Coriolis terms (the
+//! Munk moment scaled by `[body] munk_moment_factor`, the calibrated scalar) and τ_i the Eq. 12
+//! quadratic damping from ν_i. Joint reactions do no work
 //! on any motion compatible with the joints, so projecting with G_i eliminates them:
 //!
 //! `(Σ_i G_iᵀ M_i G_i) [ξ̇; φ̈] = Σ_i G_iᵀ (τ_i − C_i ν_i − M_i c_i) + Q_ext`
