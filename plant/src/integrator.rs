@@ -31,8 +31,9 @@ fn axpy<const N: usize>(s: &[f64; N], a: f64, k: &[f64; N]) -> [f64; N] {
 
 /// Split an interval `dt_s` into fixed sub-steps of `step_s` plus one shorter remainder step
 /// (skipped when below 1e-9 of a step): returns (number of full steps, remainder in seconds).
+/// Non-finite or non-positive inputs give (0, 0): nothing to do.
 pub fn split_interval(dt_s: f64, step_s: f64) -> (u64, f64) {
-    if dt_s.is_nan() || step_s.is_nan() || dt_s <= 0.0 || step_s <= 0.0 {
+    if !dt_s.is_finite() || !step_s.is_finite() || dt_s <= 0.0 || step_s <= 0.0 {
         return (0, 0.0);
     }
     let n = (dt_s / step_s).floor();
@@ -79,5 +80,6 @@ mod tests {
         assert!((r - 0.0005).abs() < 1e-12);
         assert_eq!(split_interval(-1.0, 0.002), (0, 0.0));
         assert_eq!(split_interval(f64::NAN, 0.002), (0, 0.0));
+        assert_eq!(split_interval(f64::INFINITY, 0.002), (0, 0.0));
     }
 }
