@@ -26,14 +26,15 @@ pub fn draw_sweep(path: &Path, cells: &[CellResult], body_length_m: f64) -> Resu
         path: path.display().to_string(),
         reason,
     };
-    register_embedded_font().map_err(|_| fail("embedded font is invalid".into()))?;
+    register_embedded_font().map_err(fail)?;
     draw(path, cells, body_length_m).map_err(|e| fail(e.to_string()))
 }
 
 /// Registers the embedded DejaVu Sans as plotters' "sans-serif" (registering twice is
 /// harmless: the first registration wins).
-pub fn register_embedded_font() -> Result<(), ()> {
-    register_font("sans-serif", FontStyle::Normal, FONT_TTF).map_err(|_| ())
+pub fn register_embedded_font() -> Result<(), String> {
+    register_font("sans-serif", FontStyle::Normal, FONT_TTF)
+        .map_err(|_| "embedded font is invalid".to_string())
 }
 
 fn draw(path: &Path, cells: &[CellResult], bl: f64) -> Result<(), Box<dyn std::error::Error>> {

@@ -14,7 +14,7 @@ pub fn draw_mission(path: &Path, trace: &Trace, title: &str) -> Result<(), PlotE
         path: path.display().to_string(),
         reason,
     };
-    register_embedded_font().map_err(|_| fail("embedded font is invalid".into()))?;
+    register_embedded_font().map_err(fail)?;
     draw(path, trace, title).map_err(|e| fail(e.to_string()))
 }
 
