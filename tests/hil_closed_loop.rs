@@ -83,7 +83,7 @@ fn a_commanded_heading_is_reached_on_the_bus_and_in_the_truth() {
 
     // The other emulated hardware, end to end: the driver's battery read-back (packet Get) and
     // the tail encoder's counter file both reach the daemon's state.
-    let battery_v = scomber_plant::hil::HilConfig::load(&rig.config)
+    let battery_v = scomber_plant::hil::SimConfig::load(&rig.config)
         .expect("config")
         .plant
         .battery_v;

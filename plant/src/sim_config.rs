@@ -1,112 +1,262 @@
-//! The `[plant]` table of `configs/sim.toml` and the whole simulation set-up read from one
-//! file: the daemon's own configuration (its core, channels, driver address) plus the plant's
-//! table (vehicle parameters, IMU error model, emulated read-backs).
+//! Configuration of the simulated plant (`scomber-plant hil`, `sim` and `step`): the daemon's own
+//! file (`configs/sim.toml`) read with
+//! [`DaemonConfig::load`] — so the plant puts the emulated hardware exactly where the daemon
+//! looks for it — plus the `[plant]` table, parsed here into [`PlantTable`] (serde,
+//! `deny_unknown_fields`) and validated once. A bad value is an error naming the key, the value
+//! and the allowed range.
+//!
+//! `[plant].vehicle` may be absolute, or relative to the file that defined it (which, with
+//! `include = [...]`, need not be the file given on the command line): [`defining_file`]
+//! follows the include chain with the same precedence as the daemon's merge.
 
 use std::path::{Path, PathBuf};
 
-use scomber_daemon::sabertooth::DriverConfig;
-use scomber_daemon::service::config::DaemonConfig;
 use serde::Deserialize;
 
+use scomber_daemon::sabertooth::{Address, Channel, DriverConfig};
+use scomber_daemon::service::config::{DaemonConfig, DaemonConfigError};
+
 use crate::imu::ImuModel;
-use crate::params::VehicleParams;
-use crate::sim::lockstep::LockstepSetup;
+use crate::params::{ConfigError, VehicleParams};
+
+/// Includes nest at most this deep (the daemon's limit; a cycle is an error, not a hang).
+const MAX_INCLUDE_DEPTH: usize = 4;
 
 /// `[plant]` of sim.toml.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantTable {
-    /// Vehicle parameter file, relative to the config file's directory (or absolute).
+    /// Vehicle parameter file: absolute, or relative to the config file that set this key.
     pub vehicle: PathBuf,
-    /// Real-time physics tick of `scomber-plant hil`, s.
+    /// Real-time physics tick of the HIL loop, s (also the physics sub-step).
     pub step_s: f64,
-    /// How often `hil` rewrites the emulated counter files, Hz.
+    /// How often the emulated counter files are rewritten, Hz.
     pub counter_write_hz: f64,
-    /// Emulated pack voltage, V.
+    /// How often the ground truth is published on `<prefix>/plant/truth`, Hz.
+    #[serde(default = "default_truth_rate_hz")]
+    pub truth_rate_hz: f64,
+    /// Emulated pack voltage the driver reports on Get battery, V.
     pub battery_v: f64,
-    /// Emulated driver temperature, degrees C.
+    /// Emulated driver temperature the driver reports on Get temperature, °C.
     pub driver_temperature_c: f64,
+    /// IMU error model and rate.
     pub imu: ImuModel,
 }
 
-/// Everything a simulation needs, from one file.
-#[derive(Debug, Clone)]
-pub struct SimConfig {
-    pub daemon: DaemonConfig,
-    pub plant: PlantTable,
-    pub vehicle: VehicleParams,
-    /// Directory the relative paths are resolved against.
-    pub base_dir: PathBuf,
+fn default_truth_rate_hz() -> f64 {
+    100.0
 }
 
-impl PlantTable {
-    pub fn validate(&self) -> Result<(), String> {
-        let check = |key: &str, v: f64, lo: f64, hi: f64| {
-            if v.is_finite() && (lo..=hi).contains(&v) {
-                Ok(())
-            } else {
-                Err(format!(
-                    "plant.{key} = {v} is out of range: allowed [{lo}, {hi}]"
-                ))
-            }
-        };
-        check("step_s", self.step_s, 1e-4, 0.01)?;
-        check("counter_write_hz", self.counter_write_hz, 10.0, 10_000.0)?;
-        check("battery_v", self.battery_v, 6.0, 30.0)?;
-        check(
-            "driver_temperature_c",
-            self.driver_temperature_c,
-            -20.0,
-            100.0,
-        )?;
-        self.imu.validate()
-    }
+/// Why the HIL configuration cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum SimConfigError {
+    #[error("{0}")]
+    Daemon(#[from] DaemonConfigError),
+    #[error(
+        "config file {path}: no [plant] table (scomber-plant hil needs one; see configs/sim.toml)"
+    )]
+    MissingPlant { path: PathBuf },
+    #[error("config file {path}: [plant]: {message}")]
+    Plant { path: PathBuf, message: String },
+    #[error("config file {path}: plant.vehicle = {vehicle:?}: {source}")]
+    Vehicle {
+        path: PathBuf,
+        vehicle: PathBuf,
+        source: Box<ConfigError>,
+    },
+}
+
+/// Everything `scomber-plant hil` needs, checked.
+#[derive(Debug, Clone)]
+pub struct SimConfig {
+    /// The file given on the command line.
+    pub path: PathBuf,
+    /// The daemon's view of the same file (device path, counter files, bus, link, channels).
+    pub daemon: DaemonConfig,
+    /// `[plant]`.
+    pub plant: PlantTable,
+    /// `[plant].vehicle` resolved to a path.
+    pub vehicle_path: PathBuf,
+    /// The vehicle parameters it holds.
+    pub vehicle: VehicleParams,
 }
 
 impl SimConfig {
-    /// Reads `path` (a daemon config with a `[plant]` table) and the vehicle file it names.
-    pub fn load(path: &Path) -> Result<SimConfig, String> {
-        let daemon = DaemonConfig::load(path).map_err(|e| e.to_string())?;
-        let table = daemon.plant.clone().ok_or_else(|| {
-            format!(
-                "config file {}: no [plant] table (is this sim.toml?)",
-                path.display()
-            )
-        })?;
-        let plant: PlantTable =
-            toml::Value::Table(table)
-                .try_into()
-                .map_err(|e: toml::de::Error| {
-                    format!("config file {}: [plant]: {e}", path.display())
-                })?;
-        plant
-            .validate()
-            .map_err(|e| format!("config file {}: {e}", path.display()))?;
-        let base_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        let vehicle_path = base_dir.join(&plant.vehicle);
-        let vehicle = VehicleParams::load(&vehicle_path)
-            .map_err(|e| format!("{}: {e}", vehicle_path.display()))?;
+    /// Reads, merges includes, parses and validates `path` and the vehicle file it names.
+    pub fn load(path: &Path) -> Result<SimConfig, SimConfigError> {
+        let daemon = DaemonConfig::load(path)?;
+        let plant_error = |message: String| SimConfigError::Plant {
+            path: path.to_path_buf(),
+            message,
+        };
+        let table = daemon
+            .plant
+            .clone()
+            .ok_or_else(|| SimConfigError::MissingPlant {
+                path: path.to_path_buf(),
+            })?;
+        let plant: PlantTable = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| plant_error(e.message().to_string()))?;
+        plant.validate().map_err(plant_error)?;
+        let anchor = defining_file(path, &["plant", "vehicle"], 0)
+            .map_err(plant_error)?
+            .unwrap_or_else(|| path.to_path_buf());
+        let vehicle_path = anchor
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(&plant.vehicle);
+        let vehicle =
+            VehicleParams::load(&vehicle_path).map_err(|source| SimConfigError::Vehicle {
+                path: path.to_path_buf(),
+                vehicle: plant.vehicle.clone(),
+                source: Box::new(source),
+            })?;
         Ok(SimConfig {
+            path: path.to_path_buf(),
             daemon,
             plant,
+            vehicle_path,
             vehicle,
-            base_dir,
         })
     }
 
-    /// The lockstep set-up this file describes.
-    pub fn lockstep_setup(&self) -> LockstepSetup {
-        let link = &self.daemon.link;
-        LockstepSetup {
+    /// Sabertooth channel of the fin motor.
+    /// The lockstep set-up this file describes (the daemon's core, the plant, the IMU model and
+    /// the emulated driver as the daemon's link would find it).
+    pub fn lockstep_setup(&self) -> crate::sim::lockstep::LockstepSetup {
+        crate::sim::lockstep::LockstepSetup {
             vehicle: self.vehicle.clone(),
             ngc: self.daemon.ngc.clone(),
             imu: self.plant.imu,
             fin_channel: self.daemon.motors.fin_channel,
-            driver: DriverConfig {
-                address: link.driver_address(),
-                ramp: link.ramp,
-                current_scale_a_per_unit: link.current_scale_a_per_unit,
-            },
+            driver: self.driver_config(),
+        }
+    }
+
+    pub fn fin_channel(&self) -> Channel {
+        channel(self.daemon.motors.fin_channel)
+    }
+
+    /// Sabertooth channel of the tail motor.
+    pub fn tail_channel(&self) -> Channel {
+        channel(self.daemon.motors.tail_channel)
+    }
+
+    /// The emulated driver's DIP switches and power-up ramp, from `[link]` (the daemon sets the
+    /// serial timeout and the ramp itself on connect; the address and current scale must agree).
+    pub fn driver_config(&self) -> DriverConfig {
+        let link = &self.daemon.link;
+        DriverConfig {
+            // Validated 128..=135 by DaemonConfig; the default address is the fallback.
+            address: Address::new(link.address).unwrap_or_default(),
+            ramp: link.ramp,
+            current_scale_a_per_unit: link.current_scale_a_per_unit,
         }
     }
 }
+
+fn channel(number: u8) -> Channel {
+    // DaemonConfig validated 1 or 2.
+    if number == 2 {
+        Channel::Two
+    } else {
+        Channel::One
+    }
+}
+
+impl PlantTable {
+    /// Checks every value; the message names `plant.<key>`, the value and the allowed range.
+    pub fn validate(&self) -> Result<(), String> {
+        let check = |key: &str, v: f64, lo: f64, hi: f64, unit: &str| {
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!(
+                    "plant.{key} = {v} is out of range: allowed [{lo}, {hi}] {unit}"
+                ))
+            }
+        };
+        // 0.1 ms .. 10 ms: finer is beyond what a desk machine keeps in real time, coarser
+        // misses the 2x32's 1/4 s ramp and the daemon's 100 Hz commands.
+        check("step_s", self.step_s, 1e-4, 0.01, "s")?;
+        let tick_hz = 1.0 / self.step_s;
+        check(
+            "counter_write_hz",
+            self.counter_write_hz,
+            1.0,
+            tick_hz,
+            "Hz (at most 1 / plant.step_s)",
+        )?;
+        check(
+            "truth_rate_hz",
+            self.truth_rate_hz,
+            1.0,
+            tick_hz,
+            "Hz (at most 1 / plant.step_s)",
+        )?;
+        // Sabertooth 2x32: 6–30 V nominal input (shared/hardware/sabertooth-2x32.md, datasheet).
+        check("battery_v", self.battery_v, 6.0, 30.0, "V")?;
+        check(
+            "driver_temperature_c",
+            self.driver_temperature_c,
+            -40.0,
+            125.0,
+            "degrees C",
+        )?;
+        self.imu.validate().map_err(|e| format!("plant.{e}"))?;
+        if self.imu.rate_hz > tick_hz {
+            return Err(format!(
+                "plant.imu.rate_hz = {} is out of range: allowed at most 1 / plant.step_s = {tick_hz} Hz",
+                self.imu.rate_hz
+            ));
+        }
+        if self.vehicle.as_os_str().is_empty() {
+            return Err("plant.vehicle = \"\" is not allowed: a file name".to_string());
+        }
+        Ok(())
+    }
+}
+
+/// The file whose own text sets `key` (e.g. `["plant", "vehicle"]`), following `include` with
+/// the daemon's precedence (the including file over its includes, a later include over an
+/// earlier one). `Ok(None)` if no file sets it.
+pub fn defining_file(path: &Path, key: &[&str], depth: usize) -> Result<Option<PathBuf>, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let table: toml::Table =
+        toml::from_str(&text).map_err(|e| format!("{}: {}", path.display(), e.message()))?;
+    let mut node = Some(&table);
+    for (i, k) in key.iter().enumerate() {
+        let value = node.and_then(|t| t.get(*k));
+        if i + 1 == key.len() {
+            if value.is_some() {
+                return Ok(Some(path.to_path_buf()));
+            }
+        } else {
+            node = value.and_then(|v| v.as_table());
+        }
+    }
+    let Some(includes) = table.get("include").and_then(|v| v.as_array()) else {
+        return Ok(None);
+    };
+    if depth >= MAX_INCLUDE_DEPTH {
+        return Err(format!(
+            "{}: include nests deeper than {MAX_INCLUDE_DEPTH} files (a cycle?)",
+            path.display()
+        ));
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    for entry in includes.iter().rev() {
+        if let Some(name) = entry.as_str()
+            && let Some(found) = defining_file(&dir.join(name), key, depth + 1)?
+        {
+            return Ok(Some(found));
+        }
+    }
+    Ok(None)
+}
+
+#[cfg(test)]
+#[path = "sim_config_tests.rs"]
+mod tests;

@@ -207,7 +207,7 @@ impl Rig {
         );
         std::fs::write(&config, text).expect("write test config");
         // The timeouts the bounds below derive from, read back as the processes will.
-        let cfg = scomber_plant::hil::HilConfig::load(&config).expect("test config is valid");
+        let cfg = scomber_plant::hil::SimConfig::load(&config).expect("test config is valid");
         Rig {
             tag: tag.to_string(),
             serial_timeout: Duration::from_millis(u64::from(cfg.daemon.link.serial_timeout_ms)),

@@ -214,7 +214,7 @@ fn check_png(path: &Option<PathBuf>) -> Result<(), String> {
 
 fn run_sim(args: &SimArgs) -> Result<(), String> {
     check_png(&args.plot)?;
-    let cfg = SimConfig::load(&args.config)?;
+    let cfg = SimConfig::load(&args.config).map_err(|e| e.to_string())?;
     let mission = Mission::load(&args.mission).map_err(|e| e.to_string())?;
     let wall = Instant::now();
     let interactive = std::io::IsTerminal::is_terminal(&std::io::stderr());
@@ -318,7 +318,7 @@ fn run_step(args: &StepArgs) -> Result<(), String> {
             args.run_s
         ));
     }
-    let cfg = SimConfig::load(&args.config)?;
+    let cfg = SimConfig::load(&args.config).map_err(|e| e.to_string())?;
     let r = step_response::run_step(
         &cfg.lockstep_setup(),
         args.heading_deg,

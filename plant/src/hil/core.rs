@@ -12,9 +12,9 @@
 
 use scomber_daemon::sabertooth::{Channel, EmulatedDriver};
 
-use super::config::HilConfig;
 use super::truth::PlantTruth;
 use crate::imu::{Imu, ImuReading, wrap_pi};
+use crate::sim_config::SimConfig;
 use crate::vehicle::{PlantError, PlantInput, Vehicle};
 
 /// Longest interval one tick integrates, s; beyond it the surplus time is dropped.
@@ -81,7 +81,7 @@ pub struct HilCore {
 
 impl HilCore {
     /// Builds the plant at rest at the origin, heading 0, fins parked, driver powered up.
-    pub fn new(cfg: &HilConfig) -> Result<HilCore, PlantError> {
+    pub fn new(cfg: &SimConfig) -> Result<HilCore, PlantError> {
         let mut vehicle = Vehicle::new(&cfg.vehicle)?;
         vehicle.set_step_size_s(cfg.plant.step_s.min(cfg.vehicle.sim.step_s));
         let mut core = HilCore {

@@ -7,9 +7,9 @@ use scomber_daemon::sabertooth::{Address, Channel, Frame, Framing, SetCommand, S
 
 use super::*;
 
-fn config() -> HilConfig {
+fn config() -> SimConfig {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/sim.toml");
-    HilConfig::load(&path).expect("shipped sim.toml is valid")
+    SimConfig::load(&path).expect("shipped sim.toml is valid")
 }
 
 fn set(kind: SetKind, target: Target, channel: Channel, value: i16) -> Vec<u8> {

@@ -12,7 +12,6 @@
 //!
 //! The cross-process suite is `tests/hil_closed_loop.rs` in the root package.
 
-pub mod config;
 pub mod core;
 pub mod counters;
 pub mod pty;
@@ -20,7 +19,7 @@ pub mod run;
 pub mod signals;
 pub mod truth;
 
-pub use config::{HilConfig, HilConfigError, PlantTable};
+pub use crate::sim_config::{PlantTable, SimConfig, SimConfigError};
 pub use core::{HilCore, TickOutput};
 pub use run::{HilError, run_hil};
 pub use truth::{PlantTruth, TRUTH_QOS, TruthPublisher, TruthSubscriber, truth_service_name};

@@ -13,12 +13,12 @@ use std::path::Path;
 use scomber_daemon::bus::{BusError, ImuPublisherBus, ImuSample, Ipc, cleanup_stale_resources};
 use scomber_daemon::service::clock::{monotonic_ns, sleep_until_ns};
 
-use super::config::{HilConfig, HilConfigError};
 use super::core::HilCore;
 use super::counters::CounterWriter;
 use super::pty::EmulatedPort;
 use super::signals;
 use super::truth::{TruthPublisher, truth_service_name};
+use crate::sim_config::{SimConfig, SimConfigError};
 use crate::vehicle::PlantError;
 
 /// Seconds between status lines.
@@ -33,7 +33,7 @@ const MAX_READS_PER_TICK: usize = 16;
 #[derive(Debug, thiserror::Error)]
 pub enum HilError {
     #[error("{0}")]
-    Config(#[from] HilConfigError),
+    Config(#[from] SimConfigError),
     #[error("plant: {0}")]
     Plant(#[from] PlantError),
     #[error("vehicle bus: {0}")]
@@ -73,7 +73,7 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
     // Journal-friendly (no colour or timestamps off a terminal); RUST_LOG overrides; a no-op
     // if the caller installed a subscriber already.
     scomber_daemon::service::logging::init("info");
-    let cfg = HilConfig::load(config_path)?;
+    let cfg = SimConfig::load(config_path)?;
     let supply_v = cfg.vehicle.fin_motor.supply_voltage_v;
     if (cfg.plant.battery_v - supply_v).abs() > 0.01 * supply_v {
         tracing::warn!(

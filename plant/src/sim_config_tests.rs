@@ -27,7 +27,7 @@ impl Drop for TempDir {
 
 #[test]
 fn shipped_sim_toml_loads_with_the_vehicle_next_to_it() {
-    let cfg = HilConfig::load(&configs_dir().join("sim.toml")).unwrap();
+    let cfg = SimConfig::load(&configs_dir().join("sim.toml")).unwrap();
     assert_eq!(cfg.vehicle_path, configs_dir().join("vehicle.toml"));
     assert_eq!(cfg.plant.step_s, 0.001);
     assert_eq!(cfg.driver_config().address.get(), cfg.daemon.link.address);
@@ -45,7 +45,7 @@ fn a_relative_vehicle_path_is_anchored_at_the_file_that_set_it() {
         format!("include = [{:?}]\n[bus]\nprefix = \"x-1\"\n", sim.display()),
     )
     .unwrap();
-    let cfg = HilConfig::load(&top).unwrap();
+    let cfg = SimConfig::load(&top).unwrap();
     assert_eq!(cfg.vehicle_path, configs_dir().join("vehicle.toml"));
     assert_eq!(cfg.daemon.bus.prefix, "x-1");
 
@@ -58,7 +58,7 @@ fn a_relative_vehicle_path_is_anchored_at_the_file_that_set_it() {
         ),
     )
     .unwrap();
-    let err = HilConfig::load(&top).unwrap_err().to_string();
+    let err = SimConfig::load(&top).unwrap_err().to_string();
     assert!(err.contains("my-vehicle.toml"), "{err}");
     assert!(err.contains(&dir.0.display().to_string()), "{err}");
     std::fs::copy(
@@ -66,7 +66,7 @@ fn a_relative_vehicle_path_is_anchored_at_the_file_that_set_it() {
         dir.0.join("my-vehicle.toml"),
     )
     .unwrap();
-    let cfg = HilConfig::load(&top).unwrap();
+    let cfg = SimConfig::load(&top).unwrap();
     assert_eq!(cfg.vehicle_path, dir.0.join("my-vehicle.toml"));
 
     // An absolute path is taken as is.
@@ -80,7 +80,7 @@ fn a_relative_vehicle_path_is_anchored_at_the_file_that_set_it() {
         ),
     )
     .unwrap();
-    assert_eq!(HilConfig::load(&top).unwrap().vehicle_path, abs);
+    assert_eq!(SimConfig::load(&top).unwrap().vehicle_path, abs);
 }
 
 #[test]
@@ -118,7 +118,7 @@ fn bad_plant_values_name_key_value_and_range() {
             format!("include = [{:?}]\n[plant]\n{line}\n", sim.display()),
         )
         .unwrap();
-        let err = HilConfig::load(&top).unwrap_err().to_string();
+        let err = SimConfig::load(&top).unwrap_err().to_string();
         assert!(
             err.contains(needle),
             "{line:?}: {err:?} should contain {needle:?}"
@@ -134,7 +134,7 @@ fn bad_plant_values_name_key_value_and_range() {
         ),
     )
     .unwrap();
-    let err = HilConfig::load(&top).unwrap_err().to_string();
+    let err = SimConfig::load(&top).unwrap_err().to_string();
     assert!(err.contains("no [plant] table"), "{err}");
 }
 
