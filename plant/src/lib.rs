@@ -16,6 +16,7 @@ pub mod tail;
 pub mod vehicle;
 
 // Emulated hardware and sensors.
+pub mod bench;
 pub mod hil;
 pub mod imu;
 pub mod rng;

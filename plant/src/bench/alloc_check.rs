@@ -1,0 +1,164 @@
+//! The control loop allocates nothing in steady state: a counting global allocator (installed
+//! by the `scomber-bench` binary) counts allocations made on the calling thread while it drives
+//! the daemon's real shell tick, `ControlLoop::<Local>::tick` (IMU receive from the bus, two
+//! counter-file reads, link status copy, command service, `Core::step`, duty hand-over to a real
+//! `LinkHandle`, state translation and publish), in heading hold, after a warm-up; and, as the
+//! baseline, `Core::step` alone on the same inputs (daemon/tests/ngc_alloc.rs asserts 0 there).
+//! Times are simulated (`now_ns` advances 10 ms per tick, no sleeping).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::time::Duration;
+
+use scomber_daemon::bus::{CommandRequest, ImuPublisherBus, ImuSample, Local, MonitorBus};
+use scomber_daemon::ngc::{Core, CoreInput, EncoderReading, ImuMeasurement};
+use scomber_daemon::sabertooth::LinkHandle;
+use scomber_daemon::service::config::DaemonConfig;
+use scomber_daemon::service::control_thread::ControlLoop;
+use scomber_daemon::service::encoder_file::write_count_atomically;
+use scomber_daemon::vocabulary::Mode;
+
+use super::procs::TempDir;
+use super::table::{Row, Value};
+
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+/// Counts allocations (and reallocations) of threads that armed counting.
+pub struct CountingAlloc;
+
+fn note() {
+    let _ = ARMED.try_with(|a| {
+        if a.get() {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        }
+    });
+}
+
+// SAFETY: forwards to the system allocator; the bookkeeping is a const-initialised
+// thread-local that never allocates.
+unsafe impl GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+/// Allocations made by `f` on this thread (0 unless [`CountingAlloc`] is the global allocator).
+pub fn count_allocations(f: impl FnOnce()) -> u64 {
+    let before = COUNT.with(Cell::get);
+    ARMED.with(|a| a.set(true));
+    f();
+    ARMED.with(|a| a.set(false));
+    COUNT.with(Cell::get) - before
+}
+
+/// Whether the counting allocator is installed (an allocation is seen).
+pub fn counting_installed() -> bool {
+    count_allocations(|| drop(std::hint::black_box(Box::new(1u8)))) > 0
+}
+
+const TICK_NS: u64 = 10_000_000;
+
+/// (allocations in `ticks` shell ticks, allocations in `ticks` core steps).
+pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
+    let dir = TempDir::new("alloc").map_err(|e| e.to_string())?;
+    let paths = super::daemon::write_config(dir.path(), "alloc", |_| {})?;
+    let cfg = DaemonConfig::load(&paths.config).map_err(|e| e.to_string())?;
+    let link = LinkHandle::spawn(cfg.link.clone()).map_err(|e| e.to_string())?;
+    let mut control = ControlLoop::<Local>::open(&cfg, link.duty_sender(), link.status())
+        .map_err(|e| e.to_string())?;
+    let mut imu =
+        ImuPublisherBus::<Local>::open(&paths.prefix, "alloc-imu").map_err(|e| e.to_string())?;
+    let mut monitor =
+        MonitorBus::<Local>::open(&paths.prefix, "alloc-monitor").map_err(|e| e.to_string())?;
+    let mut core = Core::new(&cfg.ngc).map_err(|e| e.to_string())?;
+    let (mut fin, mut tail) = (0.0f64, 0.0f64);
+    let mut duties = (0.0f64, 0.0f64);
+    let mut now = 1_000_000_000u64;
+    let mut shell_allocs = 0;
+    let mut core_allocs = 0;
+    let warm = 500;
+    for k in 0..warm + ticks {
+        // The plant's part, outside the counted window.
+        fin += duties.0 * 4.0 * 1920.0 * 0.01;
+        tail += duties.1 * 5.0 * 1280.0 * 0.01;
+        write_count_atomically(&paths.fin_count, fin.round() as i64).map_err(|e| e.to_string())?;
+        write_count_atomically(&paths.tail_count, tail.round() as i64)
+            .map_err(|e| e.to_string())?;
+        let heading = if (k / 300) % 2 == 0 { -0.5 } else { 0.5 };
+        imu.publish(&ImuSample::new(now, heading, 0.0, true))
+            .map_err(|e| e.to_string())?;
+        if k == 5 || k == 7 {
+            // Served by the tick (the reply is lost: nobody waits, the tick runs later).
+            let req = if k == 5 {
+                CommandRequest::set_mode(Mode::HeadingHold)
+            } else {
+                CommandRequest::set_heading(0.0)
+            };
+            let _ = monitor.send_command(&req, Duration::from_micros(1));
+        }
+        let input = CoreInput {
+            now_s: now as f64 * 1e-9,
+            imu: Some(ImuMeasurement {
+                stamp_s: now as f64 * 1e-9,
+                heading_rad: heading,
+                yaw_rate_rad_s: 0.0,
+                valid: true,
+            }),
+            fin_encoder: EncoderReading::Count(fin.round() as i64),
+            tail_encoder: EncoderReading::Count(tail.round() as i64),
+            link_up: true,
+            battery_v: Some(12.0),
+        };
+        if k < warm {
+            control.tick(now);
+            core.step(&input, 0.01);
+        } else {
+            shell_allocs += count_allocations(|| control.tick(now));
+            core_allocs += count_allocations(|| {
+                core.step(&input, 0.01);
+            });
+        }
+        if let Ok(Some(s)) = monitor.latest_state() {
+            duties = (s.fin_duty, s.tail_duty);
+            if k == warm && s.mode != Mode::HeadingHold as u32 {
+                return Err(format!(
+                    "allocation check: daemon loop not in heading hold (mode {})",
+                    s.mode
+                ));
+            }
+        }
+        now += TICK_NS;
+    }
+    drop(control);
+    drop(link);
+    Ok((shell_allocs, core_allocs))
+}
+
+pub fn run(ticks: usize) -> Result<Vec<Row>, String> {
+    if !counting_installed() {
+        return Err("the counting allocator is not installed".into());
+    }
+    let (shell, core) = measure(ticks)?;
+    Ok(vec![Row {
+        figure: format!(
+            "heap allocations in {ticks} ControlLoop::tick calls (heading hold, after 500 warm-up)"
+        ),
+        value: Value::Scalar(shell as f64),
+        baseline_name: format!("Core::step alone, {ticks} steps"),
+        baseline: Value::Scalar(core as f64),
+        unit: "allocations",
+        note: "counting global allocator, this thread only; link = real LinkHandle (no device)"
+            .into(),
+    }])
+}

@@ -1,0 +1,291 @@
+//! Scenario 3: sensor to actuator. The bench plays the plant for a running scomberd in heading
+//! hold (setpoint 0 rad): the emulated Sabertooth 2x32 behind a pty at the daemon's device path
+//! ([`EmulatedPort`] + [`EmulatedDriver`], answering the link's Gets), both counter files, and the
+//! IMU publisher at 100 Hz. The motors are ideal (crank Hz = duty x `hz_per_duty` of
+//! configs/ngc.toml, counts integrated every 100 µs): enough for the daemon's encoder checks, not
+//! physics. With the measured heading at ∓0.5 rad the fin runs port (+) or starboard (−); once a
+//! direction has held for 300 ms the bench flips the heading, publishes that IMU sample at once
+//! (stamp = `CLOCK_MONOTONIC` at publication) and times until the last byte of the first fin
+//! motor frame with the new sign is read off the pty (decoded with the Sabertooth decoder).
+//!
+//! The bench config raises `ngc.speed_loops.fin.setpoint_rate_hz_s` to its maximum (1e4 Hz/s)
+//! so the figure is the pipeline (IMU -> bus -> tick -> heading filter -> link thread -> pty),
+//! not the designed 0.15 s reversal ramp. The heading Kalman filter's own response to a 1 rad
+//! step is still in it. The pty has no wire time; the baseline adds a 9-byte frame at 115200 8N1.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use scomber_daemon::bus::{CommandRequest, ImuPublisherBus, Ipc, MonitorBus, monotonic_ns};
+use scomber_daemon::sabertooth::packet::{SetCommand, SetKind};
+use scomber_daemon::sabertooth::types::{Channel, Target};
+use scomber_daemon::sabertooth::{Decoder, DriverConfig, EmulatedDriver, Frame};
+use scomber_daemon::service::clock::sleep_until_ns;
+use scomber_daemon::service::encoder_file::write_count_atomically;
+use scomber_daemon::vocabulary::{LinkState, Mode};
+
+use super::Sizes;
+use super::daemon::{DaemonPaths, DaemonRun};
+use super::footprint::Footprint;
+use super::stats::{Summary, summarize};
+use super::table::{Row, Value};
+use crate::hil::pty::EmulatedPort;
+
+/// Player loop period, ns (the time resolution of the last-byte stamp).
+const POLL_NS: u64 = 100_000;
+/// IMU period, ns (configs/sim.toml plant.imu.rate_hz = 100).
+const IMU_NS: u64 = 10_000_000;
+/// Fin crank Hz per unit duty and counts per crank rev (configs/ngc.toml speed_loops.fin,
+/// encoders.fin: 64 counts x 30 gear).
+const FIN_HZ_PER_DUTY: f64 = 4.0;
+const FIN_COUNTS_PER_REV: f64 = 64.0 * 30.0;
+const TAIL_HZ_PER_DUTY: f64 = 5.0;
+const TAIL_COUNTS_PER_REV: f64 = 64.0 * 20.0;
+/// Measured heading either side of the setpoint, rad.
+const HEADING_OFFSET_RAD: f64 = 0.5;
+/// A direction must hold this long before the next flip, ns.
+const SETTLE_NS: u64 = 300_000_000;
+/// Longest wait for the new sign, ns.
+const FLIP_TIMEOUT_NS: u64 = 2_000_000_000;
+
+/// Wire time of one 9-byte packet-serial Set frame at 115200 bit/s, 10 bits per byte, µs.
+pub const FRAME_WIRE_US: f64 = 9.0 * 10.0 / 115_200.0 * 1e6;
+
+struct Outcome {
+    latencies_us: Vec<f64>,
+    timeouts: usize,
+}
+
+fn fin_value(frame: &Frame) -> Option<i16> {
+    match frame {
+        Frame::Set {
+            command:
+                SetCommand {
+                    kind: SetKind::Value,
+                    value,
+                    target: Target::Motor,
+                    channel: Channel::One,
+                },
+            ..
+        } => Some(*value),
+        _ => None,
+    }
+}
+
+fn play(
+    paths: &DaemonPaths,
+    flips: usize,
+    go: &AtomicBool,
+    quit: &AtomicBool,
+) -> Result<Outcome, String> {
+    let mut port = EmulatedPort::create(&paths.device).map_err(|e| format!("pty: {e}"))?;
+    let mut imu =
+        ImuPublisherBus::<Ipc>::open(&paths.prefix, "bench-imu").map_err(|e| e.to_string())?;
+    let mut driver = EmulatedDriver::new(DriverConfig::default());
+    driver.set_telemetry(12.0, [0.0; 2], [30.0; 2]);
+    let mut decoder = Decoder::new();
+    let mut buf = [0u8; 256];
+    let mut replies = Vec::with_capacity(64);
+    let t0 = monotonic_ns();
+    let (mut fin_count, mut tail_count) = (0.0f64, 0.0f64);
+    let mut heading = -HEADING_OFFSET_RAD; // error +0.5 rad: port, positive fin duty
+    let mut next_imu = t0;
+    let mut next_counts = t0;
+    let mut last = t0;
+    let mut sign_now: i32 = 0;
+    let mut sign_since = t0;
+    let mut awaiting: Option<(i32, u64)> = None;
+    let mut out = Outcome {
+        latencies_us: Vec::new(),
+        timeouts: 0,
+    };
+    let mut deadline = t0;
+    let hard_end = t0 + 120_000_000_000;
+    while !quit.load(Ordering::Acquire) && out.latencies_us.len() + out.timeouts < flips {
+        deadline += POLL_NS;
+        sleep_until_ns(deadline);
+        let now = monotonic_ns();
+        if now > hard_end {
+            return Err("sensor-to-actuator run took over 120 s".into());
+        }
+        if now > deadline + 50 * POLL_NS {
+            deadline = now;
+        }
+        let now_s = (now - t0) as f64 * 1e-9;
+        let n = port
+            .read_available(&mut buf)
+            .map_err(|e| format!("pty read: {e}"))?;
+        if n > 0 {
+            replies.clear();
+            driver.receive_into(&buf[..n], now_s, &mut replies);
+            port.write_all(&replies)
+                .map_err(|e| format!("pty write: {e}"))?;
+            decoder.push(&buf[..n]);
+            while let Some(item) = decoder.next() {
+                let Some(v) = item.ok().as_ref().and_then(fin_value) else {
+                    continue;
+                };
+                let s = i32::from(v.signum());
+                if s != sign_now {
+                    sign_now = s;
+                    sign_since = now;
+                }
+                if let Some((want, stamp)) = awaiting
+                    && s == want
+                {
+                    out.latencies_us.push((now - stamp) as f64 * 1e-3);
+                    awaiting = None;
+                }
+            }
+        } else {
+            driver.tick(now_s);
+        }
+        let dt_s = (now - last) as f64 * 1e-9;
+        last = now;
+        fin_count += driver.duty(Channel::One, now_s) * FIN_HZ_PER_DUTY * FIN_COUNTS_PER_REV * dt_s;
+        tail_count +=
+            driver.duty(Channel::Two, now_s) * TAIL_HZ_PER_DUTY * TAIL_COUNTS_PER_REV * dt_s;
+        if now >= next_counts {
+            next_counts = now + 2_000_000;
+            write_count_atomically(&paths.fin_count, fin_count.round() as i64)
+                .and_then(|()| write_count_atomically(&paths.tail_count, tail_count.round() as i64))
+                .map_err(|e| format!("counter files: {e}"))?;
+        }
+        if go.load(Ordering::Acquire) {
+            if let Some((_, stamp)) = awaiting
+                && now - stamp > FLIP_TIMEOUT_NS
+            {
+                out.timeouts += 1;
+                awaiting = None;
+            }
+            let want_now = if heading < 0.0 { 1 } else { -1 };
+            if awaiting.is_none() && sign_now == want_now && now - sign_since >= SETTLE_NS {
+                heading = -heading;
+                let stamp = monotonic_ns();
+                imu.publish(&scomber_daemon::bus::ImuSample::new(
+                    stamp, heading, 0.0, true,
+                ))
+                .map_err(|e| e.to_string())?;
+                awaiting = Some((-want_now, stamp));
+                next_imu = stamp + IMU_NS;
+                continue;
+            }
+        }
+        if now >= next_imu {
+            next_imu += IMU_NS;
+            if next_imu < now {
+                next_imu = now + IMU_NS;
+            }
+            imu.publish(&scomber_daemon::bus::ImuSample::new(
+                monotonic_ns(),
+                heading,
+                0.0,
+                true,
+            ))
+            .map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(out)
+}
+
+/// Rows: sensor to actuator, and the footprint rows measured on the same daemon meanwhile.
+pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<(Vec<Row>, Vec<Row>), String> {
+    let mut daemon = DaemonRun::start(scomberd, "s2a", |t| {
+        super::daemon::set(
+            t,
+            &["ngc", "speed_loops", "fin"],
+            "setpoint_rate_hz_s",
+            toml::Value::Float(1e4),
+        )
+    })?;
+    let go = Arc::new(AtomicBool::new(false));
+    let quit = Arc::new(AtomicBool::new(false));
+    let player = {
+        let (paths, go, quit, flips) =
+            (daemon.paths.clone(), go.clone(), quit.clone(), sizes.flips);
+        std::thread::Builder::new()
+            .name("bench-plant".into())
+            .spawn(move || play(&paths, flips, &go, &quit))
+            .map_err(|e| format!("plant thread: {e}"))?
+    };
+    // Stop the player however this function ends.
+    struct Quit(Arc<AtomicBool>);
+    impl Drop for Quit {
+        fn drop(&mut self) {
+            self.0.store(true, Ordering::Release);
+        }
+    }
+    let quit_guard = Quit(quit);
+    let result = (|| {
+        let mut monitor = MonitorBus::<Ipc>::open(&daemon.paths.prefix, "bench-s2a-monitor")
+            .map_err(|e| e.to_string())?;
+        let end = std::time::Instant::now() + Duration::from_secs(15);
+        loop {
+            let s = daemon.wait_for_state(&mut monitor, Duration::from_secs(10))?;
+            if s.link_state == LinkState::Up as u32 {
+                break;
+            }
+            if std::time::Instant::now() > end || player.is_finished() {
+                return Err(format!(
+                    "the daemon's link did not come up; log:\n{}",
+                    daemon.log_tail()
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        for req in [
+            CommandRequest::set_mode(Mode::HeadingHold),
+            CommandRequest::set_heading(0.0),
+        ] {
+            let reply = monitor
+                .send_command(&req, Duration::from_secs(2))
+                .map_err(|e| e.to_string())?;
+            if !reply.is_accepted() {
+                return Err(format!("scomberd rejected a bench command: {reply:?}"));
+            }
+        }
+        let probe = Footprint::start(daemon.pid())?;
+        go.store(true, Ordering::Release);
+        while !player.is_finished() {
+            daemon.check_alive()?;
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Ok(probe.finish())
+    })();
+    drop(quit_guard);
+    let outcome = player
+        .join()
+        .map_err(|_| "plant thread panicked".to_string())?;
+    let footprint = result?;
+    let outcome = outcome?;
+    daemon.stop();
+    let baseline = LoopPlusWire::summary();
+    let rows = vec![Row {
+        figure: "IMU publication → last byte of first fin frame with the new sign".into(),
+        value: summarize(&outcome.latencies_us).map_or(Value::Missing, Value::Dist),
+        baseline_name: "one control period + one 9-byte frame at 115200 8N1".into(),
+        baseline: Value::Dist(baseline),
+        unit: "µs",
+        note: format!(
+            "{} heading flips of 1 rad, {} timed out (> 2 s); includes the heading filter's step response",
+            outcome.latencies_us.len(),
+            outcome.timeouts
+        ),
+    }];
+    Ok((rows, footprint))
+}
+
+struct LoopPlusWire;
+impl LoopPlusWire {
+    fn summary() -> Summary {
+        let v = 10_000.0 + FRAME_WIRE_US;
+        Summary {
+            n: 1,
+            p50: v,
+            p99: v,
+            max: v,
+        }
+    }
+}

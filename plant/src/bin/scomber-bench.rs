@@ -1,0 +1,123 @@
+//! scomber-bench: the real-time evidence benchmark (issue 7). Prints the machine and one table;
+//! every figure is measured next to its baseline in the same run. See plant/README-bench.md.
+//!
+//! Needs `scomberd` from the same cargo profile next to this executable (exit 2 with the build
+//! command otherwise). `--quick` runs tiny sample counts (a smoke run, figures meaningless).
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use scomber_plant::bench::alloc_check::CountingAlloc;
+use scomber_plant::bench::monitor_child::{self, Transport};
+use scomber_plant::bench::table::{self, Row, Value};
+use scomber_plant::bench::{
+    Sizes, alloc_check, bus_latency, daemon, footprint, loop_timing, machine, plant_speed,
+    sensor_actuator,
+};
+
+#[global_allocator]
+static ALLOC: CountingAlloc = CountingAlloc;
+
+#[derive(Debug, Parser)]
+#[command(
+    version,
+    about = "Scomber real-time benchmark: one table of figures against same-run baselines"
+)]
+struct Args {
+    /// Tiny sample counts (smoke run; the figures mean nothing).
+    #[arg(long)]
+    quick: bool,
+    /// Internal: run as a bus-latency monitor process.
+    #[arg(long, hide = true, value_enum)]
+    monitor_child: Option<Transport>,
+    #[arg(long, hide = true, default_value = "")]
+    prefix: String,
+    #[arg(long, hide = true, default_value = "bench-monitor")]
+    monitor_name: String,
+    /// Internal: run as the footprint baseline (a 100 Hz ticker).
+    #[arg(long, hide = true)]
+    ticker_child: bool,
+}
+
+fn failed(figure: &str, e: &str) -> Row {
+    eprintln!("scomber-bench: {figure}: {e}");
+    Row {
+        figure: figure.into(),
+        value: Value::Missing,
+        baseline_name: "-".into(),
+        baseline: Value::Missing,
+        unit: "",
+        note: format!("FAILED: {}", e.lines().next().unwrap_or("")),
+    }
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    if let Some(t) = args.monitor_child {
+        return match monitor_child::run(t, &args.prefix, &args.monitor_name) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("scomber-bench monitor: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
+    if args.ticker_child {
+        footprint::ticker_child();
+        return ExitCode::SUCCESS;
+    }
+    let scomberd = match daemon::scomberd_path() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("scomber-bench: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let sizes = if args.quick {
+        Sizes::QUICK
+    } else {
+        Sizes::FULL
+    };
+    let started = std::time::Instant::now();
+    println!("machine: {}", machine::describe());
+    println!("scomberd: {}", scomberd.display());
+    let mut rows: Vec<Row> = Vec::new();
+    let mut step = |name: &str, r: Result<Vec<Row>, String>| match r {
+        Ok(v) => rows.extend(v),
+        Err(e) => rows.push(failed(name, &e)),
+    };
+    eprintln!("scomber-bench: 1/5 control-loop timing");
+    step("control-loop timing", loop_timing::run(&scomberd, &sizes));
+    step("loop allocations", alloc_check::run(sizes.alloc_ticks));
+    eprintln!("scomber-bench: 2/5 bus latency");
+    step(
+        "bus latency",
+        bus_latency::run(&scomberd, sizes.bus_messages),
+    );
+    eprintln!("scomber-bench: 3/5 sensor to actuator (and 5/5 footprint)");
+    let (s2a, foot) = match sensor_actuator::run(&scomberd, &sizes) {
+        Ok((a, b)) => (Ok(a), Ok(b)),
+        Err(e) => (Err(e.clone()), Err(e)),
+    };
+    step("sensor to actuator", s2a);
+    eprintln!("scomber-bench: 4/5 plant speed");
+    step("plant speed", plant_speed::run(&sizes));
+    step("footprint", foot);
+    println!();
+    print!("{}", table::render(&rows));
+    println!(
+        "\n{} rows in {:.0} s{}",
+        rows.len(),
+        started.elapsed().as_secs_f64(),
+        if args.quick {
+            " (quick: tiny samples)"
+        } else {
+            ""
+        }
+    );
+    if rows.iter().any(|r| r.note.starts_with("FAILED")) {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    }
+}
