@@ -1,6 +1,6 @@
 //! The control loop allocates nothing in steady state: a counting global allocator (installed
 //! by the `scomber-bench` binary) counts allocations made on the calling thread while it drives
-//! the daemon's real shell tick, `ControlLoop::<Local>::tick` (IMU receive from the bus, two
+//! the daemon's real shell tick, `ControlLoop::<Ipc>::tick` (IMU receive from the bus, two
 //! counter-file reads, link status copy, command service, `Core::step`, duty hand-over to a real
 //! `LinkHandle`, state translation and publish), in heading hold, after a warm-up; and, as the
 //! baseline, `Core::step` alone on the same inputs (daemon/tests/ngc_alloc.rs asserts 0 there).
@@ -10,12 +10,15 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::time::Duration;
 
-use scomber_daemon::bus::{CommandRequest, ImuPublisherBus, ImuSample, Local, MonitorBus};
+use scomber_daemon::bus::{
+    CommandRequest, DaemonBus, ImuPublisherBus, ImuSample, Ipc, MonitorBus, VehicleState,
+};
 use scomber_daemon::ngc::{Core, CoreInput, EncoderReading, ImuMeasurement};
 use scomber_daemon::sabertooth::LinkHandle;
+use scomber_daemon::sabertooth::MotorDuties;
 use scomber_daemon::service::config::DaemonConfig;
 use scomber_daemon::service::control_thread::ControlLoop;
-use scomber_daemon::service::encoder_file::write_count_atomically;
+use scomber_daemon::service::encoder_file::{EncoderFile, write_count_atomically};
 use scomber_daemon::vocabulary::Mode;
 
 use super::procs::TempDir;
@@ -75,12 +78,12 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
     let paths = super::daemon::write_config(dir.path(), "alloc", |_| {})?;
     let cfg = DaemonConfig::load(&paths.config).map_err(|e| e.to_string())?;
     let link = LinkHandle::spawn(cfg.link.clone()).map_err(|e| e.to_string())?;
-    let mut control = ControlLoop::<Local>::open(&cfg, link.duty_sender(), link.status())
+    let mut control = ControlLoop::<Ipc>::open(&cfg, link.duty_sender(), link.status())
         .map_err(|e| e.to_string())?;
     let mut imu =
-        ImuPublisherBus::<Local>::open(&paths.prefix, "alloc-imu").map_err(|e| e.to_string())?;
+        ImuPublisherBus::<Ipc>::open(&paths.prefix, "alloc-imu").map_err(|e| e.to_string())?;
     let mut monitor =
-        MonitorBus::<Local>::open(&paths.prefix, "alloc-monitor").map_err(|e| e.to_string())?;
+        MonitorBus::<Ipc>::open(&paths.prefix, "alloc-monitor").map_err(|e| e.to_string())?;
     let mut core = Core::new(&cfg.ngc).map_err(|e| e.to_string())?;
     let (mut fin, mut tail) = (0.0f64, 0.0f64);
     let mut duties = (0.0f64, 0.0f64);
@@ -145,11 +148,70 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
     Ok((shell_allocs, core_allocs))
 }
 
+/// Allocations per call of the pieces a tick is made of, each called `calls` times on its own
+/// (a separate bus prefix): a text for the row's note.
+pub fn breakdown(calls: usize) -> Result<String, String> {
+    let dir = TempDir::new("alloc-parts").map_err(|e| e.to_string())?;
+    let paths = super::daemon::write_config(dir.path(), "parts", |_| {})?;
+    let cfg = DaemonConfig::load(&paths.config).map_err(|e| e.to_string())?;
+    write_count_atomically(&paths.fin_count, 42).map_err(|e| e.to_string())?;
+    let mut bus =
+        DaemonBus::<Ipc>::open(&paths.prefix, "parts-daemon").map_err(|e| e.to_string())?;
+    let mut imu =
+        ImuPublisherBus::<Ipc>::open(&paths.prefix, "parts-imu").map_err(|e| e.to_string())?;
+    let _monitor =
+        MonitorBus::<Ipc>::open(&paths.prefix, "parts-monitor").map_err(|e| e.to_string())?;
+    let link = LinkHandle::spawn(cfg.link.clone()).map_err(|e| e.to_string())?;
+    let duties = link.duty_sender();
+    let mut enc = EncoderFile::new(&paths.fin_count);
+    let n = calls.max(1);
+    let per = |total: u64| total as f64 / n as f64;
+    let (mut a_enc, mut a_imu, mut a_pub, mut a_cmd, mut a_clean, mut a_duty) = (0, 0, 0, 0, 0, 0);
+    for k in 0..n + 100 {
+        imu.publish(&ImuSample::new(k as u64 + 1, 0.0, 0.0, true))
+            .map_err(|e| e.to_string())?;
+        let warm = k < 100;
+        let c = |f: &mut dyn FnMut()| {
+            if warm {
+                f();
+                0
+            } else {
+                count_allocations(f)
+            }
+        };
+        a_enc += c(&mut || drop(enc.read_count()));
+        a_imu += c(&mut || drop(bus.latest_imu()));
+        a_pub += c(&mut || drop(bus.publish_state(&VehicleState::default())));
+        a_cmd += c(&mut || drop(bus.serve_commands(|_| Default::default())));
+        a_clean += c(&mut || {
+            let _ = bus.cleanup_dead_nodes();
+        });
+        a_duty += c(&mut || {
+            duties.set_duties(MotorDuties {
+                channel_1: 0.1,
+                channel_2: 0.0,
+            })
+        });
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    drop(link);
+    Ok(format!(
+        "per call: encoder read {:.2}, latest_imu {:.2}, publish_state {:.2}, serve_commands {:.2}, cleanup_dead_nodes {:.2}, set_duties {:.2}",
+        per(a_enc),
+        per(a_imu),
+        per(a_pub),
+        per(a_cmd),
+        per(a_clean),
+        per(a_duty)
+    ))
+}
+
 pub fn run(ticks: usize) -> Result<Vec<Row>, String> {
     if !counting_installed() {
         return Err("the counting allocator is not installed".into());
     }
     let (shell, core) = measure(ticks)?;
+    let parts = breakdown(ticks.min(1000)).unwrap_or_else(|e| format!("breakdown failed: {e}"));
     Ok(vec![Row {
         figure: format!(
             "heap allocations in {ticks} ControlLoop::tick calls (heading hold, after 500 warm-up)"
@@ -158,7 +220,9 @@ pub fn run(ticks: usize) -> Result<Vec<Row>, String> {
         baseline_name: format!("Core::step alone, {ticks} steps"),
         baseline: Value::Scalar(core as f64),
         unit: "allocations",
-        note: "counting global allocator, this thread only; link = real LinkHandle (no device)"
-            .into(),
+        note: format!(
+            "{:.2} per tick; counting global allocator, this thread only; real LinkHandle without a device (link down); {parts}",
+            shell as f64 / ticks.max(1) as f64
+        ),
     }])
 }

@@ -4,7 +4,8 @@
 //! IMU publisher at 100 Hz. The motors are ideal (crank Hz = duty x `hz_per_duty` of
 //! configs/ngc.toml, counts integrated every 100 µs): enough for the daemon's encoder checks, not
 //! physics. With the measured heading at ∓0.5 rad the fin runs port (+) or starboard (−); once a
-//! direction has held for 300 ms the bench flips the heading, publishes that IMU sample at once
+//! direction has held for 300 ms plus a random 0-10 ms (so flips fall at random phases of the
+//! daemon's ticks) the bench flips the heading, publishes that IMU sample at once
 //! (stamp = `CLOCK_MONOTONIC` at publication) and times until the last byte of the first fin
 //! motor frame with the new sign is read off the pty (decoded with the Sabertooth decoder).
 //!
@@ -24,7 +25,7 @@ use scomber_daemon::sabertooth::types::{Channel, Target};
 use scomber_daemon::sabertooth::{Decoder, DriverConfig, EmulatedDriver, Frame};
 use scomber_daemon::service::clock::sleep_until_ns;
 use scomber_daemon::service::encoder_file::write_count_atomically;
-use scomber_daemon::vocabulary::{LinkState, Mode};
+use scomber_daemon::vocabulary::{Fault, LinkState, Mode};
 
 use super::Sizes;
 use super::daemon::{DaemonPaths, DaemonRun};
@@ -53,9 +54,24 @@ const FLIP_TIMEOUT_NS: u64 = 2_000_000_000;
 /// Wire time of one 9-byte packet-serial Set frame at 115200 bit/s, 10 bits per byte, µs.
 pub const FRAME_WIRE_US: f64 = 9.0 * 10.0 / 115_200.0 * 1e6;
 
+/// Yaw rate the flip sample carries in the second half of the flips, rad/s, towards the new
+/// heading (a hard turn; the heading filter then reverses the demand from one sample).
+pub const FLIP_RATE_RAD_S: f64 = 1.0;
+
+#[derive(Default)]
 struct Outcome {
-    latencies_us: Vec<f64>,
-    timeouts: usize,
+    /// Per flip kind (0: gyro 0, 1: flip sample carries [`FLIP_RATE_RAD_S`]).
+    latencies_us: [Vec<f64>; 2],
+    timeouts: [usize; 2],
+}
+
+impl Outcome {
+    fn done(&self) -> usize {
+        self.latencies_us[0].len()
+            + self.latencies_us[1].len()
+            + self.timeouts[0]
+            + self.timeouts[1]
+    }
 }
 
 fn fin_value(frame: &Frame) -> Option<i16> {
@@ -96,14 +112,13 @@ fn play(
     let mut last = t0;
     let mut sign_now: i32 = 0;
     let mut sign_since = t0;
-    let mut awaiting: Option<(i32, u64)> = None;
-    let mut out = Outcome {
-        latencies_us: Vec::new(),
-        timeouts: 0,
-    };
+    let mut awaiting: Option<(i32, u64, usize)> = None;
+    let mut out = Outcome::default();
+    let mut rng: u64 = t0 | 1;
+    let mut phase_ns: u64 = 0;
     let mut deadline = t0;
     let hard_end = t0 + 120_000_000_000;
-    while !quit.load(Ordering::Acquire) && out.latencies_us.len() + out.timeouts < flips {
+    while !quit.load(Ordering::Acquire) && out.done() < 2 * flips {
         deadline += POLL_NS;
         sleep_until_ns(deadline);
         let now = monotonic_ns();
@@ -132,10 +147,10 @@ fn play(
                     sign_now = s;
                     sign_since = now;
                 }
-                if let Some((want, stamp)) = awaiting
+                if let Some((want, stamp, kind)) = awaiting
                     && s == want
                 {
-                    out.latencies_us.push((now - stamp) as f64 * 1e-3);
+                    out.latencies_us[kind].push((now - stamp) as f64 * 1e-3);
                     awaiting = None;
                 }
             }
@@ -154,21 +169,35 @@ fn play(
                 .map_err(|e| format!("counter files: {e}"))?;
         }
         if go.load(Ordering::Acquire) {
-            if let Some((_, stamp)) = awaiting
+            if let Some((_, stamp, kind)) = awaiting
                 && now - stamp > FLIP_TIMEOUT_NS
             {
-                out.timeouts += 1;
+                out.timeouts[kind] += 1;
                 awaiting = None;
             }
             let want_now = if heading < 0.0 { 1 } else { -1 };
-            if awaiting.is_none() && sign_now == want_now && now - sign_since >= SETTLE_NS {
+            if awaiting.is_none()
+                && sign_now == want_now
+                && now - sign_since >= SETTLE_NS + phase_ns
+            {
+                // Random phase against the daemon's ticks (sign_since is itself a tick time).
+                rng ^= rng << 13;
+                rng ^= rng >> 7;
+                rng ^= rng << 17;
+                phase_ns = rng % IMU_NS;
+                let kind = usize::from(out.done() >= flips);
+                let rate = if kind == 1 {
+                    FLIP_RATE_RAD_S.copysign(-heading)
+                } else {
+                    0.0
+                };
                 heading = -heading;
                 let stamp = monotonic_ns();
                 imu.publish(&scomber_daemon::bus::ImuSample::new(
-                    stamp, heading, 0.0, true,
+                    stamp, heading, rate, true,
                 ))
                 .map_err(|e| e.to_string())?;
-                awaiting = Some((-want_now, stamp));
+                awaiting = Some((-want_now, stamp, kind));
                 next_imu = stamp + IMU_NS;
                 continue;
             }
@@ -224,12 +253,14 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<(Vec<Row>, Vec<Row>), Strin
         let end = std::time::Instant::now() + Duration::from_secs(15);
         loop {
             let s = daemon.wait_for_state(&mut monitor, Duration::from_secs(10))?;
-            if s.link_state == LinkState::Up as u32 {
+            let imu_ok = s.fault_flags & Fault::ImuStale as u32 == 0
+                && (s.heading_rad + HEADING_OFFSET_RAD).abs() < 0.05;
+            if s.link_state == LinkState::Up as u32 && imu_ok {
                 break;
             }
             if std::time::Instant::now() > end || player.is_finished() {
                 return Err(format!(
-                    "the daemon's link did not come up; log:\n{}",
+                    "the daemon's link did not come up or it saw no IMU; log:\n{}",
                     daemon.log_tail()
                 ));
             }
@@ -243,7 +274,10 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<(Vec<Row>, Vec<Row>), Strin
                 .send_command(&req, Duration::from_secs(2))
                 .map_err(|e| e.to_string())?;
             if !reply.is_accepted() {
-                return Err(format!("scomberd rejected a bench command: {reply:?}"));
+                return Err(format!(
+                    "scomberd rejected a bench command: {}",
+                    reply.message()
+                ));
             }
         }
         let probe = Footprint::start(daemon.pid())?;
@@ -262,18 +296,30 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<(Vec<Row>, Vec<Row>), Strin
     let outcome = outcome?;
     daemon.stop();
     let baseline = LoopPlusWire::summary();
-    let rows = vec![Row {
-        figure: "IMU publication → last byte of first fin frame with the new sign".into(),
-        value: summarize(&outcome.latencies_us).map_or(Value::Missing, Value::Dist),
+    let row = |kind: usize, figure: &str, what: &str| Row {
+        figure: figure.into(),
+        value: summarize(&outcome.latencies_us[kind]).map_or(Value::Missing, Value::Dist),
         baseline_name: "one control period + one 9-byte frame at 115200 8N1".into(),
         baseline: Value::Dist(baseline),
         unit: "µs",
         note: format!(
-            "{} heading flips of 1 rad, {} timed out (> 2 s); includes the heading filter's step response",
-            outcome.latencies_us.len(),
-            outcome.timeouts
+            "{} flips, {} timed out (> 2 s); {what}",
+            outcome.latencies_us[kind].len(),
+            outcome.timeouts[kind]
         ),
-    }];
+    };
+    let rows = vec![
+        row(
+            1,
+            "IMU sample demanding the other fin direction → last byte of the first fin frame with the new sign",
+            "flip sample: heading ±0.5 rad → ∓0.5 rad and yaw rate 1 rad/s towards it",
+        ),
+        row(
+            0,
+            "1 rad heading step (gyro 0) → last byte of the first fin frame with the new sign",
+            "includes the heading Kalman filter's step response (it trusts the gyro)",
+        ),
+    ];
     Ok((rows, footprint))
 }
 
