@@ -151,6 +151,9 @@ fn play(
                     && s == want
                 {
                     out.latencies_us[kind].push((now - stamp) as f64 * 1e-3);
+                    if std::env::var_os("SCOMBER_BENCH_DEBUG").is_some() {
+                        eprintln!("flip kind {kind}: value {v} after {} us", (now - stamp) / 1000);
+                    }
                     awaiting = None;
                 }
             }
