@@ -152,7 +152,10 @@ fn play(
                 {
                     out.latencies_us[kind].push((now - stamp) as f64 * 1e-3);
                     if std::env::var_os("SCOMBER_BENCH_DEBUG").is_some() {
-                        eprintln!("flip kind {kind}: value {v} after {} us", (now - stamp) / 1000);
+                        eprintln!(
+                            "flip kind {kind}: value {v} after {} us",
+                            (now - stamp) / 1000
+                        );
                     }
                     awaiting = None;
                 }
@@ -306,9 +309,13 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<(Vec<Row>, Vec<Row>), Strin
         baseline: Value::Dist(baseline),
         unit: "µs",
         note: format!(
-            "{} flips, {} timed out (> 2 s); {what}",
+            "{} flips, {} timed out (> 2 s), {} answered within 100 µs (published as a tick woke); {what}",
             outcome.latencies_us[kind].len(),
-            outcome.timeouts[kind]
+            outcome.timeouts[kind],
+            outcome.latencies_us[kind]
+                .iter()
+                .filter(|&&l| l < 100.0)
+                .count()
         ),
     };
     let rows = vec![
