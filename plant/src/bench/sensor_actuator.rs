@@ -198,6 +198,8 @@ fn play(
                     0.0
                 };
                 heading = -heading;
+                // Publish at a random instant of its own (not on this loop's 100 µs grid).
+                sleep_until_ns(monotonic_ns() + (rng >> 20) % IMU_NS);
                 let stamp = monotonic_ns();
                 imu.publish(&scomber_daemon::bus::ImuSample::new(
                     stamp, heading, rate, true,

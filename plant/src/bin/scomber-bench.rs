@@ -27,6 +27,9 @@ struct Args {
     /// Tiny sample counts (smoke run; the figures mean nothing).
     #[arg(long)]
     quick: bool,
+    /// Heading flips per sensor-to-actuator variant (default 20; 2 with --quick).
+    #[arg(long)]
+    flips: Option<usize>,
     /// Internal: run as a bus-latency monitor process.
     #[arg(long, hide = true, value_enum)]
     monitor_child: Option<Transport>,
@@ -73,11 +76,14 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let sizes = if args.quick {
+    let mut sizes = if args.quick {
         Sizes::QUICK
     } else {
         Sizes::FULL
     };
+    if let Some(f) = args.flips {
+        sizes.flips = f;
+    }
     let started = std::time::Instant::now();
     println!("machine: {}", machine::describe());
     println!("scomberd: {}", scomberd.display());
