@@ -193,3 +193,43 @@ impl DaemonRun {
         let _ = self.guard.terminate(Duration::from_secs(2));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use scomber_daemon::service::config::DaemonConfig;
+
+    #[test]
+    fn derived_config_is_valid_and_carries_this_runs_prefix_paths_and_tweaks() {
+        let dir = TempDir::new("cfg-test").unwrap();
+        let paths = write_config(dir.path(), "t", |t| {
+            set(
+                t,
+                &["ngc", "speed_loops", "fin"],
+                "setpoint_rate_hz_s",
+                toml::Value::Float(1e4),
+            )
+        })
+        .unwrap();
+        let cfg = DaemonConfig::load(&paths.config).unwrap();
+        assert_eq!(cfg.bus.prefix, paths.prefix);
+        assert_eq!(cfg.link.device_path, paths.device);
+        assert_eq!(cfg.encoder_files.fin_count_path, paths.fin_count);
+        assert_eq!(cfg.ngc.speed_loops.fin.setpoint_rate_hz_s, 1e4);
+        // The rest of the fin loop still comes from the included ngc.toml.
+        assert_eq!(cfg.ngc.speed_loops.fin.hz_per_duty, 4.0);
+        // A second config gets another prefix.
+        let dir2 = TempDir::new("cfg-test").unwrap();
+        assert_ne!(
+            write_config(dir2.path(), "t", |_| {}).unwrap().prefix,
+            paths.prefix
+        );
+    }
+
+    #[test]
+    fn set_replaces_a_non_table_on_the_way() {
+        let mut t: toml::Table = "bus = 3".parse().unwrap();
+        set(&mut t, &["bus"], "prefix", toml::Value::String("x".into()));
+        assert_eq!(t["bus"]["prefix"].as_str(), Some("x"));
+    }
+}

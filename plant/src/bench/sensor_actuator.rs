@@ -347,3 +347,37 @@ impl LoopPlusWire {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use scomber_daemon::sabertooth::types::{Address, Framing};
+
+    fn set_frame(channel: Channel, value: i16) -> Vec<u8> {
+        let f = Frame::Set {
+            address: Address::default(),
+            framing: Framing::Checksum,
+            command: SetCommand {
+                kind: SetKind::Value,
+                value,
+                target: Target::Motor,
+                channel,
+            },
+        };
+        f.to_bytes().unwrap()
+    }
+
+    #[test]
+    fn only_fin_channel_motor_values_are_taken_from_the_wire() {
+        let mut d = Decoder::new();
+        let mut bytes = set_frame(Channel::Two, 900);
+        bytes.extend(set_frame(Channel::One, -1234));
+        d.push(&bytes);
+        let values: Vec<Option<i16>> = std::iter::from_fn(|| d.next())
+            .map(|f| f.ok().as_ref().and_then(fin_value))
+            .collect();
+        assert_eq!(values, [None, Some(-1234)]);
+        assert_eq!(bytes.len(), 18, "a checksum-framed Set is 9 bytes");
+        assert!((FRAME_WIRE_US - 781.25).abs() < 1e-9);
+    }
+}
