@@ -85,6 +85,7 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
     let mut monitor =
         MonitorBus::<Ipc>::open(&paths.prefix, "alloc-monitor").map_err(|e| e.to_string())?;
     let mut core = Core::new(&cfg.ngc).map_err(|e| e.to_string())?;
+    let m = super::sensor_actuator::IdealMotors::from_config(&cfg);
     let (mut fin, mut tail) = (0.0f64, 0.0f64);
     let mut duties = (0.0f64, 0.0f64);
     let mut now = 1_000_000_000u64;
@@ -93,8 +94,8 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
     let warm = 500;
     for k in 0..warm + ticks {
         // The plant's part, outside the counted window.
-        fin += duties.0 * 4.0 * 1920.0 * 0.01;
-        tail += duties.1 * 5.0 * 1280.0 * 0.01;
+        fin += duties.0 * m.fin_hz_per_duty * m.fin_counts_per_rev * 0.01;
+        tail += duties.1 * m.tail_hz_per_duty * m.tail_counts_per_rev * 0.01;
         write_count_atomically(&paths.fin_count, fin.round() as i64).map_err(|e| e.to_string())?;
         write_count_atomically(&paths.tail_count, tail.round() as i64)
             .map_err(|e| e.to_string())?;

@@ -2,7 +2,7 @@
 //! hold (setpoint 0 rad): the emulated Sabertooth 2x32 behind a pty at the daemon's device path
 //! ([`EmulatedPort`] + [`EmulatedDriver`], answering the link's Gets), both counter files, and the
 //! IMU publisher at 100 Hz. The motors are ideal (crank Hz = duty x `hz_per_duty` of
-//! configs/ngc.toml, counts integrated every 100 µs): enough for the daemon's encoder checks, not
+//! the daemon's config, counts integrated every 100 µs): enough for the daemon's encoder checks, not
 //! physics. With the measured heading at ∓0.5 rad the fin runs port (+) or starboard (−); once a
 //! direction has held for 300 ms plus a random 0-10 ms (so flips fall at random phases of the
 //! daemon's ticks) the bench flips the heading, publishes that IMU sample at once
@@ -38,12 +38,28 @@ use crate::hil::pty::EmulatedPort;
 const POLL_NS: u64 = 100_000;
 /// IMU period, ns (configs/sim.toml plant.imu.rate_hz = 100).
 const IMU_NS: u64 = 10_000_000;
-/// Fin crank Hz per unit duty and counts per crank rev (configs/ngc.toml speed_loops.fin,
-/// encoders.fin: 64 counts x 30 gear).
-const FIN_HZ_PER_DUTY: f64 = 4.0;
-const FIN_COUNTS_PER_REV: f64 = 64.0 * 30.0;
-const TAIL_HZ_PER_DUTY: f64 = 5.0;
-const TAIL_COUNTS_PER_REV: f64 = 64.0 * 20.0;
+/// The ideal motors' constants, from the daemon's own loaded config (so the encoders agree
+/// with its speed loops): crank Hz per unit duty and counts per crank revolution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IdealMotors {
+    pub fin_hz_per_duty: f64,
+    pub fin_counts_per_rev: f64,
+    pub tail_hz_per_duty: f64,
+    pub tail_counts_per_rev: f64,
+}
+
+impl IdealMotors {
+    pub fn from_config(cfg: &scomber_daemon::service::config::DaemonConfig) -> IdealMotors {
+        let (l, e) = (&cfg.ngc.speed_loops, &cfg.ngc.encoders);
+        IdealMotors {
+            fin_hz_per_duty: l.fin.hz_per_duty,
+            fin_counts_per_rev: f64::from(e.fin.counts_per_rev) * e.fin.gear_ratio,
+            tail_hz_per_duty: l.tail.hz_per_duty,
+            tail_counts_per_rev: f64::from(e.tail.counts_per_rev) * e.tail.gear_ratio,
+        }
+    }
+}
+
 /// Measured heading either side of the setpoint, rad.
 const HEADING_OFFSET_RAD: f64 = 0.5;
 /// A direction must hold this long before the next flip, ns.
@@ -92,6 +108,7 @@ fn fin_value(frame: &Frame) -> Option<i16> {
 
 fn play(
     paths: &DaemonPaths,
+    motors: IdealMotors,
     flips: usize,
     go: &AtomicBool,
     quit: &AtomicBool,
@@ -165,9 +182,14 @@ fn play(
         }
         let dt_s = (now - last) as f64 * 1e-9;
         last = now;
-        fin_count += driver.duty(Channel::One, now_s) * FIN_HZ_PER_DUTY * FIN_COUNTS_PER_REV * dt_s;
-        tail_count +=
-            driver.duty(Channel::Two, now_s) * TAIL_HZ_PER_DUTY * TAIL_COUNTS_PER_REV * dt_s;
+        fin_count += driver.duty(Channel::One, now_s)
+            * motors.fin_hz_per_duty
+            * motors.fin_counts_per_rev
+            * dt_s;
+        tail_count += driver.duty(Channel::Two, now_s)
+            * motors.tail_hz_per_duty
+            * motors.tail_counts_per_rev
+            * dt_s;
         if now >= next_counts {
             next_counts = now + 2_000_000;
             write_count_atomically(&paths.fin_count, fin_count.round() as i64)
@@ -240,11 +262,14 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<(Vec<Row>, Vec<Row>), Strin
     let go = Arc::new(AtomicBool::new(false));
     let quit = Arc::new(AtomicBool::new(false));
     let player = {
+        let cfg = scomber_daemon::service::config::DaemonConfig::load(&daemon.paths.config)
+            .map_err(|e| e.to_string())?;
+        let motors = IdealMotors::from_config(&cfg);
         let (paths, go, quit, flips) =
             (daemon.paths.clone(), go.clone(), quit.clone(), sizes.flips);
         std::thread::Builder::new()
             .name("bench-plant".into())
-            .spawn(move || play(&paths, flips, &go, &quit))
+            .spawn(move || play(&paths, motors, flips, &go, &quit))
             .map_err(|e| format!("plant thread: {e}"))?
     };
     // Stop the player however this function ends.
