@@ -3,9 +3,12 @@
 //! operator commands, steps the [`Core`], hands the duties to the serial link and, at the state
 //! rate, publishes the vehicle state and any events.
 //!
-//! The iceoryx2 ports live on this thread (they are not `Send`). Nothing in the steady-state
-//! tick allocates: the link status is copied field by field, events go through a fixed buffer,
-//! the encoder reader reuses its buffer (only a mission upload allocates, in the core).
+//! The iceoryx2 ports live on this thread (they are not `Send`). The steady-state tick makes no
+//! allocation of its own: the link status is copied field by field, events go through a fixed
+//! buffer, the encoder reader reuses its buffer, the duty hand-over is a bounded channel (only a
+//! mission upload allocates, in the core). iceoryx2 0.10 allocates one 48-byte shared state per
+//! published sample (`daemon/tests/bus_alloc.rs`). Reclaiming the ports of dead monitors (which
+//! allocates a lot) is done by the shell's housekeeping task, not here.
 //! On the way out, always: duties zero, one final state published.
 
 use std::sync::Arc;
@@ -216,13 +219,6 @@ impl<S: Service> ControlLoop<S> {
             if let Err(e) = self.bus.publish_state(&vehicle) {
                 tracing::warn!("state publish failed: {e}");
             }
-        }
-        if self
-            .ticks
-            .is_multiple_of((self.cfg.ngc.rates.control_hz as u64).max(1))
-        {
-            // About once a second: reclaim ports of monitors that died mid-read.
-            let _ = self.bus.cleanup_dead_nodes();
         }
     }
 

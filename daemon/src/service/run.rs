@@ -98,11 +98,22 @@ pub async fn run(cfg: DaemonConfig) -> Exit {
     let mut watchdog =
         tokio::time::interval_at(tokio::time::Instant::now() + ping_every, ping_every);
     let stale_after_ns = (5 * period.as_nanos()) as u64;
+    // Housekeeping off the control thread: once a second, reclaim the shared memory and ports of
+    // processes that died (a monitor killed mid-read), so their slots are free again.
+    let mut housekeeping = tokio::time::interval(Duration::from_secs(1));
     let exit = loop {
         tokio::select! {
             _ = sigterm.recv() => break None,
             _ = sigint.recv() => break None,
             r = &mut thread_done => break Some(thread_exit(r)),
+            _ = housekeeping.tick() => {
+                let cleaned = tokio::task::spawn_blocking(crate::bus::node::cleanup_stale_resources::<ipc::Service>).await;
+                match cleaned {
+                    Ok(Ok(report)) if report.cleaned > 0 => tracing::info!(?report, "reclaimed resources of dead processes"),
+                    Ok(Err(e)) => tracing::warn!("dead-process cleanup failed: {e}"),
+                    _ => {}
+                }
+            }
             _ = watchdog.tick() => {
                 let last = shared.last_tick_ns.load(Ordering::Acquire);
                 if last != 0 && monotonic_ns().saturating_sub(last) < stale_after_ns {

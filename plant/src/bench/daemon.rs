@@ -217,7 +217,15 @@ mod tests {
         assert_eq!(cfg.encoder_files.fin_count_path, paths.fin_count);
         assert_eq!(cfg.ngc.speed_loops.fin.setpoint_rate_hz_s, 1e4);
         // The rest of the fin loop still comes from the included ngc.toml.
-        assert_eq!(cfg.ngc.speed_loops.fin.hz_per_duty, 4.0);
+        let shipped: toml::Table = toml::from_str(
+            &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/ngc.toml"))
+                .unwrap(),
+        )
+        .unwrap();
+        let shipped_hz_per_duty = shipped["ngc"]["speed_loops"]["fin"]["hz_per_duty"]
+            .as_float()
+            .unwrap();
+        assert_eq!(cfg.ngc.speed_loops.fin.hz_per_duty, shipped_hz_per_duty);
         // A second config gets another prefix.
         let dir2 = TempDir::new("cfg-test").unwrap();
         assert_ne!(

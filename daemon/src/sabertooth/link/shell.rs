@@ -39,6 +39,9 @@ const IDLE_WAIT: Duration = Duration::from_millis(200);
 
 type ShutdownReply = oneshot::Sender<Result<(), LinkError>>;
 
+/// Messages the link thread may have queued (duty wake-ups, reads, shutdown).
+const CHANNEL_CAPACITY: usize = 64;
+
 enum Msg {
     Duties,
     Bytes { session: u64, bytes: Vec<u8> },
@@ -55,7 +58,7 @@ struct Slot {
 #[derive(Clone)]
 pub struct DutySender {
     slot: Arc<Slot>,
-    tx: mpsc::Sender<Msg>,
+    tx: mpsc::SyncSender<Msg>,
 }
 
 impl DutySender {
@@ -67,8 +70,9 @@ impl DutySender {
             latest.replace((duties, at))
         };
         if previous.is_none() {
-            // The link thread gone means the link is shut down: nothing to do.
-            let _ = self.tx.send(Msg::Duties);
+            // A full channel already holds a wake-up, and the link thread takes the slot after
+            // every message anyway; a gone thread means the link is shut down. Nothing to do.
+            let _ = self.tx.try_send(Msg::Duties);
         }
     }
 }
@@ -87,7 +91,9 @@ impl LinkHandle {
     /// runtime (only [`LinkHandle::shutdown`] is async).
     pub fn spawn(cfg: LinkConfig) -> Result<LinkHandle, LinkError> {
         cfg.validate()?;
-        let (tx, rx) = mpsc::channel();
+        // Bounded (array-backed): a send never allocates, so handing duties over from the
+        // control thread stays allocation-free.
+        let (tx, rx) = mpsc::sync_channel(CHANNEL_CAPACITY);
         let slot = Arc::new(Slot::default());
         let (status_tx, status_rx) = watch::channel(LinkStatus::default());
         let duties = DutySender {
@@ -166,7 +172,7 @@ struct Runner {
     cfg: LinkConfig,
     core: LinkCore,
     rx: mpsc::Receiver<Msg>,
-    tx: mpsc::Sender<Msg>,
+    tx: mpsc::SyncSender<Msg>,
     slot: Arc<Slot>,
     status_tx: watch::Sender<LinkStatus>,
     status: LinkStatus,
@@ -194,7 +200,7 @@ impl Reader {
     fn spawn(
         mut port: Box<dyn SerialPort>,
         session: u64,
-        tx: mpsc::Sender<Msg>,
+        tx: mpsc::SyncSender<Msg>,
     ) -> Result<Reader, String> {
         port.set_timeout(READ_POLL)
             .map_err(|e| format!("set read timeout: {e}"))?;
@@ -345,8 +351,11 @@ impl Runner {
             if left.is_zero() {
                 return None;
             }
-            match self.rx.recv_timeout(left) {
-                Ok(Msg::Duties) => self.take_duties(Instant::now()),
+            let msg = self.rx.recv_timeout(left);
+            // Whatever woke us, take the latest duties (a dropped wake-up loses nothing).
+            self.take_duties(Instant::now());
+            match msg {
+                Ok(Msg::Duties) => {}
                 Ok(Msg::Shutdown(reply)) => return Some(reply),
                 Ok(Msg::Bytes { .. } | Msg::ReadFailed { .. }) => {}
                 Err(RecvTimeoutError::Timeout) => return None,
@@ -414,8 +423,11 @@ impl Runner {
                 .core
                 .poll_timeout()
                 .map_or(IDLE_WAIT, |t| t.saturating_duration_since(now));
-            match self.rx.recv_timeout(wait) {
-                Ok(Msg::Duties) => self.take_duties(Instant::now()),
+            let msg = self.rx.recv_timeout(wait);
+            // Whatever woke us, take the latest duties (a dropped wake-up loses nothing).
+            self.take_duties(Instant::now());
+            match msg {
+                Ok(Msg::Duties) => {}
                 Ok(Msg::Bytes { session: s, bytes }) if s == session => {
                     self.core.handle_input(&bytes, Instant::now())
                 }
