@@ -4,6 +4,7 @@
 use serde::Deserialize;
 
 use crate::rng::SplitMix64;
+pub use scomber_daemon::ngc::table::wrap_pi;
 
 /// IMU error model (`[imu]` of sim.toml).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -98,17 +99,6 @@ impl Imu {
     }
 }
 
-/// Wraps an angle to (-π, π].
-pub fn wrap_pi(angle_rad: f64) -> f64 {
-    let wrapped =
-        (angle_rad + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-    if wrapped <= -std::f64::consts::PI {
-        wrapped + std::f64::consts::TAU
-    } else {
-        wrapped
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -154,20 +144,5 @@ mod tests {
             ..model()
         };
         assert!(bad.validate().unwrap_err().contains("imu.rate_hz = NaN"));
-    }
-
-    #[test]
-    fn wrap_pi_range() {
-        for k in -20..20 {
-            let a = k as f64 * 0.7;
-            let w = wrap_pi(a);
-            assert!(w > -std::f64::consts::PI && w <= std::f64::consts::PI);
-            assert!(
-                ((a - w) / std::f64::consts::TAU - ((a - w) / std::f64::consts::TAU).round()).abs()
-                    < 1e-9
-            );
-        }
-        assert_eq!(wrap_pi(std::f64::consts::PI), std::f64::consts::PI);
-        assert_eq!(wrap_pi(-std::f64::consts::PI), std::f64::consts::PI);
     }
 }

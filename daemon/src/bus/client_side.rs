@@ -11,11 +11,11 @@ use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 
-use super::clock::monotonic_ns;
 use super::error::BusError;
 use super::messages::{CommandReply, CommandRequest, Event, VehicleState};
 use super::node::{self, CommandClient, CommandService, PubSubService};
 use super::services::{EVENTS_QOS, STATE_QOS, ServiceNames};
+use crate::service::clock::monotonic_ns;
 
 type CommandPending<S> =
     iceoryx2::pending_response::PendingResponse<S, CommandRequest, (), CommandReply, ()>;

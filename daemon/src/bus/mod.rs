@@ -7,7 +7,6 @@
 //! create each endpoint on the thread that uses it (the daemon's control thread).
 
 pub mod client_side;
-pub mod clock;
 pub mod daemon_side;
 pub mod error;
 pub mod messages;
@@ -15,8 +14,9 @@ pub mod node;
 pub mod plant_side;
 pub mod services;
 
+/// The bus time base (CLOCK_MONOTONIC, ns), the shell's clock.
+pub use crate::service::clock::monotonic_ns;
 pub use client_side::MonitorBus;
-pub use clock::monotonic_ns;
 pub use daemon_side::{DaemonBus, DaemonBusStats, Published};
 pub use error::BusError;
 pub use messages::{

@@ -144,6 +144,16 @@ impl<S: Service> ControlLoop<S> {
         &self.stats
     }
 
+    /// The link's state and read-backs, copied out without allocating.
+    fn link_snapshot(&self) -> LinkSnapshot {
+        let status = self.link_status.borrow();
+        LinkSnapshot::from_status(
+            &status,
+            self.cfg.motors.fin_channel,
+            self.cfg.motors.tail_channel,
+        )
+    }
+
     /// One control period at `now_ns`.
     pub fn tick(&mut self, now_ns: u64) {
         let now_s = now_ns as f64 * 1e-9;
@@ -167,14 +177,7 @@ impl<S: Service> ControlLoop<S> {
         }
         let fin = read_encoder(&mut self.fin_encoder, &mut self.fin_read_ok);
         let tail = read_encoder(&mut self.tail_encoder, &mut self.tail_read_ok);
-        let link = {
-            let status = self.link_status.borrow();
-            LinkSnapshot::from_status(
-                &status,
-                self.cfg.motors.fin_channel,
-                self.cfg.motors.tail_channel,
-            )
-        };
+        let link = self.link_snapshot();
 
         let core = &mut self.core;
         if let Err(e) = self.bus.serve_commands(|request: &CommandRequest| {
@@ -226,14 +229,7 @@ impl<S: Service> ControlLoop<S> {
     pub fn finish(&mut self, now_ns: u64) {
         let _ = self.core.command(Command::Stop);
         self.duties.set_duties(MotorDuties::STOP);
-        let link = {
-            let status = self.link_status.borrow();
-            LinkSnapshot::from_status(
-                &status,
-                self.cfg.motors.fin_channel,
-                self.cfg.motors.tail_channel,
-            )
-        };
+        let link = self.link_snapshot();
         let mut tel = self.core.last_output().telemetry;
         tel.mode = self.core.mode();
         tel.fin_duty = 0.0;

@@ -69,7 +69,8 @@ pub fn run_step(
     })?;
     let t0 = sim.time_s();
     // The plant's heading is unwrapped: the target in its frame is start + the step.
-    let target_unwrapped = start_heading + wrap_to_pi(target_rad - start_heading);
+    let target_unwrapped =
+        start_heading + scomber_daemon::ngc::table::wrap_pi(target_rad - start_heading);
     let dt = sim.control_dt_s();
     let mut headings = Vec::with_capacity((run_s / dt) as usize + 1);
     let mut tail_hz_sum = 0.0;
@@ -131,10 +132,6 @@ fn judge(
         last_outside = None;
     }
     (last_outside, overshoot.to_degrees())
-}
-
-fn wrap_to_pi(a: f64) -> f64 {
-    scomber_daemon::ngc::table::wrap_pi(a)
 }
 
 /// The ideal bang-bang turn with a reversal at `switch_s` after the start: the heading where it
