@@ -13,13 +13,17 @@
 
 #![allow(dead_code)]
 
+pub mod hardware;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use scomber_daemon::bus::messages::link_state_from_u32;
-use scomber_daemon::bus::{CommandReply, CommandRequest, Ipc, MonitorBus, VehicleState};
+use scomber_daemon::bus::{
+    BusError, CommandReply, CommandRequest, Event, Ipc, MonitorBus, VehicleState,
+};
 use scomber_daemon::service::clock::monotonic_ns;
 use scomber_daemon::vocabulary::LinkState;
 use scomber_plant::hil::{PlantTruth, TruthSubscriber};
@@ -393,6 +397,28 @@ impl Rig {
             );
             std::thread::sleep(Duration::from_millis(100));
         }
+    }
+
+    /// Sends `request` once and returns the daemon's reply (accepted or not), waiting up to
+    /// `timeout`.
+    pub fn try_command(
+        &mut self,
+        request: CommandRequest,
+        timeout: Duration,
+    ) -> Result<CommandReply, BusError> {
+        self.monitor
+            .as_mut()
+            .expect("monitor (start the daemon first)")
+            .send_command(&request, timeout)
+    }
+
+    /// Every event received since the last call (the first call also returns the history).
+    pub fn events(&mut self) -> Vec<Event> {
+        self.monitor
+            .as_mut()
+            .expect("monitor (start the daemon first)")
+            .events()
+            .expect("read events")
     }
 
     /// Panics (with the log) if a process we expect to run has exited.
