@@ -227,12 +227,25 @@ fn starts_publishes_and_answers_commands() {
     assert!(later.stamp_ns > first.stamp_ns, "{first:?} {later:?}");
     assert_eq!(first.mode(), Some(Mode::Idle), "{first:?}");
     assert_eq!(first.link_state(), Some(LinkState::Up), "{first:?}");
-    // Idle: nothing runs on the wire.
+    // Idle: the tail never runs; the fin motor may only turn to park the fins feathered
+    // (from the crank angle at start), then stops.
+    f.wait_wire(
+        PARK_TIME + SLACK,
+        "idle: both motors 0 on the wire",
+        0,
+        |fin, tail| stopped(fin) && stopped(tail),
+    );
     assert!(
-        f.hw.wire_since(0).iter().all(|w| w.duty == 0.0),
-        "a motor ran while idle: {:?}",
+        f.hw.wire_since(0)
+            .iter()
+            .all(|w| w.channel == 1 || w.duty == 0.0),
+        "the tail ran while idle: {:?}",
         f.hw.wire_since(0)
     );
+    let s = f.rig.wait_state(COMMAND_TIMEOUT, "idle, fins parked", |s| {
+        s.fin_engaged == 0 && s.fin_duty == 0.0 && s.tail_duty == 0.0
+    });
+    assert_eq!(s.mode(), Some(Mode::Idle), "{s:?}");
     // Commands accepted; both motors then run (fin to port: the heading is below the setpoint).
     let t = monotonic_ns();
     let s = f.drive();
