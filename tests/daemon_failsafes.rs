@@ -449,13 +449,20 @@ fn battery_low_raises_fault_and_takes_configured_action() {
             f.wait_wire(bound + PARK_TIME, "motors 0 on the wire", t, |fin, tail| {
                 stopped(fin) && stopped(tail)
             });
+            // Leaving failsafe for a moving mode is refused while the battery is low.
             let reply = f
                 .rig
-                .try_command(CommandRequest::set_heading(SETPOINT_RAD), COMMAND_TIMEOUT)
+                .try_command(CommandRequest::set_mode(Mode::HeadingHold), COMMAND_TIMEOUT)
                 .expect("reply");
             assert!(
                 !reply.is_accepted(),
                 "moving with a low battery: {}",
+                reply.message()
+            );
+            assert_eq!(
+                reply.reason(),
+                Some(RejectReason::FaultActive),
+                "{}",
                 reply.message()
             );
         }

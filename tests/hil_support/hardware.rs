@@ -302,8 +302,8 @@ fn play(
         }
         if now >= next_counts {
             next_counts = now + COUNTS_NS;
-            for i in 0..2 {
-                write_file(&paths.counts[i], c.files[i], counts[i])?;
+            for ((path, file), count) in paths.counts.iter().zip(c.files).zip(counts) {
+                write_file(path, file, count)?;
             }
         }
 
