@@ -1,5 +1,11 @@
 //! The daemon's bus endpoints: reads IMU samples, publishes state and events, serves commands.
-//! All on one thread (the control thread); nothing here blocks.
+//! Nothing here blocks.
+//!
+//! [`DaemonInputs`] (IMU subscriber, command server) and [`DaemonOutputs`] (state and event
+//! publishers) can live on different threads, each with its own node: scomberd polls its inputs
+//! on the real-time control thread, where polling allocates nothing, and publishes from a
+//! publisher thread, because iceoryx2 0.10 allocates a small shared state for every sample it
+//! loans. [`DaemonBus`] holds both on one thread (tools, tests, fake daemons).
 
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -35,53 +41,120 @@ pub struct DaemonBusStats {
     pub replies_failed: u64,
 }
 
-/// scomberd's side of the bus.
-pub struct DaemonBus<S: Service> {
+/// The daemon's inputs: the IMU subscriber and the command server.
+pub struct DaemonInputs<S: Service> {
     names: ServiceNames,
     imu_sub: Subscriber<S, ImuSample, ()>,
-    state_pub: Publisher<S, VehicleState, ()>,
-    events_pub: Publisher<S, Event, ()>,
-    events_notifier: Notifier<S>,
     server: CommandServer<S>,
     imu_service: PubSubService<S, ImuSample>,
-    state_service: PubSubService<S, VehicleState>,
-    events_service: PubSubService<S, Event>,
-    _events_wakeup: EventFactory<S>,
     command_service: CommandService<S>,
     stats: DaemonBusStats,
     node: Node<S>,
+}
+
+/// The daemon's outputs: the state and event publishers and the event wake-up.
+pub struct DaemonOutputs<S: Service> {
+    names: ServiceNames,
+    state_pub: Publisher<S, VehicleState, ()>,
+    events_pub: Publisher<S, Event, ()>,
+    events_notifier: Notifier<S>,
+    state_service: PubSubService<S, VehicleState>,
+    events_service: PubSubService<S, Event>,
+    _events_wakeup: EventFactory<S>,
+    stats: DaemonBusStats,
+    _node: Node<S>,
+}
+
+/// scomberd's whole side of the bus on one thread.
+pub struct DaemonBus<S: Service> {
+    inputs: DaemonInputs<S>,
+    outputs: DaemonOutputs<S>,
 }
 
 impl<S: Service> DaemonBus<S> {
     /// Opens all services under `prefix` and creates the daemon's ports. Fails with
     /// [`BusError::Port`] if another daemon already serves commands on this prefix.
     pub fn open(prefix: &str, node_name: &str) -> Result<Self, BusError> {
+        let inputs = DaemonInputs::open(prefix, node_name)?;
+        let outputs = DaemonOutputs::open(prefix, node_name)?;
+        Ok(DaemonBus { inputs, outputs })
+    }
+
+    pub fn names(&self) -> &ServiceNames {
+        &self.inputs.names
+    }
+
+    pub fn stats(&self) -> DaemonBusStats {
+        let (i, o) = (self.inputs.stats, self.outputs.stats);
+        DaemonBusStats {
+            states_published: o.states_published,
+            events_published: o.events_published,
+            ..i
+        }
+    }
+
+    /// See [`DaemonInputs::latest_imu`].
+    pub fn latest_imu(&mut self) -> Result<Option<ImuSample>, BusError> {
+        self.inputs.latest_imu()
+    }
+
+    /// See [`DaemonOutputs::publish_state`].
+    pub fn publish_state(&mut self, state: &VehicleState) -> Result<Published, BusError> {
+        self.outputs.publish_state(state)
+    }
+
+    /// See [`DaemonOutputs::publish_event`].
+    pub fn publish_event(&mut self, event: &Event) -> Result<Published, BusError> {
+        self.outputs.publish_event(event)
+    }
+
+    /// See [`DaemonInputs::serve_commands`].
+    pub fn serve_commands(
+        &mut self,
+        f: impl FnMut(&CommandRequest) -> CommandReply,
+    ) -> Result<usize, BusError> {
+        self.inputs.serve_commands(f)
+    }
+
+    pub fn state_subscribers(&self) -> usize {
+        self.outputs.state_subscribers()
+    }
+
+    pub fn event_subscribers(&self) -> usize {
+        self.outputs.event_subscribers()
+    }
+
+    pub fn imu_publishers(&self) -> usize {
+        self.inputs.imu_publishers()
+    }
+
+    pub fn command_clients(&self) -> usize {
+        self.inputs.command_clients()
+    }
+
+    /// See [`DaemonInputs::cleanup_dead_nodes`].
+    pub fn cleanup_dead_nodes(&self) -> iceoryx2::node::CleanupState {
+        self.inputs.cleanup_dead_nodes()
+    }
+}
+
+impl<S: Service> DaemonInputs<S> {
+    /// Opens the IMU and command services under `prefix` with a node of its own. Fails with
+    /// [`BusError::Port`] if another daemon already serves commands on this prefix.
+    pub fn open(prefix: &str, node_name: &str) -> Result<Self, BusError> {
         let names = ServiceNames::new(prefix)?;
         let node = node::create_node::<S>(node_name)?;
         let imu_service = node::open_pubsub::<S, ImuSample>(&node, &names.imu, &IMU_QOS)?;
-        let state_service = node::open_pubsub::<S, VehicleState>(&node, &names.state, &STATE_QOS)?;
-        let events_service = node::open_pubsub::<S, Event>(&node, &names.events, &EVENTS_QOS)?;
-        let events_wakeup = node::open_event::<S>(&node, &names.events)?;
         let command_service = node::open_command::<S>(&node, &names.command)?;
-        Ok(DaemonBus {
+        Ok(DaemonInputs {
             imu_sub: node::subscriber(&imu_service, &names.imu, &IMU_QOS)?,
-            state_pub: node::publisher(&state_service, &names.state)?,
-            events_pub: node::publisher(&events_service, &names.events)?,
-            events_notifier: node::notifier(&events_wakeup, &names.events)?,
             server: node::command_server(&command_service, &names.command)?,
             imu_service,
-            state_service,
-            events_service,
-            _events_wakeup: events_wakeup,
             command_service,
             stats: DaemonBusStats::default(),
             names,
             node,
         })
-    }
-
-    pub fn names(&self) -> &ServiceNames {
-        &self.names
     }
 
     pub fn stats(&self) -> DaemonBusStats {
@@ -107,6 +180,80 @@ impl<S: Service> DaemonBus<S> {
                 }
             }
         }
+    }
+
+    /// Answers every pending command with `f` (non-blocking). The reply's `sequence` is set to
+    /// the request's. Returns how many requests were answered.
+    pub fn serve_commands(
+        &mut self,
+        mut f: impl FnMut(&CommandRequest) -> CommandReply,
+    ) -> Result<usize, BusError> {
+        let mut served = 0;
+        loop {
+            let active = match self.server.receive() {
+                Ok(Some(active)) => active,
+                Ok(None) => return Ok(served),
+                Err(e) => {
+                    return Err(BusError::Receive {
+                        service: self.names.command.clone(),
+                        detail: format!("{e:?}"),
+                    });
+                }
+            };
+            let request = *active.payload();
+            let reply = CommandReply {
+                sequence: request.sequence,
+                ..f(&request)
+            };
+            served += 1;
+            self.stats.commands_served += 1;
+            if let Err(e) = active.send_copy(reply) {
+                self.stats.replies_failed += 1;
+                tracing::warn!(error = ?e, "could not send a command reply");
+            }
+        }
+    }
+
+    /// Publishers attached to the IMU service.
+    pub fn imu_publishers(&self) -> usize {
+        self.imu_service.dynamic_config().number_of_publishers()
+    }
+
+    /// Command clients attached.
+    pub fn command_clients(&self) -> usize {
+        self.command_service.dynamic_config().number_of_clients()
+    }
+
+    /// Removes resources of dead nodes (e.g. a monitor killed mid-read). It allocates a lot
+    /// (iceoryx2 lists the node directory): keep it off the real-time thread.
+    pub fn cleanup_dead_nodes(&self) -> iceoryx2::node::CleanupState {
+        self.node.try_cleanup_dead_nodes()
+    }
+}
+
+impl<S: Service> DaemonOutputs<S> {
+    /// Opens the state and event services under `prefix` with a node of its own.
+    pub fn open(prefix: &str, node_name: &str) -> Result<Self, BusError> {
+        let names = ServiceNames::new(prefix)?;
+        let node = node::create_node::<S>(node_name)?;
+        let state_service = node::open_pubsub::<S, VehicleState>(&node, &names.state, &STATE_QOS)?;
+        let events_service = node::open_pubsub::<S, Event>(&node, &names.events, &EVENTS_QOS)?;
+        let events_wakeup = node::open_event::<S>(&node, &names.events)?;
+        Ok(DaemonOutputs {
+            state_pub: node::publisher(&state_service, &names.state)?,
+            events_pub: node::publisher(&events_service, &names.events)?,
+            events_notifier: node::notifier(&events_wakeup, &names.events)?,
+            state_service,
+            events_service,
+            _events_wakeup: events_wakeup,
+            stats: DaemonBusStats::default(),
+            names,
+            _node: node,
+        })
+    }
+
+    pub fn stats(&self) -> DaemonBusStats {
+        self.stats
     }
 
     /// Publishes `state` with the next state sequence number (`state.sequence` is ignored).
@@ -154,38 +301,6 @@ impl<S: Service> DaemonBus<S> {
         })
     }
 
-    /// Answers every pending command with `f` (non-blocking). The reply's `sequence` is set to
-    /// the request's. Returns how many requests were answered.
-    pub fn serve_commands(
-        &mut self,
-        mut f: impl FnMut(&CommandRequest) -> CommandReply,
-    ) -> Result<usize, BusError> {
-        let mut served = 0;
-        loop {
-            let active = match self.server.receive() {
-                Ok(Some(active)) => active,
-                Ok(None) => return Ok(served),
-                Err(e) => {
-                    return Err(BusError::Receive {
-                        service: self.names.command.clone(),
-                        detail: format!("{e:?}"),
-                    });
-                }
-            };
-            let request = *active.payload();
-            let reply = CommandReply {
-                sequence: request.sequence,
-                ..f(&request)
-            };
-            served += 1;
-            self.stats.commands_served += 1;
-            if let Err(e) = active.send_copy(reply) {
-                self.stats.replies_failed += 1;
-                tracing::warn!(error = ?e, "could not send a command reply");
-            }
-        }
-    }
-
     /// Subscribers attached to the state service (monitors, including dead ones not yet cleaned).
     pub fn state_subscribers(&self) -> usize {
         self.state_service.dynamic_config().number_of_subscribers()
@@ -194,21 +309,5 @@ impl<S: Service> DaemonBus<S> {
     /// Subscribers attached to the events service.
     pub fn event_subscribers(&self) -> usize {
         self.events_service.dynamic_config().number_of_subscribers()
-    }
-
-    /// Publishers attached to the IMU service.
-    pub fn imu_publishers(&self) -> usize {
-        self.imu_service.dynamic_config().number_of_publishers()
-    }
-
-    /// Command clients attached.
-    pub fn command_clients(&self) -> usize {
-        self.command_service.dynamic_config().number_of_clients()
-    }
-
-    /// Removes resources of dead nodes (e.g. a monitor killed mid-read); cheap enough to call
-    /// about once a second from the control thread.
-    pub fn cleanup_dead_nodes(&self) -> iceoryx2::node::CleanupState {
-        self.node.try_cleanup_dead_nodes()
     }
 }

@@ -3,12 +3,13 @@
 //! operator commands, steps the [`Core`], hands the duties to the serial link and, at the state
 //! rate, publishes the vehicle state and any events.
 //!
-//! The iceoryx2 ports live on this thread (they are not `Send`). The steady-state tick makes no
-//! allocation of its own: the link status is copied field by field, events go through a fixed
-//! buffer, the encoder reader reuses its buffer, the duty hand-over is a bounded channel (only a
-//! mission upload allocates, in the core). iceoryx2 0.10 allocates one 48-byte shared state per
-//! published sample (`daemon/tests/bus_alloc.rs`). Reclaiming the ports of dead monitors (which
-//! allocates a lot) is done by the shell's housekeeping task, not here.
+//! The IMU subscriber and the command server live on this thread (iceoryx2 ports are not
+//! `Send`); states and events go to the [publisher thread](crate::service::publisher_thread),
+//! because iceoryx2 0.10 allocates for every sample it publishes (`daemon/tests/bus_alloc.rs`).
+//! So the steady-state tick allocates nothing: the link status is copied field by field, events
+//! go through a fixed buffer, the encoder reader reuses its buffer, the duty and bus hand-overs
+//! are bounded channels (only a mission upload allocates, in the core). Reclaiming the ports of
+//! dead monitors (which allocates a lot) is the shell's housekeeping task, not this thread's.
 //! On the way out, always: duties zero, one final state published.
 
 use std::sync::Arc;
@@ -17,7 +18,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use iceoryx2::service::Service;
 use tokio::sync::watch;
 
-use crate::bus::daemon_side::DaemonBus;
+use crate::bus::daemon_side::DaemonInputs;
 use crate::bus::messages::CommandRequest;
 use crate::ngc::{Command, Core, CoreInput, EncoderReading, ImuMeasurement, Telemetry};
 use crate::sabertooth::link::{DutySender, LinkStatus, MotorDuties};
@@ -25,6 +26,7 @@ use crate::service::clock::{monotonic_ns, sleep_until_ns};
 use crate::service::config::DaemonConfig;
 use crate::service::encoder_file::EncoderFile;
 use crate::service::loop_stats::LoopStats;
+use crate::service::publisher_thread::{Outgoing, PublisherThread};
 use crate::service::state::{self, LinkSnapshot};
 use crate::vocabulary::LinkState;
 
@@ -48,7 +50,7 @@ pub enum ControlError {
 }
 
 /// The thread's body. `ready` is called once the bus is open and the loop is about to run.
-pub fn run<S: Service>(
+pub fn run<S: Service + 'static>(
     cfg: &DaemonConfig,
     duties: DutySender,
     link_status: watch::Receiver<LinkStatus>,
@@ -81,7 +83,8 @@ pub fn run<S: Service>(
 /// One daemon's control loop state (the imperative part around the core).
 pub struct ControlLoop<S: Service> {
     cfg: DaemonConfig,
-    bus: DaemonBus<S>,
+    bus: DaemonInputs<S>,
+    publisher: PublisherThread,
     core: Core,
     duties: DutySender,
     link_status: watch::Receiver<LinkStatus>,
@@ -99,7 +102,7 @@ pub struct ControlLoop<S: Service> {
     tail_read_ok: bool,
 }
 
-impl<S: Service> ControlLoop<S> {
+impl<S: Service + 'static> ControlLoop<S> {
     pub fn open(
         cfg: &DaemonConfig,
         duties: DutySender,
@@ -112,7 +115,8 @@ impl<S: Service> ControlLoop<S> {
             Ok(_) => {}
             Err(e) => tracing::warn!("stale shared-memory cleanup failed: {e}"),
         }
-        let bus = DaemonBus::<S>::open(&cfg.bus.prefix, &cfg.bus.node_name)?;
+        let bus = DaemonInputs::<S>::open(&cfg.bus.prefix, &cfg.bus.node_name)?;
+        let publisher = PublisherThread::start::<S>(&cfg.bus.prefix, &cfg.bus.node_name)?;
         let core = Core::new(&cfg.ngc)?;
         let control_hz = cfg.ngc.rates.control_hz;
         let period_ns = (1e9 / control_hz).round() as u64;
@@ -123,6 +127,7 @@ impl<S: Service> ControlLoop<S> {
             tail_encoder: EncoderFile::new(&cfg.encoder_files.tail_count_path),
             cfg: cfg.clone(),
             bus,
+            publisher,
             core,
             duties,
             link_status,
@@ -211,17 +216,13 @@ impl<S: Service> ControlLoop<S> {
             state::events_between(now_ns, &self.previous, tel, self.previous_link, link.state);
         for event in events.as_slice() {
             log_event(event);
-            if let Err(e) = self.bus.publish_event(event) {
-                tracing::warn!("event publish failed: {e}");
-            }
+            self.publisher.send(Outgoing::Event(*event));
         }
         self.previous = *tel;
         self.previous_link = link.state;
         if self.ticks.is_multiple_of(self.state_every_ticks) {
             let vehicle = state::vehicle_state(now_ns, tel, link, &self.stats, self.period_ns);
-            if let Err(e) = self.bus.publish_state(&vehicle) {
-                tracing::warn!("state publish failed: {e}");
-            }
+            self.publisher.send(Outgoing::State(vehicle));
         }
     }
 
@@ -236,6 +237,8 @@ impl<S: Service> ControlLoop<S> {
         tel.tail_duty = 0.0;
         self.ticks = 0; // force the state out
         self.publish(now_ns, &tel, &link);
+        // Publish everything queued before the daemon exits.
+        self.publisher.finish();
         tracing::info!(
             ticks = self.stats.ticks,
             overruns = self.stats.overruns,

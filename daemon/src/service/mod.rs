@@ -9,6 +9,7 @@ pub mod encoder_file;
 pub mod logging;
 pub mod loop_stats;
 pub mod notify;
+pub mod publisher_thread;
 pub mod realtime;
 pub mod run;
 pub mod state;
