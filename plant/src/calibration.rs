@@ -84,6 +84,33 @@ pub fn steady_turn_rate_rad_s(
     Ok((h1 - h0).abs() / (t1 - t0 - 0.0).max(1e-9))
 }
 
+/// Mean surge speed (m/s) in a steady turn at constant fin-motor frequency `motor_hz` from a
+/// trimmed cruise at `speed_m_s`, the tail held at its cruise trim (as the daemon does): the
+/// fins' drag slows the fish in a turn, which the daemon's dead reckoning must know.
+pub fn steady_turn_speed_m_s(
+    params: &VehicleParams,
+    motor_hz: f64,
+    speed_m_s: f64,
+    settle_s: f64,
+    measure_s: f64,
+) -> Result<f64, PlantError> {
+    let (mut v, _) = cruising(params, speed_m_s)?;
+    v.set_fin_mode(FinDriveMode::ConstantCrankRate {
+        crank_rate_rad_s: TAU * motor_hz,
+    });
+    run_for(&mut v, settle_s);
+    let dt = v.step_size_s();
+    let none = crate::vehicle::PlantInput::default();
+    let (mut sum, mut n) = (0.0, 0usize);
+    let t_end = v.state().time_s + measure_s;
+    while v.state().time_s < t_end {
+        v.step(&none, dt);
+        sum += v.state().surge_m_s;
+        n += 1;
+    }
+    Ok(sum / n.max(1) as f64)
+}
+
 /// Mean yaw acceleration (rad/s²) in the first `window_s` of a turn at `motor_hz` from
 /// trimmed cruise at `speed_m_s`: `2 Δψ / T²`, Δψ the heading difference to the same run
 /// without fins (which cancels the tail's ripple exactly).

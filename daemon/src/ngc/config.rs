@@ -130,6 +130,9 @@ pub struct ManoeuvringMap {
     pub speed_m_s: Vec<f64>,
     /// `turn_rate_rad_s[row][col]`: steady yaw rate, rad/s, strictly increasing along a row.
     pub turn_rate_rad_s: Vec<Vec<f64>>,
+    /// `turn_speed_factor[row][col]`: surge speed in that steady turn over the cruise speed of
+    /// the row, in (0, 1] (the fins' drag slows the fish; the dead reckoning needs it).
+    pub turn_speed_factor: Vec<Vec<f64>>,
 }
 
 /// Heading controller and fin engagement.

@@ -222,6 +222,18 @@ impl NgcConfig {
             check_same_len(&key, m.motor_hz.len(), row.len())?;
             check_increasing(&key, row, 1e-6, 20.0)?;
         }
+        check_same_len(
+            "heading_control.manoeuvring_map.turn_speed_factor",
+            m.speed_m_s.len(),
+            m.turn_speed_factor.len(),
+        )?;
+        for (i, row) in m.turn_speed_factor.iter().enumerate() {
+            let key = format!("heading_control.manoeuvring_map.turn_speed_factor[{i}]");
+            check_same_len(&key, m.motor_hz.len(), row.len())?;
+            for (j, v) in row.iter().enumerate() {
+                check(&format!("{key}[{j}]"), *v, 0.01, 1.0)?;
+            }
+        }
 
         let t = &self.tail;
         check("tail.max_hz", t.max_hz, 0.1, 50.0)?;

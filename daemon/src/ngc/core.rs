@@ -332,7 +332,13 @@ impl Core {
         }
         let heading = self.filter.heading_rad();
         let rate = self.filter.yaw_rate_rad_s();
-        let speed = self.speed.update(&cfg.navigation, tail_hz_for_nav, dt);
+        let speed = self.speed.update(
+            &cfg.navigation,
+            &cfg.heading_control.manoeuvring_map,
+            tail_hz_for_nav,
+            fin_hz_meas,
+            dt,
+        );
         self.dr.update(heading, speed, dt);
 
         // Faults and reactions.

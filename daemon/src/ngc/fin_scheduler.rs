@@ -166,6 +166,7 @@ mod tests {
                 motor_hz: vec![0.5, 3.0],
                 speed_m_s: vec![0.1, 0.8],
                 turn_rate_rad_s: vec![vec![0.04, 0.24], vec![0.02, 0.12]],
+                turn_speed_factor: vec![vec![1.0; 2], vec![1.0; 2]],
             },
         }
     }

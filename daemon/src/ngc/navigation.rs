@@ -28,7 +28,7 @@
 //! bound with distance (a few % of distance travelled at best); good for short missions and
 //! relative patterns, not for absolute navigation.
 
-use super::config::{HeadingFilterKind, NavigationConfig};
+use super::config::{HeadingFilterKind, ManoeuvringMap, NavigationConfig};
 use super::heading_kf::{HeadingKf, KfTuning};
 use super::table::{interp, wrap_pi};
 
@@ -318,9 +318,19 @@ impl SpeedEstimator {
         self.speed_m_s
     }
 
-    pub fn update(&mut self, cfg: &NavigationConfig, tail_hz: f64, dt_s: f64) -> f64 {
+    /// Advances the estimate: the cruise map's speed at `tail_hz`, slowed by the turn the fins
+    /// are driving at `fin_hz` (the manoeuvring map's speed factor), through a first-order lag.
+    pub fn update(
+        &mut self,
+        cfg: &NavigationConfig,
+        map: &ManoeuvringMap,
+        tail_hz: f64,
+        fin_hz: f64,
+        dt_s: f64,
+    ) -> f64 {
         let m = &cfg.cruise_map;
-        let target = interp(&m.tail_hz, &m.speed_m_s, tail_hz.abs());
+        let cruise = interp(&m.tail_hz, &m.speed_m_s, tail_hz.abs());
+        let target = cruise * turn_speed_factor(map, fin_hz.abs(), cruise);
         let alpha = if cfg.speed_lag_s > 0.0 {
             dt_s / (cfg.speed_lag_s + dt_s)
         } else {
@@ -329,6 +339,36 @@ impl SpeedEstimator {
         self.speed_m_s += alpha * (target - self.speed_m_s);
         self.speed_m_s
     }
+}
+
+/// Surge speed in a steady turn at fin frequency `fin_hz` over the cruise speed `speed_m_s`,
+/// from the manoeuvring map: 1 with the fins at rest, linear up to the map's first column, then
+/// bilinear over (speed, frequency), clamped at the map's edges.
+pub fn turn_speed_factor(map: &ManoeuvringMap, fin_hz: f64, speed_m_s: f64) -> f64 {
+    if !(fin_hz.is_finite() && fin_hz > 0.0) || map.speed_m_s.is_empty() {
+        return 1.0;
+    }
+    let row_factor = |row: &[f64]| {
+        if fin_hz <= map.motor_hz[0] {
+            1.0 + (row[0] - 1.0) * fin_hz / map.motor_hz[0]
+        } else {
+            interp(&map.motor_hz, row, fin_hz)
+        }
+    };
+    let speeds = &map.speed_m_s;
+    let k = speeds.partition_point(|s| *s <= speed_m_s);
+    if k == 0 {
+        return row_factor(&map.turn_speed_factor[0]);
+    }
+    if k >= speeds.len() {
+        return row_factor(&map.turn_speed_factor[speeds.len() - 1]);
+    }
+    let (lo, hi) = (
+        row_factor(&map.turn_speed_factor[k - 1]),
+        row_factor(&map.turn_speed_factor[k]),
+    );
+    let w = (speed_m_s - speeds[k - 1]) / (speeds[k] - speeds[k - 1]);
+    lo + w * (hi - lo)
 }
 
 /// Dead-reckoned plane position, m.
@@ -451,11 +491,38 @@ mod tests {
         assert!((window_for_tail_hz(&cfg, 1.0) - 1.0).abs() < 1e-12);
         assert!((window_for_tail_hz(&cfg, 0.0) - 0.05).abs() < 1e-12);
         assert!((window_for_tail_hz(&cfg, 0.1) - 2.0).abs() < 1e-12);
+        let map = ManoeuvringMap {
+            motor_hz: vec![1.0, 3.0],
+            speed_m_s: vec![0.2, 0.4],
+            turn_rate_rad_s: vec![vec![0.1, 0.3], vec![0.05, 0.15]],
+            turn_speed_factor: vec![vec![0.5, 0.25], vec![0.75, 0.5]],
+        };
         let mut sp = SpeedEstimator::default();
         for _ in 0..2000 {
-            sp.update(&cfg, 2.0, 0.01);
+            sp.update(&cfg, &map, 2.0, 0.0, 0.01);
         }
         assert!((sp.speed_m_s() - 0.4).abs() < 1e-6);
+        // Turning with the fins at 3 Hz at 0.4 m/s cruise: half the speed.
+        for _ in 0..2000 {
+            sp.update(&cfg, &map, 2.0, -3.0, 0.01);
+        }
+        assert!((sp.speed_m_s() - 0.2).abs() < 1e-6, "{}", sp.speed_m_s());
+    }
+
+    #[test]
+    fn turn_speed_factor_interpolates_from_rest_through_the_map() {
+        let map = ManoeuvringMap {
+            motor_hz: vec![1.0, 3.0],
+            speed_m_s: vec![0.2, 0.4],
+            turn_rate_rad_s: vec![vec![0.1, 0.3], vec![0.05, 0.15]],
+            turn_speed_factor: vec![vec![0.5, 0.25], vec![0.75, 0.5]],
+        };
+        assert_eq!(turn_speed_factor(&map, 0.0, 0.2), 1.0);
+        assert!((turn_speed_factor(&map, 0.5, 0.2) - 0.75).abs() < 1e-12);
+        assert!((turn_speed_factor(&map, 2.0, 0.2) - 0.375).abs() < 1e-12);
+        assert!((turn_speed_factor(&map, 3.0, 0.3) - 0.375).abs() < 1e-12);
+        assert!((turn_speed_factor(&map, 9.0, 9.0) - 0.5).abs() < 1e-12);
+        assert_eq!(turn_speed_factor(&map, f64::NAN, 0.2), 1.0);
     }
 
     #[test]

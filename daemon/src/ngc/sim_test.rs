@@ -355,6 +355,8 @@ pub fn test_plant_config(base: &super::config::NgcConfig) -> super::config::NgcC
         vec![0.0337, 0.0675, 0.1012, 0.1350, 0.2025],
         vec![0.0238, 0.0476, 0.0715, 0.0953, 0.1429],
     ];
+    // The simple plant's surge does not feel the fins' drag.
+    hc.manoeuvring_map.turn_speed_factor = vec![vec![1.0; 5]; 4];
     c.speed_loops.fin.hz_per_duty = 4.0;
     c.speed_loops.tail.hz_per_duty = 5.0;
     c.encoders.tail.gear_ratio = 20.0;
