@@ -3,7 +3,8 @@
 //! (Provenance of the `[ngc.*]` maps; on the vehicle they come from trials.)
 
 use scomber_plant::calibration::{
-    Channel, crank_hz_per_duty, cruise_tail_hz, steady_turn_rate_rad_s, yaw_accel_rad_s2,
+    Channel, crank_hz_per_duty, cruise_tail_hz, steady_turn_rate_rad_s, steady_turn_speed_m_s,
+    yaw_accel_rad_s2,
 };
 use scomber_plant::params::VehicleParams;
 
@@ -70,6 +71,15 @@ fn main() {
             })
             .collect();
         println!("  [{}],", row(&rates));
+    }
+    println!("]\nturn_speed_factor = [");
+    for s in map_speeds_bl {
+        let v = s * BL_M;
+        let factors: Vec<f64> = motor_hz
+            .iter()
+            .map(|&f| steady_turn_speed_m_s(&p, f, v, 30.0, 20.0).unwrap_or_else(|e| fail(e)) / v)
+            .collect();
+        println!("  [{}],", row(&factors));
     }
     println!("]");
     // The map is used for both directions; the starboard (reversed crank) rate at 3 Hz:
