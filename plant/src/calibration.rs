@@ -61,6 +61,22 @@ fn beat_mean_heading(v: &mut Vehicle, tail_hz: f64) -> f64 {
     sum / n as f64
 }
 
+/// A vehicle turning steadily: trimmed cruise at `speed_m_s`, the tail held at that trim (as the
+/// daemon holds it), the fin crank at `motor_hz` for `settle_s`. Returns it and the tail Hz.
+fn settled_turn(
+    params: &VehicleParams,
+    motor_hz: f64,
+    speed_m_s: f64,
+    settle_s: f64,
+) -> Result<(Vehicle, f64), PlantError> {
+    let (mut v, tail_hz) = cruising(params, speed_m_s)?;
+    v.set_fin_mode(FinDriveMode::ConstantCrankRate {
+        crank_rate_rad_s: TAU * motor_hz,
+    });
+    run_for(&mut v, settle_s);
+    Ok((v, tail_hz))
+}
+
 /// Steady yaw rate (rad/s, magnitude) at fin crank `motor_hz` from trimmed cruise at
 /// `speed_m_s`, tail held at the trim: after `settle_s`, the beat-averaged heading change over
 /// `measure_s`.
@@ -71,11 +87,7 @@ pub fn steady_turn_rate_rad_s(
     settle_s: f64,
     measure_s: f64,
 ) -> Result<f64, PlantError> {
-    let (mut v, tail_hz) = cruising(params, speed_m_s)?;
-    v.set_fin_mode(FinDriveMode::ConstantCrankRate {
-        crank_rate_rad_s: TAU * motor_hz,
-    });
-    run_for(&mut v, settle_s);
+    let (mut v, tail_hz) = settled_turn(params, motor_hz, speed_m_s, settle_s)?;
     let t0 = v.state().time_s;
     let h0 = beat_mean_heading(&mut v, tail_hz);
     run_for(&mut v, measure_s);
@@ -94,13 +106,9 @@ pub fn steady_turn_speed_m_s(
     settle_s: f64,
     measure_s: f64,
 ) -> Result<f64, PlantError> {
-    let (mut v, _) = cruising(params, speed_m_s)?;
-    v.set_fin_mode(FinDriveMode::ConstantCrankRate {
-        crank_rate_rad_s: TAU * motor_hz,
-    });
-    run_for(&mut v, settle_s);
+    let (mut v, _) = settled_turn(params, motor_hz, speed_m_s, settle_s)?;
     let dt = v.step_size_s();
-    let none = crate::vehicle::PlantInput::default();
+    let none = PlantInput::default();
     let (mut sum, mut n) = (0.0, 0usize);
     let t_end = v.state().time_s + measure_s;
     while v.state().time_s < t_end {
