@@ -34,8 +34,8 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-/// Most waypoints a mission may carry (the bus's fixed-size upload).
-pub const MAX_WAYPOINTS: usize = 64;
+/// Most waypoints a mission may carry: the bus's fixed-size upload.
+pub use crate::bus::messages::MAX_WAYPOINTS;
 /// Most heading legs.
 pub const MAX_HEADING_LEGS: usize = 64;
 
@@ -127,6 +127,14 @@ pub struct Mission {
 }
 
 impl Mission {
+    /// The waypoints as the bus uploads them (`[x_m, y_m]`), or `None` for a heading-leg script.
+    pub fn waypoint_pairs(&self) -> Option<Vec<[f64; 2]>> {
+        match &self.plan {
+            MissionPlan::Waypoints(list) => Some(list.iter().map(|w| [w.x_m, w.y_m]).collect()),
+            MissionPlan::HeadingLegs(_) => None,
+        }
+    }
+
     pub fn load(path: &Path) -> Result<Mission, MissionFileError> {
         let text = std::fs::read_to_string(path).map_err(|source| MissionFileError::Read {
             path: path.display().to_string(),

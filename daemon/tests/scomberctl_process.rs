@@ -198,7 +198,7 @@ fn mission_files_are_uploaded_or_rejected_before_reaching_the_daemon() {
     let good = dir.join("good.toml");
     std::fs::write(
         &good,
-        "[[waypoint]]\nx_m = 5.0\ny_m = 0.0\n\n[[waypoint]]\nx_m = 5.0\ny_m = 5.0\n\n[[waypoint]]\nx_m = 0.0\ny_m = 5.0\n",
+        "name = 'good'\nspeed_bl_s = 0.25\ntime_limit_s = 100\n[[waypoint]]\nx_m = 5.0\ny_m = 0.0\n\n[[waypoint]]\nx_m = 5.0\ny_m = 5.0\n\n[[waypoint]]\nx_m = 0.0\ny_m = 5.0\n",
     )
     .expect("write");
     let out = scomberctl(&prefix, &["mission", good.to_str().expect("utf-8 path")]);
@@ -206,7 +206,11 @@ fn mission_files_are_uploaded_or_rejected_before_reaching_the_daemon() {
     assert_eq!(text(&out.stdout).trim(), "accepted: mission of 3 waypoints");
 
     let bad = dir.join("bad.toml");
-    std::fs::write(&bad, "[[waypoint]]\nx_m = 5.0\n").expect("write");
+    std::fs::write(
+        &bad,
+        "name = 'bad'\nspeed_bl_s = 0.25\ntime_limit_s = 100\n[[waypoint]]\nx_m = 5.0\n",
+    )
+    .expect("write");
     let out = scomberctl(&prefix, &["mission", bad.to_str().expect("utf-8 path")]);
     assert_eq!(out.status.code(), Some(3));
     let stderr = text(&out.stderr);
@@ -215,10 +219,25 @@ fn mission_files_are_uploaded_or_rejected_before_reaching_the_daemon() {
         "{stderr}"
     );
 
+    // The shipped missions: a waypoint mission uploads; a heading-leg script is refused locally.
+    let missions = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/missions");
+    let square = missions.join("square.toml");
+    let out = scomberctl(&prefix, &["mission", square.to_str().expect("utf-8 path")]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert_eq!(text(&out.stdout).trim(), "accepted: mission of 4 waypoints");
+    let zigzag = missions.join("zigzag.toml");
+    let out = scomberctl(&prefix, &["mission", zigzag.to_str().expect("utf-8 path")]);
+    assert_eq!(out.status.code(), Some(3));
+    assert!(
+        text(&out.stderr).contains("heading-leg"),
+        "{}",
+        text(&out.stderr)
+    );
+
     let stats = daemon.finish();
     assert_eq!(
-        stats.commands_served, 1,
-        "the bad file never reached the daemon"
+        stats.commands_served, 2,
+        "the bad file and the heading-leg script never reached the daemon"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

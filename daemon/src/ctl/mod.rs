@@ -2,7 +2,6 @@
 //! what each command does. The binary (`src/bin/scomberctl.rs`) is a thin shell around [`run`].
 
 pub mod cli;
-pub mod mission;
 pub mod plot;
 pub mod record;
 pub mod run;

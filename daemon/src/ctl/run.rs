@@ -10,9 +10,9 @@ use crate::bus::{
 };
 
 use super::cli::{Cli, CtlCommand};
-use super::mission::load_mission;
 use super::record::{EVENTS_TOPIC, Recorder, STATE_TOPIC, read_topic, write_csv};
 use super::view;
+use crate::mission_file::Mission;
 
 pub const EXIT_OK: i32 = 0;
 pub const EXIT_REJECTED: i32 = 1;
@@ -95,7 +95,14 @@ fn request_for(cli: &Cli) -> Result<Option<CommandRequest>, Failure> {
         CtlCommand::Manual { fin_hz, tail_hz } => CommandRequest::manual(*fin_hz, *tail_hz),
         CtlCommand::Stop => CommandRequest::stop(),
         CtlCommand::Mission { file } => {
-            let waypoints = load_mission(file).map_err(|e| Failure::BadInput(e.to_string()))?;
+            let mission = Mission::load(file).map_err(|e| Failure::BadInput(e.to_string()))?;
+            let waypoints = mission.waypoint_pairs().ok_or_else(|| {
+                Failure::BadInput(format!(
+                    "mission file {}: heading-leg missions are operator scripts (run them with \
+                     `scomber-plant sim`); scomberctl uploads [[waypoint]] missions",
+                    file.display()
+                ))
+            })?;
             CommandRequest::upload_mission(&waypoints)
                 .map_err(|r| Failure::BadInput(format!("mission rejected locally: {}", r.name())))?
         }
