@@ -21,7 +21,7 @@ fn systemd_units_pass_systemd_analyze_verify() {
 #[test]
 fn daemon_parks_the_fins_where_the_plant_feathers_them() {
     let cfg = common::sim_config();
-    let vehicle = scomber_plant::vehicle::Vehicle::new(&cfg.vehicle).unwrap();
+    let vehicle = scomber_plant::physics::vehicle::Vehicle::new(&cfg.vehicle).unwrap();
     let plant_park = vehicle.fin_drive().mechanism.parking_crank_rad();
     let daemon_park = cfg.daemon.ngc.fin_drive.park_crank_rad;
     let diff = scomber_daemon::ngc::table::wrap_pi(plant_park - daemon_park);

@@ -173,7 +173,7 @@ fn killing_the_daemon_stops_the_motors_within_the_serial_timeout_and_a_restart_t
     // A new daemon takes over: link up, commands accepted, motors driven, heading control.
     rig.start_daemon();
     let here = rig.last_truth.expect("truth").heading_rad;
-    let target = scomber_plant::imu::wrap_pi(here + 60f64.to_radians());
+    let target = scomber_plant::physics::imu::wrap_pi(here + 60f64.to_radians());
     rig.command(
         CommandRequest::set_mode(Mode::HeadingHold),
         Duration::from_secs(5),
@@ -268,7 +268,7 @@ fn the_serial_cable_pulled_and_plugged_while_the_plant_runs_is_survived() {
     let here = rig.last_truth.expect("truth").heading_rad;
     turn_to(
         &mut rig,
-        scomber_plant::imu::wrap_pi(here - 60f64.to_radians()),
+        scomber_plant::physics::imu::wrap_pi(here - 60f64.to_radians()),
     );
     wait_tail_driven(&mut rig);
 }

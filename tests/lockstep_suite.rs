@@ -3,8 +3,8 @@
 mod common;
 
 use scomber_daemon::mission_file::Mission;
-use scomber_plant::sim::mission_run::run_mission;
-use scomber_plant::sim::step_response::run_step;
+use scomber_plant::studies::mission_run::run_mission;
+use scomber_plant::studies::step_response::run_step;
 
 #[test]
 fn every_shipped_mission_completes() {

@@ -7,8 +7,8 @@
 use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use scomber_plant::params::VehicleParams;
-use scomber_plant::sweep::{self, PAPER_MOTOR_HZ, PAPER_SPEED_BL_S, SweepSettings};
+use scomber_plant::physics::params::VehicleParams;
+use scomber_plant::studies::sweep::{self, PAPER_MOTOR_HZ, PAPER_SPEED_BL_S, SweepSettings};
 
 fn sweep_once(p: &VehicleParams, threads: usize) -> f64 {
     let cells = sweep::run_sweep(

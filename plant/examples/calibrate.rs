@@ -2,11 +2,11 @@
 //! rows: `cargo run -p scomber-plant --example calibrate [configs/vehicle.toml]`.
 //! (Provenance of the `[ngc.*]` maps; on the vehicle they come from trials.)
 
-use scomber_plant::calibration::{
+use scomber_plant::physics::params::VehicleParams;
+use scomber_plant::studies::calibration::{
     Channel, crank_hz_per_duty, cruise_tail_hz, steady_turn_rate_rad_s, steady_turn_speed_m_s,
     yaw_accel_rad_s2,
 };
-use scomber_plant::params::VehicleParams;
 
 const BL_M: f64 = 0.8;
 
@@ -21,7 +21,7 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let fail = |e: scomber_plant::vehicle::PlantError| -> ! {
+    let fail = |e: scomber_plant::physics::vehicle::PlantError| -> ! {
         eprintln!("calibration failed: {e}");
         std::process::exit(1)
     };

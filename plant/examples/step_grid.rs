@@ -2,8 +2,8 @@
 //! `cargo run -p scomber-plant --example step_grid [configs/sim.toml]`. Prints settling time,
 //! `min_time_s`, their ratio, overshoot and fin engagements per cell.
 
-use scomber_plant::sim::step_response::run_step;
 use scomber_plant::sim_config::SimConfig;
+use scomber_plant::studies::step_response::run_step;
 
 fn main() {
     let path = std::env::args()

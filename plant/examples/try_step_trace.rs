@@ -13,7 +13,7 @@ fn main() {
         .unwrap();
     let setup = cfg.lockstep_setup();
     let mut sim =
-        scomber_plant::sim::mission_run::start_cruise(&setup, 0.0, 0.0, 0.0, bl_s).unwrap();
+        scomber_plant::studies::mission_run::start_cruise(&setup, 0.0, 0.0, 0.0, bl_s).unwrap();
     sim.command(Command::SetHeading {
         heading_rad: deg.to_radians(),
     })

@@ -1,25 +1,19 @@
 //! Scomber simulated plant: the paper's physics and the hardware it stands in for.
+//!
+//! - [`physics`]: the vehicle model of Costa et al. 2022 (mechanism, fins, fin drive, gearmotors,
+//!   body and tail multibody, integrator, IMU model, parameters).
+//! - [`lockstep`]: the daemon against the plant in simulated time, deterministic and faster than
+//!   real time.
+//! - [`hil`]: the real-time shell: the plant behind a pty, counter files and the bus, for the
+//!   daemon as a process.
+//! - [`studies`]: what is run on the plant: the Table 3 sweep, the controller's calibration,
+//!   heading steps, missions, their plots.
+//! - [`sim_config`]: `configs/sim.toml` as the plant reads it.
 
-// PLANT-A: mechanism, fins, motors, fin drive, shared parameter errors.
-pub mod fin;
-pub mod fin_drive;
-pub mod mechanism;
-pub mod motor;
-pub mod params;
-
-// --- PLANT-B: body, tail, integrator, assembled vehicle, sweep ---
-pub mod body;
-pub mod calibration;
-pub mod integrator;
-pub mod plot;
-pub mod sweep;
-pub mod tail;
-pub mod vehicle;
-
-// Emulated hardware and sensors.
 pub mod bench;
 pub mod hil;
-pub mod imu;
+pub mod lockstep;
+pub mod physics;
 pub mod rng;
-pub mod sim;
 pub mod sim_config;
+pub mod studies;

@@ -16,8 +16,8 @@ use serde::Deserialize;
 use scomber_daemon::sabertooth::{Address, Channel, DriverConfig};
 use scomber_daemon::service::config::{DaemonConfig, DaemonConfigError};
 
-use crate::imu::ImuModel;
-use crate::params::{ConfigError, VehicleParams};
+use crate::physics::imu::ImuModel;
+use crate::physics::params::{ConfigError, VehicleParams};
 
 /// Includes nest at most this deep (the daemon's limit; a cycle is an error, not a hang).
 const MAX_INCLUDE_DEPTH: usize = 4;
@@ -124,8 +124,8 @@ impl SimConfig {
     /// Sabertooth channel of the fin motor.
     /// The lockstep set-up this file describes (the daemon's core, the plant, the IMU model and
     /// the emulated driver as the daemon's link would find it).
-    pub fn lockstep_setup(&self) -> crate::sim::lockstep::LockstepSetup {
-        crate::sim::lockstep::LockstepSetup {
+    pub fn lockstep_setup(&self) -> crate::lockstep::LockstepSetup {
+        crate::lockstep::LockstepSetup {
             vehicle: self.vehicle.clone(),
             ngc: self.daemon.ngc.clone(),
             imu: self.plant.imu,

@@ -1,7 +1,7 @@
 //! Vehicle-config errors name the key, the value and the allowed range; a missing file and a
 //! value of the wrong type are clear errors too.
 
-use scomber_plant::params::{ConfigError, DEFAULT_VEHICLE_TOML, VehicleParams};
+use scomber_plant::physics::params::{ConfigError, DEFAULT_VEHICLE_TOML, VehicleParams};
 
 fn with_line(key: &str, replacement: &str) -> String {
     let mut found = false;

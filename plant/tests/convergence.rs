@@ -1,8 +1,8 @@
 //! Integrator convergence with step size on the full plant (turning, tail beating): the error
 //! against a fine reference falls at RK4's order, and the configured step is well converged.
 
-use scomber_plant::params::VehicleParams;
-use scomber_plant::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
+use scomber_plant::physics::params::VehicleParams;
+use scomber_plant::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
 
 fn run(step_s: f64, duration_s: f64) -> [f64; 3] {
     run_with(step_s, duration_s, 2.0)

@@ -1,8 +1,8 @@
 //! Straight cruise: the simulated speed matches the analytic thrust–drag balance, and the
 //! trim reaches the commanded speed with the full undulating tail.
 
-use scomber_plant::params::VehicleParams;
-use scomber_plant::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
+use scomber_plant::physics::params::VehicleParams;
+use scomber_plant::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
 
 /// Mean surge speed over whole tail beats after settling.
 fn settled_speed(v: &mut Vehicle, tail_hz: f64, settle_s: f64) -> f64 {

@@ -1,8 +1,8 @@
 //! The 20-cell manoeuvring map: the calibration cell, and the trends of the paper (radius falls
 //! with motor frequency, rises with speed).
 
-use scomber_plant::params::VehicleParams;
-use scomber_plant::sweep::{self, PAPER_MOTOR_HZ, PAPER_SPEED_BL_S, SweepSettings};
+use scomber_plant::physics::params::VehicleParams;
+use scomber_plant::studies::sweep::{self, PAPER_MOTOR_HZ, PAPER_SPEED_BL_S, SweepSettings};
 
 #[test]
 fn full_map_has_20_cells_calibration_cell_and_monotone_trends() {

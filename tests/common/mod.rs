@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use scomber_plant::sim::lockstep::LockstepSetup;
+use scomber_plant::lockstep::LockstepSetup;
 use scomber_plant::sim_config::SimConfig;
 
 /// The repository root.

@@ -464,5 +464,5 @@ pub fn wait_until(timeout: Duration, what: &str, mut cond: impl FnMut() -> bool)
 
 /// `a - b` wrapped to (-π, π].
 pub fn angle_diff(a_rad: f64, b_rad: f64) -> f64 {
-    scomber_plant::imu::wrap_pi(a_rad - b_rad)
+    scomber_plant::physics::imu::wrap_pi(a_rad - b_rad)
 }

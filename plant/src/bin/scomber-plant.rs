@@ -10,13 +10,13 @@ use std::time::Instant;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use scomber_daemon::mission_file::Mission;
-use scomber_plant::params::VehicleParams;
-use scomber_plant::plot;
-use scomber_plant::sim::mission_run::{MissionReport, run_mission};
-use scomber_plant::sim::plot::draw_mission;
-use scomber_plant::sim::step_response;
+use scomber_plant::physics::params::VehicleParams;
 use scomber_plant::sim_config::SimConfig;
-use scomber_plant::sweep::{self, CellResult, SweepSettings};
+use scomber_plant::studies::mission_plot::draw_mission;
+use scomber_plant::studies::mission_run::{MissionReport, run_mission};
+use scomber_plant::studies::step_response;
+use scomber_plant::studies::sweep::{self, CellResult, SweepSettings};
+use scomber_plant::studies::sweep_plot;
 
 #[derive(Debug, Parser)]
 #[command(name = "scomber-plant", version, about = "Simulated Scomber vehicle")]
@@ -166,7 +166,8 @@ fn run_sweep(args: &SweepArgs) -> Result<(), String> {
         simulated_s / wall_s.max(1e-9)
     );
     if let Some(path) = &args.plot {
-        plot::draw_sweep(path, &cells, params.body.body_length_m).map_err(|e| e.to_string())?;
+        sweep_plot::draw_sweep(path, &cells, params.body.body_length_m)
+            .map_err(|e| e.to_string())?;
         eprintln!("scomber-plant: plot written to {}", path.display());
     }
     Ok(())

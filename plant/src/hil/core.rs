@@ -1,4 +1,4 @@
-//! The HIL functional core: the vehicle ([`crate::vehicle::Vehicle`], paper Eq. 1–14), the
+//! The HIL functional core: the vehicle ([`crate::physics::vehicle::Vehicle`], paper Eq. 1–14), the
 //! emulated Sabertooth 2x32 ([`EmulatedDriver`]) and the IMU ([`Imu`]), stepped together with
 //! the plant clock `now_s` (seconds since the plant started). No clocks and no I/O: the shell
 //! ([`super::run`]) reads the pty, calls [`HilCore::receive`] and [`HilCore::tick`], and writes
@@ -13,9 +13,9 @@
 use scomber_daemon::sabertooth::{Channel, EmulatedDriver};
 
 use super::truth::PlantTruth;
-use crate::imu::{Imu, ImuReading, wrap_pi};
+use crate::physics::imu::{Imu, ImuReading, wrap_pi};
+use crate::physics::vehicle::{PlantError, PlantInput, Vehicle};
 use crate::sim_config::SimConfig;
-use crate::vehicle::{PlantError, PlantInput, Vehicle};
 
 /// Longest interval one tick integrates, s; beyond it the surplus time is dropped.
 pub const MAX_CATCH_UP_S: f64 = 0.05;

@@ -18,8 +18,8 @@ use super::counters::CounterWriter;
 use super::pty::EmulatedPort;
 use super::signals;
 use super::truth::{TruthPublisher, truth_service_name};
+use crate::physics::vehicle::PlantError;
 use crate::sim_config::{SimConfig, SimConfigError};
-use crate::vehicle::PlantError;
 
 /// Seconds between status lines.
 const STATUS_EVERY_S: f64 = 5.0;
@@ -269,7 +269,7 @@ fn log_status(
         s.time_s,
         s.x_m,
         s.y_m,
-        crate::imu::wrap_pi(s.heading_rad).to_degrees(),
+        crate::physics::imu::wrap_pi(s.heading_rad).to_degrees(),
         s.surge_m_s,
         s.fin_crank_rate_rad_s / std::f64::consts::TAU,
         s.tail_crank_rate_rad_s / std::f64::consts::TAU,

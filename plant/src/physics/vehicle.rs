@@ -3,8 +3,8 @@
 //!
 //! State: forebody-centre position X, Y (m) and heading ψ (rad) in the world frame, forebody
 //! surge u, sway v (m/s) and yaw rate r (rad/s), fin crank θ_f, θ̇_f, tail crank φ, φ̇ (rad,
-//! rad/s) and the integrated electrical energy of both motors (J). Equations: [`crate::body`]
-//! (Eq. 11–12 on the chain), [`crate::tail`] (Eq. 13), [`crate::fin_drive`] (Eq. 1–9, 14).
+//! rad/s) and the integrated electrical energy of both motors (J). Equations: [`crate::physics::body`]
+//! (Eq. 11–12 on the chain), [`crate::physics::tail`] (Eq. 13), [`crate::physics::fin_drive`] (Eq. 1–9, 14).
 //!
 //! Drive modes: `Motor` integrates the crank from its gearmotor's torque at the commanded duty;
 //! the prescribed modes (used by the sweep) hold the crank rate constant; the motor current is
@@ -15,12 +15,12 @@
 
 use std::f64::consts::TAU;
 
-use crate::body::{Chain, Cylinder, ExternalLoads, TailDof};
-use crate::fin_drive::{FinDrive, FinDriveError};
-use crate::integrator::{rk4_step, split_interval};
-use crate::motor::{Gearmotor, MotorError};
-use crate::params::VehicleParams;
-use crate::tail::{CaudalFin, TailError, TailWave};
+use crate::physics::body::{Chain, Cylinder, ExternalLoads, TailDof};
+use crate::physics::fin_drive::{FinDrive, FinDriveError};
+use crate::physics::integrator::{rk4_step, split_interval};
+use crate::physics::motor::{Gearmotor, MotorError};
+use crate::physics::params::VehicleParams;
+use crate::physics::tail::{CaudalFin, TailError, TailWave};
 
 /// Motor-driver command, one duty per channel in [−1, 1] (sign = direction).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -88,7 +88,7 @@ pub struct PlantState {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlantError {
     #[error("invalid parameters: {0}")]
-    Param(#[from] crate::params::ParamError),
+    Param(#[from] crate::physics::params::ParamError),
     #[error("fin drive: {0}")]
     FinDrive(#[from] FinDriveError),
     #[error("tail_motor: {0}")]

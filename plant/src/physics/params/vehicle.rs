@@ -5,9 +5,9 @@ use std::path::Path;
 use serde::Deserialize;
 
 use super::{BodyParams, CaudalFinParams, ParamError, SimParams, TailParams, WaterParams};
-use crate::fin::FinParams;
-use crate::mechanism::MechanismParams;
-use crate::motor::GearmotorParams;
+use crate::physics::fin::FinParams;
+use crate::physics::mechanism::MechanismParams;
+use crate::physics::motor::GearmotorParams;
 
 /// Every parameter of the simulated vehicle.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -42,7 +42,7 @@ pub enum ConfigError {
 }
 
 /// The default vehicle file shipped with the workspace.
-pub const DEFAULT_VEHICLE_TOML: &str = include_str!("../../../configs/vehicle.toml");
+pub const DEFAULT_VEHICLE_TOML: &str = include_str!("../../../../configs/vehicle.toml");
 
 impl VehicleParams {
     /// Read, parse and validate a vehicle file.

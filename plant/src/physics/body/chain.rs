@@ -1,9 +1,9 @@
 //! The forebody + three-tail-link chain with prescribed internal motion: kinematics of every
 //! body from the tail crank angle, and the assembled equations of motion (derivation in the
-//! [`crate::body`] module doc).
+//! [`crate::physics::body`] module doc).
 
 use super::cylinder::Cylinder;
-use crate::tail::{CaudalLoads, TailShape};
+use crate::physics::tail::{CaudalLoads, TailShape};
 
 /// Pose of every body relative to the forebody frame, with derivatives w.r.t. the tail crank
 /// angle φ. Index 0 is the forebody (fixed at the origin), 1..=3 the tail links.
@@ -149,7 +149,7 @@ impl Chain {
         ]
     }
 
-    /// Equations of motion (virtual power over the chain, see [`crate::body`]):
+    /// Equations of motion (virtual power over the chain, see [`crate::physics::body`]):
     /// forebody-frame accelerations and the tail crank's acceleration / shaft torque.
     /// Returns `None` only if the mass matrix is not positive definite (non-finite state).
     #[allow(clippy::needless_range_loop)] // index form mirrors the matrix algebra
@@ -315,8 +315,8 @@ pub fn cholesky_solve<const N: usize>(m: [[f64; N]; N], b: [f64; N]) -> Option<[
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrator::rk4_step;
-    use crate::tail::TailWave;
+    use crate::physics::integrator::rk4_step;
+    use crate::physics::tail::TailWave;
 
     fn undamped_chain() -> Chain {
         let mk = |l: f64, r: f64| {

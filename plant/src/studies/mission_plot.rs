@@ -7,7 +7,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::trace::Trace;
-use crate::plot::{PlotError, register_embedded_font};
+use crate::studies::sweep_plot::{PlotError, register_embedded_font};
 
 pub fn draw_mission(path: &Path, trace: &Trace, title: &str) -> Result<(), PlotError> {
     let fail = |reason: String| PlotError {

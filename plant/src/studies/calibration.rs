@@ -17,8 +17,8 @@
 
 use std::f64::consts::TAU;
 
-use crate::params::VehicleParams;
-use crate::vehicle::{FinDriveMode, PlantError, PlantInput, TailDriveMode, Vehicle};
+use crate::physics::params::VehicleParams;
+use crate::physics::vehicle::{FinDriveMode, PlantError, PlantInput, TailDriveMode, Vehicle};
 
 /// A vehicle in trimmed straight cruise at `speed_m_s`, tail at constant frequency, fins
 /// parked (prescribed crank rate 0). Returns it and the trimmed tail frequency, Hz.
@@ -194,7 +194,7 @@ pub fn crank_hz_per_duty(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::VehicleParams;
+    use crate::physics::params::VehicleParams;
     use std::path::PathBuf;
 
     fn params() -> VehicleParams {

@@ -18,7 +18,7 @@ use std::f64::consts::TAU;
 use serde::Deserialize;
 use thiserror::Error;
 
-use crate::params::{ParamError, check_closed, check_open_closed};
+use crate::physics::params::{ParamError, check_closed, check_open_closed};
 
 /// Speed (rad/s, output side) over which Coulomb friction is smoothed from 0 to full.
 pub const COULOMB_SMOOTHING_RAD_S: f64 = 0.01;

@@ -19,10 +19,10 @@ use std::f64::consts::TAU;
 
 use scomber_daemon::ngc::Command;
 
-use super::lockstep::LockstepSetup;
 use super::mission_run::{MissionRunError, start_cruise};
 use super::trace::{beat_average, beat_window};
-use crate::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
+use crate::lockstep::LockstepSetup;
+use crate::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
 
 /// Band the heading must enter and stay in, degrees.
 pub const SETTLE_BAND_DEG: f64 = 5.0;

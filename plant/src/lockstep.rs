@@ -16,9 +16,9 @@ use scomber_daemon::sabertooth::scaling::duty_to_motor_value;
 use scomber_daemon::sabertooth::types::{Address, Channel, Framing, Target};
 use scomber_daemon::sabertooth::{DriverConfig, EmulatedDriver, Frame};
 
-use crate::imu::{Imu, ImuModel};
-use crate::params::VehicleParams;
-use crate::vehicle::{PlantError, PlantInput, PlantState, Vehicle};
+use crate::physics::imu::{Imu, ImuModel};
+use crate::physics::params::VehicleParams;
+use crate::physics::vehicle::{PlantError, PlantInput, PlantState, Vehicle};
 
 /// Why a lockstep simulation could not be set up.
 #[derive(Debug, thiserror::Error)]

@@ -12,8 +12,8 @@ use scomber_daemon::ngc::table::wrap_pi;
 use scomber_daemon::ngc::{Command, Rejection, Waypoint};
 use scomber_daemon::vocabulary::{FaultSet, Mode};
 
-use super::lockstep::{Lockstep, LockstepError, LockstepSetup};
 use super::trace::{Trace, TraceSample, beat_average, beat_window};
+use crate::lockstep::{Lockstep, LockstepError, LockstepSetup};
 
 /// Seconds of heading hold before the plan starts.
 pub const WARM_UP_S: f64 = 5.0;
@@ -53,7 +53,7 @@ pub enum MissionRunError {
     #[error(transparent)]
     Setup(#[from] LockstepError),
     #[error("cannot trim the cruise: {0}")]
-    Trim(#[from] crate::vehicle::PlantError),
+    Trim(#[from] crate::physics::vehicle::PlantError),
     #[error("the core rejected {what}: {reason}")]
     Rejected { what: &'static str, reason: String },
 }

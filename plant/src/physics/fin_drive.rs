@@ -15,10 +15,10 @@
 
 use thiserror::Error;
 
-use crate::fin::{FinError, FinLoads, FinParams, Fins};
-use crate::mechanism::{Mechanism, MechanismError, MechanismParams};
-use crate::motor::{Gearmotor, GearmotorParams, MotorError};
-use crate::params::WaterParams;
+use crate::physics::fin::{FinError, FinLoads, FinParams, Fins};
+use crate::physics::mechanism::{Mechanism, MechanismError, MechanismParams};
+use crate::physics::motor::{Gearmotor, GearmotorParams, MotorError};
+use crate::physics::params::WaterParams;
 
 /// A fin drive that cannot be built.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -30,7 +30,7 @@ pub enum FinDriveError {
     #[error("fin_motor: {0}")]
     Motor(#[from] MotorError),
     #[error("water: {0}")]
-    Water(#[from] crate::params::ParamError),
+    Water(#[from] crate::physics::params::ParamError),
 }
 
 /// Everything the crank equation produced at one state.
@@ -174,8 +174,8 @@ mod tests {
             counts_per_rev: 64,
         };
         FinDrive::new(
-            &crate::mechanism::tests::paper_params(),
-            &crate::fin::tests::paper_fin(),
+            &crate::physics::mechanism::tests::paper_params(),
+            &crate::physics::fin::tests::paper_fin(),
             &motor,
             &WaterParams {
                 density_kg_m3: 998.0,

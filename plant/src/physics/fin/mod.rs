@@ -33,8 +33,8 @@ pub mod coefficient;
 use serde::Deserialize;
 use thiserror::Error;
 
-use crate::mechanism::FinKinematics;
-use crate::params::{ParamError, check_closed, check_open_closed};
+use crate::physics::mechanism::FinKinematics;
+use crate::physics::params::{ParamError, check_closed, check_open_closed};
 
 /// Number of blade elements per fin (§3.1).
 pub const ELEMENTS: usize = 3;

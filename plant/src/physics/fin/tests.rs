@@ -1,7 +1,7 @@
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use super::*;
-use crate::mechanism::{BeatPhase, Mechanism};
+use crate::physics::mechanism::{BeatPhase, Mechanism};
 
 const RHO: f64 = 998.0;
 
@@ -20,7 +20,7 @@ fn fins() -> Fins {
 }
 
 fn mech() -> Mechanism {
-    Mechanism::new(&crate::mechanism::tests::paper_params()).expect("builds")
+    Mechanism::new(&crate::physics::mechanism::tests::paper_params()).expect("builds")
 }
 
 fn kin(yaw_deg: f64, rate: f64, accel: f64, pitch_rad: f64) -> FinKinematics {

@@ -8,9 +8,9 @@ use std::path::Path;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
-use crate::sweep::CellResult;
+use crate::studies::sweep::CellResult;
 
-static FONT_TTF: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT_TTF: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// Why a plot could not be drawn.
 #[derive(Debug, thiserror::Error)]

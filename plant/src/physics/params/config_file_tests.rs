@@ -3,11 +3,11 @@
 
 use serde::de::DeserializeOwned;
 
-use crate::fin::FinParams;
-use crate::fin_drive::FinDrive;
-use crate::mechanism::MechanismParams;
-use crate::motor::{Gearmotor, GearmotorParams};
-use crate::params::WaterParams;
+use crate::physics::fin::FinParams;
+use crate::physics::fin_drive::FinDrive;
+use crate::physics::mechanism::MechanismParams;
+use crate::physics::motor::{Gearmotor, GearmotorParams};
+use crate::physics::params::WaterParams;
 
 fn vehicle_toml() -> String {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/vehicle.toml");

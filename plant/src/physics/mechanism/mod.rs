@@ -30,7 +30,7 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use serde::Deserialize;
 use thiserror::Error;
 
-use crate::params::{ParamError, check_closed, check_open_closed};
+use crate::physics::params::{ParamError, check_closed, check_open_closed};
 pub use geneva::Geneva;
 pub use glyph::GlyphGeometry;
 

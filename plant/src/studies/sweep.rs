@@ -26,8 +26,8 @@
 
 use std::f64::consts::TAU;
 
-use crate::params::VehicleParams;
-use crate::vehicle::{FinDriveMode, PlantError, PlantInput, TailDriveMode, Vehicle};
+use crate::physics::params::VehicleParams;
+use crate::physics::vehicle::{FinDriveMode, PlantError, PlantInput, TailDriveMode, Vehicle};
 
 /// The paper's grid (§3.2, Table 3): fin-motor frequencies (Hz).
 pub const PAPER_MOTOR_HZ: [f64; 5] = [0.5, 1.0, 1.5, 2.0, 3.0];
