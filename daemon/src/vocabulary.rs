@@ -188,11 +188,29 @@ pub enum FinDirection {
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum LinkState {
+    /// The driver has not answered yet since start (port not open, or open and silent).
     #[default]
     Connecting = 0,
+    /// The driver answered on this connection (packet protocols: a Get reply).
     Up = 1,
+    /// The line was up and is lost; reconnecting.
     Down = 2,
+    /// Stopped at shutdown.
     ShutDown = 3,
+    /// Legacy protocol, port open and commands written: it has no read-back, so whether a
+    /// driver hears them cannot be known.
+    UpUnverified = 4,
+    /// The port opens but the driver has not answered several connects in a row (wrong
+    /// address, baud rate or wiring).
+    NoReply = 5,
+}
+
+impl LinkState {
+    /// Whether commands are reaching the driver as far as the link can tell (answered, or
+    /// legacy with the port open).
+    pub fn is_up(self) -> bool {
+        matches!(self, LinkState::Up | LinkState::UpUnverified)
+    }
 }
 
 #[cfg(test)]

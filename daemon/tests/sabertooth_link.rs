@@ -33,6 +33,13 @@ struct PtyDriver {
 
 impl PtyDriver {
     fn start() -> PtyDriver {
+        Self::start_with(DriverConfig {
+            ramp: 10,
+            ..DriverConfig::default()
+        })
+    }
+
+    fn start_with(driver_cfg: DriverConfig) -> PtyDriver {
         let (mut master, slave) = match TTYPort::pair() {
             Ok(p) => p,
             Err(e) => panic!("no pty pair: {e}"),
@@ -40,10 +47,7 @@ impl PtyDriver {
         let slave_name = slave.name().unwrap_or_default();
         assert!(!slave_name.is_empty());
         master.set_timeout(Duration::from_millis(2)).ok();
-        let mut emulated = EmulatedDriver::new(DriverConfig {
-            ramp: 10,
-            ..DriverConfig::default()
-        });
+        let mut emulated = EmulatedDriver::new(driver_cfg);
         emulated.set_telemetry(24.5, [3.0, 1.0], [33.0, 34.0]);
         let driver = Arc::new(Mutex::new(emulated));
         let received = Arc::new(Mutex::new(Vec::new()));
@@ -263,15 +267,16 @@ async fn normal_traffic_then_shutdown_writes_stop() {
             "{protocol:?}: timeout set on connect"
         );
         let st = status(&link);
-        assert_eq!(st.state, LinkState::Up);
         assert!(st.frames_sent > 0);
         if protocol == Protocol::Legacy {
+            assert_eq!(st.state, LinkState::UpUnverified, "legacy cannot verify");
             assert_eq!(st.battery_v, None, "legacy has no read-back");
         } else {
             wait_until("telemetry read back", || {
                 let s = status(&link);
                 s.battery_v == Some(24.5) && s.temperature_c == [Some(33.0), Some(34.0)]
             });
+            assert_eq!(status(&link).state, LinkState::Up);
         }
         cmd.stop();
         let result = link.shutdown().await;
@@ -476,5 +481,41 @@ fn dropping_the_handle_still_stops_the_motors() {
     wait_until("driver saw stop", || {
         last_motor_values(&pty.frames()) == [Some(0.0), Some(0.0)]
     });
+    let _ = std::fs::remove_file(&path);
+}
+
+#[tokio::test]
+async fn a_driver_at_another_address_never_shows_up_and_is_diagnosed() {
+    let pty = PtyDriver::start_with(DriverConfig {
+        address: match scomber_daemon::sabertooth::Address::new(129) {
+            Some(a) => a,
+            None => panic!("129 is a valid address"),
+        },
+        ..DriverConfig::default()
+    });
+    let path = link_path();
+    point(&path, &pty.slave_name);
+    let link = match LinkHandle::spawn(config(&path, Protocol::Packet)) {
+        Ok(l) => l,
+        Err(e) => panic!("{e}"),
+    };
+    let mut seen = Vec::new();
+    wait_until("no-reply diagnosed", || {
+        let s = status(&link);
+        if seen.last() != Some(&s.state) {
+            seen.push(s.state);
+        }
+        s.state == LinkState::NoReply
+    });
+    assert!(!seen.contains(&LinkState::Up), "states seen: {seen:?}");
+    assert_eq!(seen, vec![LinkState::Connecting, LinkState::NoReply]);
+    let error = status(&link).last_error.unwrap_or_default();
+    assert!(
+        error.contains("no reply from address 128") && error.contains("DIP switches"),
+        "{error}"
+    );
+    // The driver heard frames (they were written), just not for its address.
+    assert!(pty.with(|d| d.stats().other_address) > 0);
+    let _ = link.shutdown().await;
     let _ = std::fs::remove_file(&path);
 }

@@ -189,6 +189,8 @@ pub fn link_state_from_u32(value: u32) -> Option<LinkState> {
         LinkState::Up,
         LinkState::Down,
         LinkState::ShutDown,
+        LinkState::UpUnverified,
+        LinkState::NoReply,
     ]
     .into_iter()
     .find(|s| *s as u32 == value)
@@ -201,6 +203,8 @@ pub fn link_state_name(state: LinkState) -> &'static str {
         LinkState::Up => "up",
         LinkState::Down => "down",
         LinkState::ShutDown => "shut-down",
+        LinkState::UpUnverified => "up-unverified",
+        LinkState::NoReply => "no-reply",
     }
 }
 

@@ -6,7 +6,7 @@ use serde_json::{Value, json};
 
 use crate::bus::messages::{link_state_name, reject_reason_from_u32};
 use crate::bus::{CommandReply, Event, EventKind, VehicleState};
-use crate::vocabulary::{Fault, FaultSet, FinDirection, Mode};
+use crate::vocabulary::{Fault, FaultSet, FinDirection, LinkState, Mode};
 
 fn num(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
@@ -241,6 +241,7 @@ pub fn state_text(s: &VehicleState) -> String {
             opt(s.fin_driver_temperature_c, 0, "°C"),
             opt(s.tail_driver_temperature_c, 0, "°C")
         ),
+        link_hint(s),
         format!("faults   {faults}"),
         format!("mission  {mission}"),
         format!(
@@ -252,7 +253,28 @@ pub fn state_text(s: &VehicleState) -> String {
             s.loop_count
         ),
     ];
-    lines.join("\n")
+    lines
+        .iter()
+        .filter(|l| !l.is_empty())
+        .cloned()
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// What the operator should check when the link state says something is likely wrong.
+fn link_hint(s: &VehicleState) -> String {
+    match s.link_state() {
+        Some(LinkState::NoReply) => {
+            "         no reply from the driver at link.address after several \
+             connects: check the DIP switches, the baud rate and the wiring"
+                .to_string()
+        }
+        Some(LinkState::UpUnverified) => {
+            "         legacy protocol: no read-back, the driver's presence cannot be verified"
+                .to_string()
+        }
+        _ => String::new(),
+    }
 }
 
 #[cfg(test)]
@@ -286,6 +308,25 @@ mod tests {
         };
         assert_eq!(state_json(&bad)["mode"], "unknown(42)");
         assert_eq!(state_json(&bad)["link"], "unknown(9)");
+    }
+
+    #[test]
+    fn a_silent_driver_is_explained_in_the_status() {
+        let s = VehicleState {
+            link_state: LinkState::NoReply as u32,
+            ..VehicleState::unknown()
+        };
+        let text = state_text(&s);
+        assert!(text.contains("link no-reply"), "{text}");
+        assert!(
+            text.contains("check the DIP switches, the baud rate and the wiring"),
+            "{text}"
+        );
+        let up = VehicleState {
+            link_state: LinkState::Up as u32,
+            ..VehicleState::unknown()
+        };
+        assert!(!state_text(&up).contains("check"));
     }
 
     #[test]

@@ -201,7 +201,7 @@ impl<S: Service + 'static> ControlLoop<S> {
             imu: self.last_imu,
             fin_encoder: fin,
             tail_encoder: tail,
-            link_up: link.state == LinkState::Up,
+            link_up: link.state.is_up(),
             battery_v: link.battery_v,
         };
         let out = self.core.step(&input, dt_s);

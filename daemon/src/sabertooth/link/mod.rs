@@ -4,10 +4,12 @@
 //! - [`core`]: the sans-IO state machine (what to send when; no clock, no port).
 //! - [`shell`]: [`LinkHandle`], the imperative shell that owns the serial port on a dedicated
 //!   thread, reports [`LinkStatus`] and reconnects with backoff.
+//! - [`supervisor`]: what "up" means, the reconnect backoff and the no-reply diagnosis.
 
 pub mod config;
 pub mod core;
 pub mod shell;
+pub mod supervisor;
 
 #[cfg(test)]
 mod core_tests;

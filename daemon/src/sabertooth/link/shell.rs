@@ -14,7 +14,9 @@
 //! kernel reports hang-up), a write fails, or the core reports a reply timeout (packet
 //! protocols only: the legacy protocol has no read-back, so a driver that silently stops
 //! answering cannot be seen there). Each ends the session; the port is reopened by path after
-//! a backoff that doubles from `reconnect_backoff_min_ms` to `reconnect_backoff_max_ms`.
+//! a backoff that doubles from `reconnect_backoff_min_ms` to `reconnect_backoff_max_ms` and
+//! starts again from the minimum only after a healthy session; "up" waits for the driver's
+//! first reply ([`super::supervisor`]).
 
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -27,6 +29,7 @@ use serialport::SerialPort;
 use tokio::sync::{oneshot, watch};
 
 use super::core::{LinkCore, LinkEvent, MotorDuties};
+use super::supervisor::{HEALTHY_PERIOD, Supervisor};
 use super::{LinkConfig, LinkError, LinkStatus};
 use crate::vocabulary::LinkState;
 
@@ -105,6 +108,14 @@ impl LinkHandle {
             .spawn(move || {
                 let mut runner = Runner {
                     core: LinkCore::new(&cfg),
+                    supervisor: Supervisor::new(
+                        cfg.protocol.framing().is_some(),
+                        cfg.address,
+                        cfg.reconnect_backoff_min(),
+                        cfg.reconnect_backoff_max(),
+                        HEALTHY_PERIOD,
+                    ),
+                    last_open_error: None,
                     cfg,
                     rx,
                     tx,
@@ -171,6 +182,10 @@ enum SessionEnd {
 struct Runner {
     cfg: LinkConfig,
     core: LinkCore,
+    /// State, backoff and diagnosis across sessions.
+    supervisor: Supervisor,
+    /// The last open error logged (each different one is said once, at warn).
+    last_open_error: Option<String>,
     rx: mpsc::Receiver<Msg>,
     tx: mpsc::SyncSender<Msg>,
     slot: Arc<Slot>,
@@ -285,7 +300,6 @@ impl Runner {
     }
 
     fn run(&mut self) {
-        let mut backoff = self.cfg.reconnect_backoff_min();
         let mut connected_once = false;
         loop {
             match open(&self.cfg) {
@@ -294,36 +308,53 @@ impl Runner {
                         self.status.reconnects += 1;
                     }
                     connected_once = true;
-                    backoff = self.cfg.reconnect_backoff_min();
+                    self.last_open_error = None;
                     match self.session(port) {
                         SessionEnd::Shutdown(reply, result) => {
                             self.finish(reply, result);
                             return;
                         }
-                        SessionEnd::Lost(e) => {
-                            tracing::warn!("sabertooth link lost: {e}");
-                            self.status.last_error = Some(e);
-                            self.set_state(LinkState::Down);
-                        }
+                        SessionEnd::Lost(e) => self.session_lost(e),
                     }
                 }
                 Err(e) => {
-                    tracing::debug!("sabertooth link: {e}");
+                    if self.last_open_error.as_ref() != Some(&e) {
+                        tracing::warn!("sabertooth link: {e} (retrying with backoff)");
+                        self.last_open_error = Some(e.clone());
+                    }
                     self.status.last_error = Some(e);
-                    self.set_state(if connected_once {
-                        LinkState::Down
-                    } else {
-                        LinkState::Connecting
-                    });
+                    let state = self.supervisor.on_open_failed();
+                    self.set_state(state);
                 }
             }
+            let backoff = self.supervisor.next_backoff();
             if let Some(reply) = self.wait_backoff(backoff) {
                 let result = self.stop_while_down();
                 self.finish(reply, result);
                 return;
             }
-            backoff = (backoff * 2).min(self.cfg.reconnect_backoff_max());
         }
+    }
+
+    /// A session ended without shutdown: report it (a silent driver only once, with what is
+    /// likely wrong, not once per reconnect).
+    fn session_lost(&mut self, error: String) {
+        let was_up = self.supervisor.state().is_up();
+        let (state, diagnosis) = self.supervisor.on_session_end(Instant::now());
+        if let Some(d) = diagnosis {
+            tracing::warn!("sabertooth link: {d}");
+            self.status.last_error = Some(d);
+        } else if state == LinkState::NoReply {
+            self.status.last_error = Some(self.supervisor.diagnosis());
+        } else {
+            if was_up {
+                tracing::warn!("sabertooth link lost: {error}");
+            } else {
+                tracing::debug!("sabertooth link: no answer on this connect: {error}");
+            }
+            self.status.last_error = Some(error);
+        }
+        self.set_state(state);
     }
 
     fn finish(&mut self, reply: Option<ShutdownReply>, result: Result<(), LinkError>) {
@@ -394,8 +425,10 @@ impl Runner {
             },
             Err(e) => return SessionEnd::Lost(format!("clone port: {e}")),
         };
-        self.core.on_connect(Instant::now());
-        self.set_state(LinkState::Up);
+        let opened = Instant::now();
+        self.core.on_connect(opened);
+        let state = self.supervisor.on_open(opened);
+        self.set_state(state);
         let end = loop {
             if let Err(e) = self.write_pending(port.as_mut()) {
                 break SessionEnd::Lost(e);
@@ -411,7 +444,10 @@ impl Runner {
                         self.status.decode_errors += 1;
                         tracing::debug!("sabertooth link: {e}");
                     }
-                    LinkEvent::Telemetry => {}
+                    LinkEvent::Telemetry => {
+                        let state = self.supervisor.on_answer(Instant::now());
+                        self.status.state = state;
+                    }
                 }
             }
             self.publish();
