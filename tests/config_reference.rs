@@ -5,7 +5,7 @@ mod common;
 use std::collections::BTreeSet;
 
 /// Keys the schema accepts that the shipped files leave at their default.
-const OPTIONAL: &[&str] = &["plant.truth_rate_hz"];
+const OPTIONAL: &[&str] = &["plant.truth_rate_hz", "link.packet_ramp"];
 
 fn leaf_keys(table: &toml::Table, prefix: &str, out: &mut BTreeSet<String>) {
     for (key, value) in table {

@@ -200,18 +200,20 @@ fn ramping_limits_the_rate_of_change() {
         (after_1s - (-1.0 + 2.0 * 15.25 / 256.0)).abs() < 1e-9,
         "{after_1s}"
     );
-    // And by packet Set Value 'R'.
+    // Packet Set Value 'R' is on its own scale (-16383 fast ..= 2047 slow): recorded, not
+    // read as a legacy setting.
     d.receive(
         &set(
             Framing::Checksum,
             SetKind::Value,
-            5,
+            -16383,
             Target::Ramp,
             Channel::All,
         ),
         4.0,
     );
-    assert_eq!(d.ramp(), 5);
+    assert_eq!(d.packet_ramp(), Some(-16383));
+    assert_eq!(d.ramp(), 11);
 }
 
 #[test]

@@ -24,6 +24,8 @@ struct PtyDriver {
     driver: Arc<Mutex<EmulatedDriver>>,
     received: Arc<Mutex<Vec<u8>>>,
     cut: Arc<AtomicBool>,
+    /// Read like a slow line (12 bytes per 10 ms: a 9600-baud line with some margin).
+    slow: Arc<AtomicBool>,
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
     slave_name: String,
@@ -53,12 +55,20 @@ impl PtyDriver {
         let received = Arc::new(Mutex::new(Vec::new()));
         let cut = Arc::new(AtomicBool::new(false));
         let stop = Arc::new(AtomicBool::new(false));
+        let slow = Arc::new(AtomicBool::new(false));
         let (d, r, c, s) = (driver.clone(), received.clone(), cut.clone(), stop.clone());
+        let sl = slow.clone();
         let t0 = Instant::now();
         let thread = std::thread::spawn(move || {
             let mut buf = [0u8; 512];
             while !s.load(Ordering::Relaxed) {
-                let n = match master.read(&mut buf) {
+                let len = if sl.load(Ordering::Relaxed) {
+                    std::thread::sleep(Duration::from_millis(10));
+                    12
+                } else {
+                    buf.len()
+                };
+                let n = match master.read(&mut buf[..len]) {
                     Ok(n) => n,
                     Err(e) if e.kind() == std::io::ErrorKind::TimedOut => 0,
                     Err(_) => {
@@ -84,6 +94,7 @@ impl PtyDriver {
             driver,
             received,
             cut,
+            slow,
             stop,
             thread: Some(thread),
             slave_name,
@@ -517,5 +528,74 @@ async fn a_driver_at_another_address_never_shows_up_and_is_diagnosed() {
     // The driver heard frames (they were written), just not for its address.
     assert!(pty.with(|d| d.stats().other_address) > 0);
     let _ = link.shutdown().await;
+    let _ = std::fs::remove_file(&path);
+}
+
+#[tokio::test]
+async fn stop_at_shutdown_does_not_wait_behind_a_backlog() {
+    let pty = PtyDriver::start();
+    let path = link_path();
+    point(&path, &pty.slave_name);
+    let cfg = LinkConfig {
+        // The line the driver reads at (the pty itself would take anything).
+        baud: 9600,
+        // Replies stuck in a backlog must not end the session during the test.
+        reply_timeout_ms: 10_000,
+        telemetry_interval_ms: 60_000,
+        ..config(&path, Protocol::Packet)
+    };
+    let link = match LinkHandle::spawn(cfg) {
+        Ok(l) => l,
+        Err(e) => panic!("{e}"),
+    };
+    wait_until("link up", || status(&link).state == LinkState::Up);
+    pty.slow.store(true, Ordering::Relaxed);
+    // Duties that change every millisecond: far more than the slow line carries.
+    let sender = link.duty_sender();
+    let flood = Arc::new(AtomicBool::new(true));
+    let f = flood.clone();
+    let commander = std::thread::spawn(move || {
+        let mut i = 0u32;
+        while f.load(Ordering::Relaxed) {
+            let d = if i.is_multiple_of(2) { 0.5 } else { 0.6 };
+            sender.set_duties(MotorDuties {
+                channel_1: d,
+                channel_2: -d,
+            });
+            i += 1;
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    });
+    let received_len = || pty.received.lock().unwrap_or_else(|p| p.into_inner()).len();
+    // Offered: 2 frames per ms, 18 kB/s, against a line of 960 bytes/s, for a second.
+    std::thread::sleep(Duration::from_secs(1));
+    assert!(received_len() > 500, "the driver heard the commands");
+    flood.store(false, Ordering::Relaxed);
+    let _ = commander.join();
+    let seen_before = received_len();
+    let result = link.shutdown().await;
+    assert!(result.is_ok(), "{result:?}");
+    pty.slow.store(false, Ordering::Relaxed);
+    wait_until("driver saw stop", || {
+        last_motor_values(&pty.frames()) == [Some(0.0), Some(0.0)]
+    });
+    // What reached the driver after shutdown was asked: stop, not the backlog of old
+    // commands (a frame or two may have been in the driver's read at that moment).
+    let after = pty.received.lock().unwrap_or_else(|p| p.into_inner())[seen_before..].to_vec();
+    let mut d = Decoder::new();
+    d.push(&after);
+    let frames: Vec<Frame> = std::iter::from_fn(|| d.next()).flatten().collect();
+    let moving = frames
+        .iter()
+        .filter(|f| {
+            matches!(f, Frame::Set { command, .. }
+                if command.kind == SetKind::Value && command.target == Target::Motor
+                    && command.value != 0)
+        })
+        .count();
+    assert!(
+        moving <= 4,
+        "{moving} old motor frames reached the driver after shutdown"
+    );
     let _ = std::fs::remove_file(&path);
 }

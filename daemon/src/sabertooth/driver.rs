@@ -12,7 +12,9 @@
 //! are answered (in the request's framing) from the telemetry the plant sets.
 //!
 //! Simplifications (documented, not verified on hardware): a serial timeout drops the duty
-//! to 0 at once (no ramp down); packet Set Value 'R' takes the legacy ramp scale; unscaled
+//! to 0 at once (no ramp down); packet Set Value 'R' (scale -16383 fast ..= 2047 slow, per
+//! Dimension Engineering's `USBSabertooth.h`) is recorded but does not change the ramp rate,
+//! because the vendor gives no ramp time for its values; unscaled
 //! (+2) Gets answer in the same units as scaled ones; every valid frame addressed to the
 //! driver (including Gets and keep-alives) resets the serial timeout.
 
@@ -89,6 +91,8 @@ pub struct EmulatedDriver {
     decoder: Decoder,
     channels: [ChannelState; 2],
     ramp: u8,
+    /// The last packet 'R' value received (its ramp time is undocumented: not modelled).
+    packet_ramp: Option<i16>,
     serial_timeout_s: Option<f64>,
     last_valid_s: Option<f64>,
     timed_out: bool,
@@ -118,6 +122,7 @@ impl EmulatedDriver {
             decoder: Decoder::new(),
             channels: [ChannelState::default(); 2],
             ramp,
+            packet_ramp: None,
             serial_timeout_s: None,
             last_valid_s: None,
             timed_out: false,
@@ -248,14 +253,7 @@ impl EmulatedDriver {
                 scaling::motor_value_to_duty(command.value),
                 now_s,
             ),
-            (SetKind::Value, Target::Ramp) => {
-                if let Ok(setting) = u8::try_from(command.value)
-                    && scaling::ramp_time_s(setting).is_some()
-                {
-                    self.settle(now_s);
-                    self.ramp = setting;
-                }
-            }
+            (SetKind::Value, Target::Ramp) => self.packet_ramp = Some(command.value),
             (SetKind::Timeout, _) => {
                 self.serial_timeout_s =
                     (command.value > 0).then(|| f64::from(command.value) / 1000.0)
@@ -337,6 +335,11 @@ impl EmulatedDriver {
     /// Ramping setting in force, 1..=80.
     pub fn ramp(&self) -> u8 {
         self.ramp
+    }
+
+    /// The last packet ramping value ('R') received, -16383..=2047.
+    pub fn packet_ramp(&self) -> Option<i16> {
+        self.packet_ramp
     }
 
     pub fn deadband(&self) -> u8 {

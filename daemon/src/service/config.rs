@@ -170,6 +170,8 @@ impl DaemonConfig {
         }
         self.realtime.validate()?;
         self.link.validate().map_err(|e| e.to_string())?;
+        crate::sabertooth::link::budget::LineBudget::check(&self.link, control_hz)
+            .map_err(|e| e.to_string())?;
         self.ngc.validate().map_err(|e| e.to_string())?;
         Ok(())
     }
@@ -293,6 +295,7 @@ mod tests {
                 "motors.fin_channel = 3",
             ),
             ("[bus]", "[bus]\nbogus = 1", "unknown field `bogus`"),
+            ("baud = 115200", "baud = 9600", "link config: baud = 9600"),
         ];
         for (from, to, needle) in cases {
             assert!(text.contains(from), "sim.toml lacks {from:?}");

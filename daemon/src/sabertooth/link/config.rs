@@ -61,9 +61,18 @@ pub struct LinkConfig {
     /// Driver serial timeout set on every connect, ms, 100..=12700 (legacy sends it in 100 ms
     /// units, rounded up). Motors stop if the daemon goes silent this long.
     pub serial_timeout_ms: u32,
-    /// Ramping setting 1..=80 (legacy command 16; sent as the 'R' value with packet serial,
-    /// assumed to use the same scale). 1 = 0.256 s from full forward to full reverse.
+    /// Legacy protocol only: ramping setting 1..=80, sent as legacy command 16 on every connect.
+    /// 1..=10 fast, 11..=20 slow, 21..=80 intermediate; 1 = 0.256 s from full forward to full
+    /// reverse (`shared/hardware/sabertooth-2x32.md` section 1, after the Sabertooth 2x12 user
+    /// guide, "16: Ramping"). The packet protocols do not use this scale: see `packet_ramp`.
     pub ramp: u8,
+    /// Packet protocols only: the ramping value sent as Set Value 'R' on every connect, on the
+    /// packet scale -16383 (fast) ..= 2047 (slow) (Dimension Engineering, Arduino library for USB
+    /// Sabertooth Packet Serial, `USBSabertooth.h`, `setRamping`: "The ramping value, between
+    /// -16383 (fast) and 2047 (slow)"). The vendor gives no ramp time per value and no relation
+    /// to the legacy 1..=80 scale, so nothing is converted: unset (the default), no 'R' is sent
+    /// and the driver keeps the ramp configured in it (DEScribe).
+    pub packet_ramp: Option<i16>,
     /// A keep-alive (packet) or a re-send of the motor command (legacy) when nothing was sent
     /// for this long, ms, 10..=60000 and below `serial_timeout_ms`.
     pub keepalive_interval_ms: u32,
@@ -91,6 +100,7 @@ impl Default for LinkConfig {
             address: 128,
             serial_timeout_ms: 500,
             ramp: 1,
+            packet_ramp: None,
             keepalive_interval_ms: 100,
             telemetry_interval_ms: 500,
             reply_timeout_ms: 200,
@@ -101,6 +111,11 @@ impl Default for LinkConfig {
         }
     }
 }
+
+/// Fastest packet ramping value ('R'), per `USBSabertooth.h` `setRamping`.
+pub const PACKET_RAMP_FAST: i16 = -16383;
+/// Slowest packet ramping value ('R'), per `USBSabertooth.h` `setRamping`.
+pub const PACKET_RAMP_SLOW: i16 = 2047;
 
 fn in_range(key: &'static str, value: u32, min: u32, max: u32) -> Result<(), ConfigError> {
     if (min..=max).contains(&value) {
@@ -142,6 +157,15 @@ impl LinkConfig {
         in_range("address", self.address.into(), 128, 135)?;
         in_range("serial_timeout_ms", self.serial_timeout_ms, 100, 12_700)?;
         in_range("ramp", self.ramp.into(), 1, 80)?;
+        if let Some(r) = self.packet_ramp
+            && !(PACKET_RAMP_FAST..=PACKET_RAMP_SLOW).contains(&r)
+        {
+            return Err(ConfigError {
+                key: "packet_ramp",
+                value: r.to_string(),
+                allowed: format!("{PACKET_RAMP_FAST}..={PACKET_RAMP_SLOW}"),
+            });
+        }
         in_range(
             "keepalive_interval_ms",
             self.keepalive_interval_ms,
@@ -277,6 +301,14 @@ mod tests {
                 },
                 "ramp",
                 "1..=80",
+            ),
+            (
+                LinkConfig {
+                    packet_ramp: Some(2048),
+                    ..base.clone()
+                },
+                "packet_ramp",
+                "-16383..=2047",
             ),
             (
                 LinkConfig {

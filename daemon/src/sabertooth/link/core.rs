@@ -2,9 +2,11 @@
 //! hands it `now`, received bytes and new motor duties, and asks what to transmit and when
 //! its next deadline is. No clock, no port.
 //!
-//! Behaviour (issue 3): on every connect it sets the driver's serial timeout and ramp and
+//! Behaviour: on every connect it sets the driver's serial timeout and ramp and
 //! sends the current motor command; a new motor command is sent as soon as it is handed over
-//! (latest wins); when nothing was sent for `keepalive_interval` a keep-alive goes out (legacy
+//! (latest wins), but per channel only when its value changed (or has not been sent for
+//! [`MOTOR_REFRESH`], so a frame lost on the line is corrected): a control loop handing the same
+//! duties over every period does not fill the line; when nothing was sent for `keepalive_interval` a keep-alive goes out (legacy
 //! has none: the motor command is re-sent); battery, current and temperature are polled every
 //! `telemetry_interval` (packet protocols only); a Get unanswered for `reply_timeout` raises
 //! [`LinkEvent::ReplyTimeout`] (line lost); a command older than `command_staleness` is
@@ -25,6 +27,10 @@ use crate::sabertooth::legacy::LegacyCommand;
 use crate::sabertooth::packet::{GetKind, GetRequest, Reply, SetCommand, SetKind};
 use crate::sabertooth::scaling;
 use crate::sabertooth::types::{Address, Channel, Framing, Target};
+
+/// An unchanged motor value is re-sent after this long, so a Set frame lost or garbled on the
+/// line (the driver does not acknowledge Sets) is corrected within it.
+pub const MOTOR_REFRESH: Duration = Duration::from_secs(1);
 
 /// Motor duties for the two driver channels, each in [-1, 1] (sign = direction).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -134,7 +140,10 @@ pub struct LinkCore {
     protocol: Protocol,
     address: Address,
     serial_timeout: Duration,
+    /// Legacy command 16 setting, 1..=80.
     ramp: u8,
+    /// Packet 'R' value, -16383..=2047; `None`: the driver's own setting stays.
+    packet_ramp: Option<i16>,
     keepalive_interval: Duration,
     telemetry_interval: Duration,
     reply_timeout: Duration,
@@ -150,6 +159,8 @@ pub struct LinkCore {
     /// `true` once stop was queued for a stale command (so it is not re-queued each tick).
     stale_stop_sent: bool,
     timers: [Option<Instant>; 4],
+    /// The motor frame last queued per channel on this connection and when.
+    last_motor: [Option<(Vec<u8>, Instant)>; 2],
     outstanding: VecDeque<(GetRequest, Instant)>,
     telemetry: Telemetry,
     unexpected_frames: u64,
@@ -163,6 +174,7 @@ impl LinkCore {
             address: cfg.driver_address(),
             serial_timeout: cfg.serial_timeout(),
             ramp: cfg.ramp,
+            packet_ramp: cfg.packet_ramp,
             keepalive_interval: cfg.keepalive_interval(),
             telemetry_interval: cfg.telemetry_interval(),
             reply_timeout: cfg.reply_timeout(),
@@ -176,6 +188,7 @@ impl LinkCore {
             command: None,
             stale_stop_sent: false,
             timers: [None; 4],
+            last_motor: [None, None],
             outstanding: VecDeque::new(),
             telemetry: Telemetry::default(),
             unexpected_frames: 0,
@@ -218,13 +231,32 @@ impl LinkCore {
         self.push_frame(kind, frame);
     }
 
-    /// Queue motor frames for `duties` (replacing any unsent motor frames: latest wins).
-    fn queue_motor(&mut self, duties: MotorDuties, now: Instant) {
+    /// Queue motor frames for `duties` (replacing any unsent motor frames: latest wins); a
+    /// channel whose value is the one last sent (within [`MOTOR_REFRESH`]) is skipped unless
+    /// `force`.
+    fn queue_motor(&mut self, duties: MotorDuties, now: Instant, force: bool) {
+        let unsent: Vec<Vec<u8>> = self
+            .queue
+            .iter()
+            .filter(|t| t.kind == TxKind::Motor)
+            .map(|t| t.bytes.clone())
+            .collect();
         self.queue.retain(|t| t.kind != TxKind::Motor);
-        for (channel, duty) in [
+        // A replaced frame never left: do not count it as sent.
+        for last in &mut self.last_motor {
+            if last.as_ref().is_some_and(|(b, _)| unsent.contains(b)) {
+                *last = None;
+            }
+        }
+        let before = self.queue.len();
+        for (i, (channel, duty)) in [
             (Channel::One, duties.channel_1),
             (Channel::Two, duties.channel_2),
-        ] {
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let at = self.queue.len();
             match self.framing() {
                 Some(framing) => self.push_set(
                     TxKind::Motor,
@@ -252,8 +284,21 @@ impl LinkCore {
                     self.push_legacy(TxKind::Motor, command);
                 }
             }
+            let Some(frame) = self.queue.get(at).map(|t| t.bytes.clone()) else {
+                continue;
+            };
+            let same = self.last_motor[i].as_ref().is_some_and(|(bytes, sent)| {
+                *bytes == frame && now.saturating_duration_since(*sent) < MOTOR_REFRESH
+            });
+            if same && !force {
+                self.queue.truncate(at);
+            } else {
+                self.last_motor[i] = Some((frame, now));
+            }
         }
-        self.set_timer(Timer::KeepAlive, Some(now + self.keepalive_interval));
+        if self.queue.len() > before {
+            self.set_timer(Timer::KeepAlive, Some(now + self.keepalive_interval));
+        }
     }
 
     fn is_stale(&self, cmd: &TimedDuties, now: Instant) -> bool {
@@ -276,6 +321,7 @@ impl LinkCore {
         self.connected = true;
         self.decoder.reset();
         self.queue.clear();
+        self.last_motor = [None, None];
         self.outstanding.clear();
         self.telemetry = Telemetry::default();
         self.timers = [None; 4];
@@ -292,16 +338,21 @@ impl LinkCore {
                         channel: Channel::All,
                     },
                 );
-                self.push_set(
-                    TxKind::Config,
-                    framing,
-                    SetCommand {
-                        kind: SetKind::Value,
-                        value: i16::from(self.ramp),
-                        target: Target::Ramp,
-                        channel: Channel::All,
-                    },
-                );
+                // The packet 'R' scale (-16383 fast ..= 2047 slow, `USBSabertooth.h`
+                // `setRamping`) is not the legacy 1..=80 one: only a configured packet value is
+                // sent, never a converted legacy setting.
+                if let Some(value) = self.packet_ramp {
+                    self.push_set(
+                        TxKind::Config,
+                        framing,
+                        SetCommand {
+                            kind: SetKind::Value,
+                            value,
+                            target: Target::Ramp,
+                            channel: Channel::All,
+                        },
+                    );
+                }
                 self.set_timer(Timer::Telemetry, Some(now));
             }
             None => {
@@ -310,6 +361,7 @@ impl LinkCore {
                     TxKind::Config,
                     LegacyCommand::SerialTimeout { units_100ms: units },
                 );
+                // Legacy command 16, 1..=80 (fact sheet section 1).
                 self.push_legacy(
                     TxKind::Config,
                     LegacyCommand::Ramping { setting: self.ramp },
@@ -317,7 +369,7 @@ impl LinkCore {
             }
         }
         let duties = self.duties_to_send(now);
-        self.queue_motor(duties, now);
+        self.queue_motor(duties, now, true);
         self.arm_staleness();
     }
 
@@ -325,6 +377,7 @@ impl LinkCore {
     pub fn on_disconnect(&mut self) {
         self.connected = false;
         self.queue.clear();
+        self.last_motor = [None, None];
         self.outstanding.clear();
         self.decoder.reset();
         self.telemetry = Telemetry::default();
@@ -357,7 +410,9 @@ impl LinkCore {
         self.stale_stop_sent = false;
         if self.connected {
             let send = self.duties_to_send(now);
-            self.queue_motor(send, now);
+            // A refused (non-finite) duty is a stop said again, whatever was sent before.
+            let force = matches!(err, Some(DutyError::NotFinite { .. }));
+            self.queue_motor(send, now, force);
         }
         self.arm_staleness();
         err.map_or(Ok(()), Err)
@@ -428,7 +483,7 @@ impl LinkCore {
                 if let Some(cmd) = self.command {
                     if cmd.at + self.command_staleness <= now {
                         self.stale_stop_sent = true;
-                        self.queue_motor(MotorDuties::STOP, now);
+                        self.queue_motor(MotorDuties::STOP, now, true);
                     } else {
                         self.arm_staleness();
                     }
@@ -441,7 +496,7 @@ impl LinkCore {
                     if self.command.is_some_and(|c| self.is_stale(&c, now)) && !self.stale_stop_sent
                     {
                         self.stale_stop_sent = true;
-                        self.queue_motor(MotorDuties::STOP, now);
+                        self.queue_motor(MotorDuties::STOP, now, true);
                     }
                     self.push_set(
                         TxKind::KeepAlive,
@@ -456,8 +511,9 @@ impl LinkCore {
                     self.set_timer(Timer::KeepAlive, Some(now + self.keepalive_interval));
                 }
                 None => {
+                    // Legacy has no keep-alive command: the motor command is the keep-alive.
                     let duties = self.duties_to_send(now);
-                    self.queue_motor(duties, now);
+                    self.queue_motor(duties, now, true);
                 }
             },
             Timer::Telemetry => {
@@ -527,7 +583,7 @@ impl LinkCore {
         self.outstanding.clear();
         self.command = None;
         self.timers = [None; 4];
-        self.queue_motor(MotorDuties::STOP, now);
+        self.queue_motor(MotorDuties::STOP, now, true);
         self.timers = [None; 4];
         self.shut_down = true;
     }
@@ -535,6 +591,11 @@ impl LinkCore {
     /// The next frame to write.
     pub fn poll_transmit(&mut self) -> Option<Transmit> {
         self.queue.pop_front()
+    }
+
+    /// Whether a frame is waiting to be written.
+    pub fn has_transmit(&self) -> bool {
+        !self.queue.is_empty()
     }
 
     /// The earliest deadline, if any.

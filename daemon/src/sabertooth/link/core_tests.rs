@@ -75,7 +75,8 @@ fn packet_connect_sets_timeout_ramp_and_stop() {
         })
         .collect();
     assert_eq!(kinds[0], (SetKind::Timeout, Target::Motor, 500));
-    assert_eq!(kinds[1], (SetKind::Value, Target::Ramp, 1));
+    // The legacy ramp setting is not sent on the packet scale; no packet ramp configured.
+    assert!(kinds.iter().all(|k| k.1 != Target::Ramp), "{kinds:?}");
     assert_eq!(
         motor_values(&frames),
         vec![(Channel::One, 0), (Channel::Two, 0)]
@@ -445,4 +446,84 @@ fn reply_from_other_address_is_ignored() {
     }
     assert!(saw_timeout);
     let _ = GetKind::Battery;
+}
+
+#[test]
+fn unchanged_duties_are_not_resent_a_keepalive_goes_instead() {
+    let t0 = Instant::now();
+    let mut core = LinkCore::new(&cfg(Protocol::Packet));
+    core.on_connect(t0);
+    core.handle_timeout(t0); // telemetry
+    drain(&mut core);
+    let duties = MotorDuties {
+        channel_1: 0.5,
+        channel_2: -0.25,
+    };
+    let mut motor_frames = 0;
+    let mut keepalives = 0;
+    // The control loop hands the same duties over every 10 ms for 500 ms.
+    for tick in 1..=50u64 {
+        let t = t0 + ms(10 * tick);
+        core.set_duties(duties, t, t).ok();
+        core.handle_timeout(t);
+        for (kind, _) in drain(&mut core) {
+            match kind {
+                TxKind::Motor => motor_frames += 1,
+                TxKind::KeepAlive => keepalives += 1,
+                _ => {}
+            }
+        }
+    }
+    assert_eq!(
+        motor_frames, 2,
+        "one frame per channel, then nothing new to say"
+    );
+    assert!(
+        keepalives >= 4,
+        "keep-alives keep the driver's timeout fed: {keepalives}"
+    );
+    // One channel changes: only that channel goes out.
+    let t = t0 + ms(510);
+    core.set_duties(
+        MotorDuties {
+            channel_1: 0.5,
+            channel_2: 0.25,
+        },
+        t,
+        t,
+    )
+    .ok();
+    assert_eq!(motor_values(&drain(&mut core)), vec![(Channel::Two, 512)]);
+    // An unchanged value is refreshed after MOTOR_REFRESH (a lost frame is corrected).
+    let t = t0 + ms(10) + super::core::MOTOR_REFRESH;
+    core.set_duties(
+        MotorDuties {
+            channel_1: 0.5,
+            channel_2: 0.25,
+        },
+        t,
+        t,
+    )
+    .ok();
+    assert_eq!(motor_values(&drain(&mut core)), vec![(Channel::One, 1024)]);
+}
+
+#[test]
+fn packet_ramp_is_sent_on_the_packet_scale() {
+    let t0 = Instant::now();
+    for value in [-16383i16, 2047] {
+        let mut c = cfg(Protocol::PacketCrc);
+        c.ramp = 20; // legacy only: must not leak into the packet frame
+        c.packet_ramp = Some(value);
+        let mut core = LinkCore::new(&c);
+        core.on_connect(t0);
+        let ramps: Vec<i16> = drain(&mut core)
+            .into_iter()
+            .filter_map(|(_, f)| match f {
+                Frame::Set { command, .. } if command.target == Target::Ramp => Some(command.value),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(ramps, vec![value]);
+    }
 }

@@ -1,13 +1,17 @@
 //! The host's link to the Sabertooth 2x32.
 //!
 //! - [`config`]: [`LinkConfig`], TOML keys, validation.
+//! - [`budget`]: whether the baud rate carries the worst-case traffic.
 //! - [`core`]: the sans-IO state machine (what to send when; no clock, no port).
+//! - [`pacing`]: the host writes no faster than the line carries.
 //! - [`shell`]: [`LinkHandle`], the imperative shell that owns the serial port on a dedicated
 //!   thread, reports [`LinkStatus`] and reconnects with backoff.
 //! - [`supervisor`]: what "up" means, the reconnect backoff and the no-reply diagnosis.
 
+pub mod budget;
 pub mod config;
 pub mod core;
+pub mod pacing;
 pub mod shell;
 pub mod supervisor;
 

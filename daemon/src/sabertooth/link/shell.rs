@@ -18,7 +18,6 @@
 //! starts again from the minimum only after a healthy session; "up" waits for the driver's
 //! first reply ([`super::supervisor`]).
 
-use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
@@ -29,6 +28,7 @@ use serialport::SerialPort;
 use tokio::sync::{oneshot, watch};
 
 use super::core::{LinkCore, LinkEvent, MotorDuties};
+use super::pacing::LineClock;
 use super::supervisor::{HEALTHY_PERIOD, Supervisor};
 use super::{LinkConfig, LinkError, LinkStatus};
 use crate::vocabulary::LinkState;
@@ -39,6 +39,9 @@ const READ_POLL: Duration = Duration::from_millis(20);
 const WRITE_TIMEOUT: Duration = Duration::from_millis(500);
 /// Longest wait without a deadline (the core always has one while connected).
 const IDLE_WAIT: Duration = Duration::from_millis(200);
+/// Longest wait at shutdown for the stop frames to leave the port's output buffer (two 10-byte
+/// frames take 21 ms at 9600 baud).
+const STOP_DRAIN_LIMIT: Duration = Duration::from_millis(200);
 
 type ShutdownReply = oneshot::Sender<Result<(), LinkError>>;
 
@@ -116,6 +119,7 @@ impl LinkHandle {
                         HEALTHY_PERIOD,
                     ),
                     last_open_error: None,
+                    line: LineClock::new(cfg.baud),
                     cfg,
                     rx,
                     tx,
@@ -186,6 +190,8 @@ struct Runner {
     supervisor: Supervisor,
     /// The last open error logged (each different one is said once, at warn).
     last_open_error: Option<String>,
+    /// What the line still has to send of what was written.
+    line: LineClock,
     rx: mpsc::Receiver<Msg>,
     tx: mpsc::SyncSender<Msg>,
     slot: Arc<Slot>,
@@ -401,15 +407,57 @@ impl Runner {
         let now = Instant::now();
         self.core.on_connect(now);
         self.core.shutdown(now);
-        self.write_pending(port.as_mut())
-            .and_then(|_| port.flush().map_err(|e| format!("flush: {e}")))
+        self.write_stop(port.as_mut())
             .map_err(LinkError::StopNotWritten)
+    }
+
+    /// Write the stop the core has queued ahead of anything still buffered: what the port has
+    /// not sent yet is dropped (stop must not wait behind a backlog of older commands), stop is
+    /// written, then the output drains, bounded by [`STOP_DRAIN_LIMIT`].
+    fn write_stop(&mut self, port: &mut dyn SerialPort) -> Result<(), String> {
+        if let Err(e) = port.clear(serialport::ClearBuffer::Output) {
+            tracing::warn!("sabertooth link: could not drop unsent output before stop: {e}");
+        }
+        self.line.reset();
+        self.write_pending(port)?;
+        let until = Instant::now() + STOP_DRAIN_LIMIT;
+        loop {
+            match port.bytes_to_write() {
+                Ok(0) => break,
+                Ok(n) if Instant::now() >= until => {
+                    return Err(format!(
+                        "{n} bytes of stop still unsent after {} ms",
+                        STOP_DRAIN_LIMIT.as_millis()
+                    ));
+                }
+                Ok(_) => std::thread::sleep(Duration::from_millis(1)),
+                // No output count on this port: the drain below still waits for the bytes.
+                Err(_) => break,
+            }
+        }
+        port.flush().map_err(|e| format!("flush: {e}"))
     }
 
     fn write_pending(&mut self, port: &mut dyn SerialPort) -> Result<(), String> {
         while let Some(t) = self.core.poll_transmit() {
             port.write_all(&t.bytes)
                 .map_err(|e| format!("write: {e}"))?;
+            self.line.wrote(t.bytes.len(), Instant::now());
+            self.status.frames_sent += 1;
+        }
+        Ok(())
+    }
+
+    /// Write queued frames no faster than the line carries them ([`super::pacing`]); the rest
+    /// stays queued in the core, where newer motor commands replace older ones.
+    fn write_paced(&mut self, port: &mut dyn SerialPort) -> Result<(), String> {
+        while self.core.has_transmit() && self.line.may_write(Instant::now()) {
+            let Some(t) = self.core.poll_transmit() else {
+                break;
+            };
+            port.write_all(&t.bytes)
+                .map_err(|e| format!("write: {e}"))?;
+            self.line.wrote(t.bytes.len(), Instant::now());
             self.status.frames_sent += 1;
         }
         Ok(())
@@ -426,11 +474,12 @@ impl Runner {
             Err(e) => return SessionEnd::Lost(format!("clone port: {e}")),
         };
         let opened = Instant::now();
+        self.line.reset();
         self.core.on_connect(opened);
         let state = self.supervisor.on_open(opened);
         self.set_state(state);
         let end = loop {
-            if let Err(e) = self.write_pending(port.as_mut()) {
+            if let Err(e) = self.write_paced(port.as_mut()) {
                 break SessionEnd::Lost(e);
             }
             let mut lost = None;
@@ -455,10 +504,13 @@ impl Runner {
                 break SessionEnd::Lost(e);
             }
             let now = Instant::now();
-            let wait = self
+            let mut wait = self
                 .core
                 .poll_timeout()
                 .map_or(IDLE_WAIT, |t| t.saturating_duration_since(now));
+            if self.core.has_transmit() {
+                wait = wait.min(self.line.next_write(now).saturating_duration_since(now));
+            }
             let msg = self.rx.recv_timeout(wait);
             // Whatever woke us, take the latest duties (a dropped wake-up loses nothing).
             self.take_duties(Instant::now());
@@ -474,9 +526,7 @@ impl Runner {
                 Ok(Msg::Shutdown(reply)) => {
                     let now = Instant::now();
                     self.core.shutdown(now);
-                    let result = self
-                        .write_pending(port.as_mut())
-                        .and_then(|_| port.flush().map_err(|e| format!("flush: {e}")));
+                    let result = self.write_stop(port.as_mut());
                     reader.stop();
                     drop(port);
                     return SessionEnd::Shutdown(reply, result.map_err(LinkError::StopNotWritten));
@@ -486,7 +536,7 @@ impl Runner {
                 Err(RecvTimeoutError::Disconnected) => {
                     self.core.shutdown(Instant::now());
                     let result = self
-                        .write_pending(port.as_mut())
+                        .write_stop(port.as_mut())
                         .map_err(LinkError::StopNotWritten);
                     break SessionEnd::Shutdown(None, result);
                 }

@@ -1,0 +1,54 @@
+//! `scomberd --check` as a process: it must refuse what the start would refuse.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn configs_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs")
+}
+
+/// A copy of the shipped `sim.toml` with `from` replaced by `to`, beside a copy of what it
+/// includes; returns the file's path.
+fn variant(name: &str, from: &str, to: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("scomberd-check-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    let read = |f: &str| {
+        std::fs::read_to_string(configs_dir().join(f)).unwrap_or_else(|e| panic!("{f}: {e}"))
+    };
+    let text = read("sim.toml");
+    assert!(text.contains(from), "sim.toml lacks {from:?}");
+    std::fs::write(dir.join("ngc.toml"), read("ngc.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let path = dir.join("sim.toml");
+    std::fs::write(&path, text.replacen(from, to, 1)).unwrap_or_else(|e| panic!("{e}"));
+    path
+}
+
+fn check(path: &PathBuf) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_scomberd"))
+        .arg("--config")
+        .arg(path)
+        .arg("--check")
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run scomberd: {e}"));
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn check_refuses_a_baud_rate_that_cannot_carry_the_default_rates() {
+    let ok = variant("115200", "baud = 115200", "baud = 115200");
+    let (passed, err) = check(&ok);
+    assert!(passed, "{err}");
+    let slow = variant("9600", "baud = 115200", "baud = 9600");
+    let (passed, err) = check(&slow);
+    assert!(!passed, "9600 baud at 100 Hz accepted");
+    assert!(err.contains("baud = 9600"), "{err}");
+    assert!(err.contains("use 38400 or more"), "{err}");
+    for p in [ok, slow] {
+        if let Some(dir) = p.parent() {
+            let _ = std::fs::remove_dir_all(dir);
+        }
+    }
+}
