@@ -524,3 +524,46 @@ fn record_stops_cleanly_on_sigint_with_a_valid_file() {
     assert!(stats.states_published >= states.len() as u64);
     let _ = std::fs::remove_file(&file);
 }
+
+#[test]
+fn stop_gets_through_thirty_monitors_and_the_twenty_fifth_is_told_why_not() {
+    use scomber_daemon::bus::services::MAX_MONITORS;
+    use scomber_daemon::bus::{BusError, MonitorBus};
+    let prefix = unique_prefix("many-monitors");
+    let daemon = FakeDaemon::start(&prefix);
+    let mut monitors = Vec::new();
+    let mut refused = Vec::new();
+    for i in 0..30 {
+        match MonitorBus::<Ipc>::open(&prefix, &format!("monitor-{i}")) {
+            Ok(m) => monitors.push(m),
+            Err(e) => refused.push(e),
+        }
+    }
+    assert_eq!(monitors.len(), MAX_MONITORS);
+    assert_eq!(refused.len(), 30 - MAX_MONITORS);
+    match &refused[0] {
+        e @ BusError::Full { max, .. } => {
+            assert_eq!(*max, MAX_MONITORS);
+            assert!(e.to_string().contains("admits at most 24"), "{e}");
+        }
+        other => panic!("unclear refusal: {other:?}"),
+    }
+    // Every slot taken: an operator command still gets through.
+    let out = scomberctl(&prefix, &["stop"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains("accepted"),
+        "{}",
+        text(&out.stdout)
+    );
+    // Another monitor is refused with the reason, not a raw iceoryx2 error.
+    let out = scomberctl(&prefix, &["status"]);
+    assert_eq!(out.status.code(), Some(4));
+    assert!(
+        text(&out.stderr).contains("admits at most 24"),
+        "{}",
+        text(&out.stderr)
+    );
+    drop(monitors);
+    daemon.finish();
+}

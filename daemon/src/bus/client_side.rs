@@ -23,17 +23,18 @@ type CommandPending<S> =
 /// How often [`MonitorBus::send_command`] polls for the reply.
 const REPLY_POLL: Duration = Duration::from_micros(200);
 
-/// A monitor / operator tool on the bus. The command client and the event wake-up listener
-/// are created on first use, so a pure monitor costs the daemon only two subscriber slots.
+/// A monitor / operator tool on the bus. The command client (a [`CommandBus`] of its own) and
+/// the event wake-up listener are created on first use, so a pure monitor costs the daemon only
+/// two subscriber slots. A tool that only commands opens a [`CommandBus`] instead.
 pub struct MonitorBus<S: Service> {
     names: ServiceNames,
+    node_name: String,
     state_sub: Subscriber<S, VehicleState, ()>,
     events_sub: Subscriber<S, Event, ()>,
     events_listener: Option<(Listener<S>, EventFactory<S>)>,
-    command: Option<(CommandClient<S>, CommandService<S>)>,
+    commands: Option<CommandBus<S>>,
     state_service: PubSubService<S, VehicleState>,
     _events_service: PubSubService<S, Event>,
-    requests_sent: u64,
     node: Node<S>,
 }
 
@@ -52,22 +53,21 @@ impl<S: Service> MonitorBus<S> {
             state_sub: node::subscriber(&state_service, &names.state, &STATE_QOS)?,
             events_sub,
             events_listener: None,
-            command: None,
+            commands: None,
             state_service,
             _events_service: events_service,
-            requests_sent: 0,
             names,
+            node_name: node_name.to_string(),
             node,
         })
     }
 
-    fn command(&mut self) -> Result<&(CommandClient<S>, CommandService<S>), BusError> {
-        if self.command.is_none() {
-            let service = node::open_command::<S>(&self.node, &self.names.command)?;
-            let client = node::command_client(&service, &self.names.command)?;
-            self.command = Some((client, service));
+    fn commands(&mut self) -> Result<&mut CommandBus<S>, BusError> {
+        if self.commands.is_none() {
+            let name = format!("{}-cmd", self.node_name);
+            self.commands = Some(CommandBus::open(&self.names.prefix, &name)?);
         }
-        self.command.as_ref().ok_or_else(|| BusError::Open {
+        self.commands.as_mut().ok_or_else(|| BusError::Open {
             service: self.names.command.clone(),
             detail: "command client missing".to_string(),
         })
@@ -147,13 +147,55 @@ impl<S: Service> MonitorBus<S> {
 
     /// Whether a command server (scomberd) is attached.
     pub fn daemon_attached(&mut self) -> Result<bool, BusError> {
-        let (_, service) = self.command()?;
-        Ok(service.dynamic_config().number_of_servers() > 0)
+        self.commands()?.daemon_attached()
     }
 
     /// Whether a state publisher is attached.
     pub fn state_publishers(&self) -> usize {
         self.state_service.dynamic_config().number_of_publishers()
+    }
+
+    /// Sends `request` and waits up to `timeout` for the reply (see
+    /// [`CommandBus::send_command`]).
+    pub fn send_command(
+        &mut self,
+        request: &CommandRequest,
+        timeout: Duration,
+    ) -> Result<CommandReply, BusError> {
+        self.commands()?.send_command(request, timeout)
+    }
+}
+
+/// An operator command's side of the bus: the command service only. A command never opens the
+/// state or event services, so it gets through however many monitors hold their slots.
+pub struct CommandBus<S: Service> {
+    names: ServiceNames,
+    client: CommandClient<S>,
+    service: CommandService<S>,
+    requests_sent: u64,
+    _node: Node<S>,
+}
+
+impl<S: Service> CommandBus<S> {
+    /// Attaches a command client to `<prefix>/command` (creating the service if no daemon has
+    /// yet).
+    pub fn open(prefix: &str, node_name: &str) -> Result<Self, BusError> {
+        let names = ServiceNames::new(prefix)?;
+        let node = node::create_node::<S>(node_name)?;
+        let service = node::open_command::<S>(&node, &names.command)?;
+        let client = node::command_client(&service, &names.command)?;
+        Ok(CommandBus {
+            names,
+            client,
+            service,
+            requests_sent: 0,
+            _node: node,
+        })
+    }
+
+    /// Whether a command server (scomberd) is attached.
+    pub fn daemon_attached(&mut self) -> Result<bool, BusError> {
+        Ok(self.service.dynamic_config().number_of_servers() > 0)
     }
 
     /// Sends `request` (stamped now, next client sequence) and waits up to `timeout` for the
@@ -177,8 +219,7 @@ impl<S: Service> MonitorBus<S> {
             ..*request
         };
         let command_name = self.names.command.clone();
-        let (client, _) = self.command()?;
-        let pending = client.send_copy(request).map_err(|e| BusError::Send {
+        let pending = self.client.send_copy(request).map_err(|e| BusError::Send {
             service: command_name.clone(),
             detail: format!("{e:?}"),
         })?;

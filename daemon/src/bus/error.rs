@@ -21,6 +21,16 @@ pub enum BusError {
         port: &'static str,
         detail: String,
     },
+    /// The service's limit of monitors (subscribers, clients or nodes) is reached.
+    #[error(
+        "bus service {service:?} admits at most {max} {what}, all in use: close one (those of \
+         processes that died are reclaimed within a second); operator commands still get through"
+    )]
+    Full {
+        service: String,
+        what: &'static str,
+        max: usize,
+    },
     /// Sending failed.
     #[error("cannot send on bus service {service:?}: {detail}")]
     Send { service: String, detail: String },

@@ -16,7 +16,7 @@ pub mod services;
 
 /// The bus time base (CLOCK_MONOTONIC, ns), the shell's clock.
 pub use crate::service::clock::monotonic_ns;
-pub use client_side::MonitorBus;
+pub use client_side::{CommandBus, MonitorBus};
 pub use daemon_side::{DaemonBus, DaemonBusStats, Published};
 pub use error::BusError;
 pub use messages::{

@@ -13,11 +13,13 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::server::Server;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::subscriber::SubscriberCreateError;
 use iceoryx2::prelude::{
     BackpressureStrategy, CallbackProgression, Config, Node, NodeBuilder, NodeName,
     SignalHandlingMode, ZeroCopySend,
 };
 use iceoryx2::service::Service;
+use iceoryx2::service::port_factory::client::ClientCreateError;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use iceoryx2::service::port_factory::request_response::PortFactory as ReqRespFactory;
@@ -70,9 +72,20 @@ pub fn open_pubsub<S: Service, T: Debug + ZeroCopySend + 'static>(
         .subscriber_max_borrowed_samples(qos.subscriber_max_borrowed)
         .max_nodes(qos.max_nodes)
         .open_or_create()
-        .map_err(|e| BusError::Open {
-            service: name.to_string(),
-            detail: format!("{e:?}"),
+        .map_err(|e| {
+            let detail = format!("{e:?}");
+            if detail.contains("ExceedsMaxNumberOfNodes") {
+                BusError::Full {
+                    service: name.to_string(),
+                    what: "processes (nodes)",
+                    max: qos.max_nodes,
+                }
+            } else {
+                BusError::Open {
+                    service: name.to_string(),
+                    detail,
+                }
+            }
         })
 }
 
@@ -103,10 +116,17 @@ pub fn subscriber<S: Service, T: Debug + ZeroCopySend + 'static>(
         .subscriber_builder()
         .buffer_size(qos.subscriber_buffer)
         .create()
-        .map_err(|e| BusError::Port {
-            service: name.to_string(),
-            port: "subscriber",
-            detail: format!("{e:?}"),
+        .map_err(|e| match e {
+            SubscriberCreateError::ExceedsMaxSupportedSubscribers => BusError::Full {
+                service: name.to_string(),
+                what: "monitors (subscribers)",
+                max: qos.max_subscribers,
+            },
+            e => BusError::Port {
+                service: name.to_string(),
+                port: "subscriber",
+                detail: format!("{e:?}"),
+            },
         })
 }
 
@@ -192,10 +212,17 @@ pub fn command_client<S: Service>(
         .client_builder()
         .backpressure_strategy(BackpressureStrategy::DiscardData)
         .create()
-        .map_err(|e| BusError::Port {
-            service: name.to_string(),
-            port: "command client",
-            detail: format!("{e:?}"),
+        .map_err(|e| match e {
+            ClientCreateError::ExceedsMaxSupportedClients => BusError::Full {
+                service: name.to_string(),
+                what: "command clients at once",
+                max: COMMAND_QOS.max_clients,
+            },
+            e => BusError::Port {
+                service: name.to_string(),
+                port: "command client",
+                detail: format!("{e:?}"),
+            },
         })
 }
 

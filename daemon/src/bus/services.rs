@@ -85,7 +85,9 @@ pub struct PubSubQos {
     pub max_nodes: usize,
 }
 
-/// Monitors (scomberctl monitor/record, third-party tools) the state and event services admit.
+/// Monitors (scomberctl monitor/record/status/faults, third-party tools) the state and event
+/// services admit at once; the next one gets [`super::BusError::Full`]. Commands do not count:
+/// they use the command service only ([`super::CommandBus`]).
 pub const MAX_MONITORS: usize = 24;
 
 /// `<prefix>/imu`: the IMU driver or plant publishes, the daemon (and a few tools) read. The

@@ -6,7 +6,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use crate::bus::{
-    BusError, CommandRequest, EventKind, Ipc, MonitorBus, VehicleState, cleanup_stale_resources,
+    BusError, CommandBus, CommandRequest, EventKind, Ipc, MonitorBus, VehicleState,
+    cleanup_stale_resources,
 };
 
 use super::cli::{Cli, CtlCommand};
@@ -72,13 +73,27 @@ impl From<std::io::Error> for Failure {
     }
 }
 
-fn open(cli: &Cli) -> Result<MonitorBus<Ipc>, BusError> {
+fn node_name() -> String {
+    format!("scomberctl-{}", std::process::id())
+}
+
+fn cleanup() {
     // A crashed daemon's server would otherwise look attached and never answer.
     if let Err(e) = cleanup_stale_resources::<Ipc>() {
         tracing::warn!(error = %e, "stale bus resources could not be checked");
     }
-    let name = format!("scomberctl-{}", std::process::id());
-    MonitorBus::<Ipc>::open(&cli.prefix, &name)
+}
+
+fn open(cli: &Cli) -> Result<MonitorBus<Ipc>, BusError> {
+    cleanup();
+    MonitorBus::<Ipc>::open(&cli.prefix, &node_name())
+}
+
+/// A command needs only the command service: however many monitors fill the state and event
+/// services, it gets through.
+fn open_commands(cli: &Cli) -> Result<CommandBus<Ipc>, BusError> {
+    cleanup();
+    CommandBus::<Ipc>::open(&cli.prefix, &node_name())
 }
 
 fn no_daemon(cli: &Cli) -> Failure {
@@ -132,8 +147,8 @@ fn run_inner(cli: &Cli, io: &mut Io<'_>) -> Result<i32, Failure> {
     }
     // Build (and validate) the request before touching the bus.
     let request = request_for(cli)?;
-    let mut bus = open(cli)?;
     if let Some(request) = request {
+        let mut bus = open_commands(cli)?;
         let reply = bus.send_command(&request, timeout)?;
         writeln!(io.out, "{}", view::reply_text(&reply))?;
         return Ok(if reply.is_accepted() {
@@ -142,6 +157,7 @@ fn run_inner(cli: &Cli, io: &mut Io<'_>) -> Result<i32, Failure> {
             EXIT_REJECTED
         });
     }
+    let mut bus = open(cli)?;
     match &cli.command {
         CtlCommand::Status { json } => {
             let state = first_state(cli, &mut bus, timeout)?;
