@@ -567,3 +567,50 @@ fn stop_gets_through_thirty_monitors_and_the_twenty_fifth_is_told_why_not() {
     drop(monitors);
     daemon.finish();
 }
+
+#[test]
+fn a_sigkilled_recorder_leaves_a_file_that_exports_all_but_its_last_chunk() {
+    use scomber_daemon::ctl::record::{CHUNK_MAX_MESSAGES, read_topic_recovering};
+    let prefix = unique_prefix("sigkill");
+    let daemon = FakeDaemon::start(&prefix);
+    let file = temp_path("sigkill.mcap");
+    let _ = std::fs::remove_file(&file);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_scomberctl"))
+        .args(["--prefix", &prefix, "record", file.to_str().expect("utf-8")])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("recorder starts");
+    // Wait (bounded) until two chunks of states are on the disk, as a reader sees them.
+    let want = 2 * CHUNK_MAX_MESSAGES as usize;
+    let mut on_disk = 0;
+    for _ in 0..2_000 {
+        if let Ok((states, _)) = read_topic_recovering(&file, "/scomber/state") {
+            on_disk = states.len();
+            if on_disk >= want {
+                break;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(on_disk >= want, "only {on_disk} states reached the file");
+    // SAFETY: plain kill(2) on our own child.
+    assert_eq!(
+        unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGKILL) },
+        0
+    );
+    let _ = child.wait();
+    let out = scomberctl(&prefix, &["export", file.to_str().expect("utf-8"), "--csv"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let seqs = sequences_from_csv(&text(&out.stdout));
+    // Everything that was on the disk before the kill is exported, in order.
+    assert!(seqs.len() >= on_disk, "{} < {on_disk}", seqs.len());
+    assert!(seqs.windows(2).all(|w| w[0] < w[1]));
+    assert!(
+        text(&out.stderr).contains("last complete chunk"),
+        "{}",
+        text(&out.stderr)
+    );
+    daemon.finish();
+    let _ = std::fs::remove_file(&file);
+}

@@ -5,6 +5,15 @@
 //! so Foxglove Studio opens the file as it is. MCAP `log_time` is the wall-clock receive time
 //! (CLOCK_REALTIME ns, so viewers show real dates); `publish_time` is the message's own
 //! CLOCK_MONOTONIC `stamp_ns`.
+//!
+//! Crash safety: messages go into MCAP chunks of at most [`CHUNK_MAX_MESSAGES`] messages or
+//! [`CHUNK_MAX_AGE`] of recording, whichever comes first; each chunk is written and flushed to
+//! the file as it completes (the schemas and channels in a first chunk at once). Whatever ends
+//! the recording (SIGKILL, a full disk, a crash), the file holds every completed chunk, and
+//! `export` reads a file without its summary or with a torn last chunk up to its last complete
+//! chunk. The most that can be lost is the chunk in progress: [`CHUNK_MAX_AGE`] (1 s) of
+//! recording, at most [`CHUNK_MAX_MESSAGES`] messages. A power cut can lose more (what the
+//! kernel had not written to the disk yet).
 
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Seek, Write};
@@ -15,6 +24,11 @@ use serde_json::{Map, Value, json};
 use crate::bus::{Event, VehicleState};
 
 use super::view;
+
+/// A chunk is closed and flushed after this many messages.
+pub const CHUNK_MAX_MESSAGES: u32 = 250;
+/// A chunk is closed and flushed once its first message is this old.
+pub const CHUNK_MAX_AGE: std::time::Duration = std::time::Duration::from_secs(1);
 
 pub const STATE_TOPIC: &str = "/scomber/state";
 pub const EVENTS_TOPIC: &str = "/scomber/events";
@@ -33,6 +47,11 @@ pub enum RecordError {
     },
     #[error("MCAP error in {path}: {detail}")]
     Mcap { path: String, detail: String },
+    #[error(
+        "no space left on the device (ENOSPC) writing {path}: recording stopped; the file is \
+         readable up to its last completed chunk"
+    )]
+    DiskFull { path: String },
     #[error("{path}: message {sequence} on {topic} is not valid JSON: {detail}")]
     BadMessage {
         path: String,
@@ -72,6 +91,24 @@ pub struct Recorder<W: Write + Seek> {
     events_channel: u16,
     states: u32,
     events: u32,
+    /// Messages in the chunk in progress, and when its first one was written.
+    chunk_messages: u32,
+    chunk_started: Option<std::time::Instant>,
+    max_chunk_messages: u32,
+}
+
+/// The error for a failed MCAP write, naming a full disk.
+fn mcap_error(path: &str, e: mcap::McapError) -> RecordError {
+    const ENOSPC: i32 = 28;
+    match &e {
+        mcap::McapError::Io(io) if io.raw_os_error() == Some(ENOSPC) => RecordError::DiskFull {
+            path: path.to_string(),
+        },
+        _ => RecordError::Mcap {
+            path: path.to_string(),
+            detail: e.to_string(),
+        },
+    }
 }
 
 impl Recorder<BufWriter<std::fs::File>> {
@@ -87,11 +124,23 @@ impl Recorder<BufWriter<std::fs::File>> {
 
 impl<W: Write + Seek> Recorder<W> {
     pub fn new(out: W, path: String) -> Result<Self, RecordError> {
-        let mcap_err = |e: mcap::McapError| RecordError::Mcap {
-            path: path.clone(),
-            detail: e.to_string(),
-        };
-        let mut writer = mcap::Writer::new(out).map_err(mcap_err)?;
+        Self::with_chunk_messages(out, path, CHUNK_MAX_MESSAGES)
+    }
+
+    /// A recorder whose chunks close after `max_chunk_messages` messages (or
+    /// [`CHUNK_MAX_AGE`]).
+    pub fn with_chunk_messages(
+        out: W,
+        path: String,
+        max_chunk_messages: u32,
+    ) -> Result<Self, RecordError> {
+        let mcap_err = |e: mcap::McapError| mcap_error(&path, e);
+        // Chunks are closed by message count and age here, never by the library's size limit
+        // alone (its default, 768 KiB, would be minutes of recording).
+        let mut writer = mcap::WriteOptions::new()
+            .chunk_size(None)
+            .create(out)
+            .map_err(mcap_err)?;
         let state_schema = schema_of(&view::state_json(&VehicleState::unknown())).to_string();
         let event_schema = schema_of(&view::event_json(&Event::default())).to_string();
         let no_metadata = BTreeMap::new();
@@ -111,6 +160,8 @@ impl<W: Write + Seek> Recorder<W> {
         let events_channel = writer
             .add_channel(e, EVENTS_TOPIC, "json", &no_metadata)
             .map_err(mcap_err)?;
+        // Schemas and channels in a first, complete chunk: readable from the start.
+        writer.flush().map_err(mcap_err)?;
         Ok(Recorder {
             writer,
             path,
@@ -118,7 +169,23 @@ impl<W: Write + Seek> Recorder<W> {
             events_channel,
             states: 0,
             events: 0,
+            chunk_messages: 0,
+            chunk_started: None,
+            max_chunk_messages: max_chunk_messages.max(1),
         })
+    }
+
+    /// Close and flush the chunk in progress if it is full or old enough.
+    fn end_chunk_if_due(&mut self) -> Result<(), RecordError> {
+        let old = self
+            .chunk_started
+            .is_some_and(|t| t.elapsed() >= CHUNK_MAX_AGE);
+        if self.chunk_messages >= self.max_chunk_messages || old {
+            self.writer.flush().map_err(|e| mcap_error(&self.path, e))?;
+            self.chunk_messages = 0;
+            self.chunk_started = None;
+        }
+        Ok(())
     }
 
     fn write(
@@ -136,10 +203,11 @@ impl<W: Write + Seek> Recorder<W> {
         };
         self.writer
             .write_to_known_channel(&header, data.to_string().as_bytes())
-            .map_err(|e| RecordError::Mcap {
-                path: self.path.clone(),
-                detail: e.to_string(),
-            })
+            .map_err(|e| mcap_error(&self.path, e))?;
+        self.chunk_messages += 1;
+        self.chunk_started
+            .get_or_insert_with(std::time::Instant::now);
+        self.end_chunk_if_due()
     }
 
     pub fn state(&mut self, state: &VehicleState) -> Result<(), RecordError> {
@@ -161,31 +229,52 @@ impl<W: Write + Seek> Recorder<W> {
 
     /// Writes the summary and footer: the file is complete and valid.
     pub fn finish(mut self) -> Result<(u32, u32), RecordError> {
-        self.writer.finish().map_err(|e| RecordError::Mcap {
-            path: self.path.clone(),
-            detail: e.to_string(),
-        })?;
+        self.writer
+            .finish()
+            .map_err(|e| mcap_error(&self.path, e))?;
         Ok((self.states, self.events))
     }
 }
 
-/// The JSON messages of `topic` in a recording, in file order.
+/// The JSON messages of `topic` in a recording, in file order (up to the last complete chunk
+/// of a damaged file: see [`read_topic_recovering`]).
 pub fn read_topic(path: &Path, topic: &str) -> Result<Vec<Value>, RecordError> {
+    read_topic_recovering(path, topic).map(|(messages, _)| messages)
+}
+
+/// The JSON messages of `topic`, in file order, and what was wrong with the file if it ended
+/// early (a recording cut by SIGKILL, a crash or a full disk has no summary and maybe a torn
+/// last chunk): every message before the first unreadable record is returned.
+pub fn read_topic_recovering(
+    path: &Path,
+    topic: &str,
+) -> Result<(Vec<Value>, Option<String>), RecordError> {
     let name = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| RecordError::Read {
         path: name.clone(),
         source,
     })?;
-    let stream = mcap::MessageStream::new(&bytes).map_err(|e| RecordError::Mcap {
-        path: name.clone(),
-        detail: e.to_string(),
-    })?;
-    let mut out = Vec::new();
-    for message in stream {
-        let message = message.map_err(|e| RecordError::Mcap {
+    // Without the end magic check: a recording that did not finish has none.
+    let stream =
+        mcap::MessageStream::new_with_options(&bytes, mcap::read::Options::IgnoreEndMagic.into())
+            .map_err(|e| RecordError::Mcap {
             path: name.clone(),
             detail: e.to_string(),
         })?;
+    let mut out = Vec::new();
+    let mut damage = None;
+    for message in stream {
+        let message = match message {
+            Ok(m) => m,
+            Err(e) => {
+                damage = Some(format!(
+                    "{name} ends early ({e}): read up to its last complete chunk, {} messages \
+                     of {topic}",
+                    out.len()
+                ));
+                break;
+            }
+        };
         if message.channel.topic != topic {
             continue;
         }
@@ -198,7 +287,7 @@ pub fn read_topic(path: &Path, topic: &str) -> Result<Vec<Value>, RecordError> {
             })?;
         out.push(value);
     }
-    Ok(out)
+    Ok((out, damage))
 }
 
 /// Flattens nested objects to `a.b` keys (arrays joined with `;`), in key order.
@@ -311,6 +400,91 @@ mod tests {
         assert_eq!(lines[3].split(',').nth(col), Some("3.0"));
         assert!(header.contains(&"fin.motor_hz_commanded"));
         let _ = std::fs::remove_file(&dir);
+    }
+
+    /// A file as the kernel has it: what the process wrote, whatever it still buffered.
+    #[derive(Clone, Default)]
+    struct Kernel(std::rc::Rc<std::cell::RefCell<std::io::Cursor<Vec<u8>>>>);
+
+    impl Write for Kernel {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.0.borrow_mut().write(buf)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    impl Seek for Kernel {
+        fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+            self.0.borrow_mut().seek(pos)
+        }
+    }
+
+    #[test]
+    fn a_killed_recording_reads_back_all_but_its_last_chunk() {
+        let kernel = Kernel::default();
+        let per_chunk = 10u32;
+        let mut rec = Recorder::with_chunk_messages(
+            BufWriter::new(kernel.clone()),
+            "killed".to_string(),
+            per_chunk,
+        )
+        .expect("writer");
+        // Two chunks complete, a third in progress when the process dies.
+        for i in 1..=(2 * per_chunk + 5) {
+            rec.state(&VehicleState {
+                sequence: u64::from(i),
+                ..VehicleState::unknown()
+            })
+            .expect("write");
+        }
+        let on_disk = kernel.0.borrow().get_ref().clone();
+        // SIGKILL: nothing more reaches the file (no finish, no drop).
+        std::mem::forget(rec);
+        let path = std::env::temp_dir().join(format!("scomber-killed-{}.mcap", std::process::id()));
+        std::fs::write(&path, &on_disk).expect("write file");
+        let (states, damage) = read_topic_recovering(&path, STATE_TOPIC).expect("readable");
+        let sequences: Vec<u64> = states
+            .iter()
+            .filter_map(|s| s["sequence"].as_u64())
+            .collect();
+        assert_eq!(
+            sequences,
+            (1..=u64::from(2 * per_chunk)).collect::<Vec<_>>()
+        );
+        assert!(damage.is_some(), "an unfinished file is reported");
+        // A file cut in the middle of a chunk (a full disk) reads the same way.
+        let torn = &on_disk[..on_disk.len() - 7];
+        std::fs::write(&path, torn).expect("write file");
+        let (states, _) = read_topic_recovering(&path, STATE_TOPIC).expect("readable");
+        assert!(states.len() as u32 >= per_chunk, "{}", states.len());
+        let _ = std::fs::remove_file(&path);
+    }
+
+    #[test]
+    fn a_new_recording_is_readable_before_its_first_message() {
+        let kernel = Kernel::default();
+        let rec =
+            Recorder::new(BufWriter::new(kernel.clone()), "empty".to_string()).expect("writer");
+        let on_disk = kernel.0.borrow().get_ref().clone();
+        std::mem::forget(rec);
+        let path = std::env::temp_dir().join(format!("scomber-empty-{}.mcap", std::process::id()));
+        std::fs::write(&path, &on_disk).expect("write file");
+        let (states, _) = read_topic_recovering(&path, STATE_TOPIC).expect("readable");
+        assert!(states.is_empty());
+        let _ = std::fs::remove_file(&path);
+    }
+
+    #[test]
+    fn a_full_disk_is_named() {
+        let e = mcap_error(
+            "/mnt/full/rec.mcap",
+            mcap::McapError::Io(std::io::Error::from_raw_os_error(28)),
+        );
+        assert!(matches!(e, RecordError::DiskFull { .. }));
+        assert!(e.to_string().contains("ENOSPC"), "{e}");
+        assert!(e.to_string().contains("last completed chunk"), "{e}");
     }
 
     #[test]

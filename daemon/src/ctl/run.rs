@@ -11,7 +11,7 @@ use crate::bus::{
 };
 
 use super::cli::{Cli, CtlCommand};
-use super::record::{EVENTS_TOPIC, Recorder, STATE_TOPIC, read_topic, write_csv};
+use super::record::{EVENTS_TOPIC, Recorder, STATE_TOPIC, read_topic_recovering, write_csv};
 use super::view;
 use crate::mission_file::Mission;
 
@@ -348,7 +348,11 @@ fn export(
     io: &mut Io<'_>,
 ) -> Result<i32, Failure> {
     let topic = if events { EVENTS_TOPIC } else { STATE_TOPIC };
-    let messages = read_topic(file, topic).map_err(|e| Failure::BadInput(e.to_string()))?;
+    let (messages, damage) =
+        read_topic_recovering(file, topic).map_err(|e| Failure::BadInput(e.to_string()))?;
+    if let Some(damage) = damage {
+        writeln!(io.err, "scomberctl: {damage}")?;
+    }
     match out {
         Some(path) => {
             let mut f = std::fs::File::create(path)
