@@ -69,10 +69,20 @@ pub enum Fault {
     LoopOverrun = 1 << 8,
     /// Driver temperature above the configured limit.
     DriverOverTemperature = 1 << 9,
+    /// The IMU reports a yaw rate beyond what the vehicle can turn (the manoeuvring map's top
+    /// turn rate with a margin).
+    ImuYawRateImplausible = 1 << 10,
+    /// The IMU's heading does not follow its own integrated gyro (jumps, flips, a frozen
+    /// heading while the gyro turns).
+    ImuHeadingInconsistent = 1 << 11,
+    /// More than one publisher on the IMU service: two sources would be interleaved.
+    ImuExtraPublisher = 1 << 12,
+    /// More IMU samples per second than the configured IMU rate allows.
+    ImuSampleRate = 1 << 13,
 }
 
 impl Fault {
-    pub const ALL: [Fault; 10] = [
+    pub const ALL: [Fault; 14] = [
         Fault::ImuStale,
         Fault::ImuInvalid,
         Fault::LinkDown,
@@ -83,6 +93,10 @@ impl Fault {
         Fault::BatteryLow,
         Fault::LoopOverrun,
         Fault::DriverOverTemperature,
+        Fault::ImuYawRateImplausible,
+        Fault::ImuHeadingInconsistent,
+        Fault::ImuExtraPublisher,
+        Fault::ImuSampleRate,
     ];
 
     pub fn name(self) -> &'static str {
@@ -97,6 +111,10 @@ impl Fault {
             Fault::BatteryLow => "battery-low",
             Fault::LoopOverrun => "loop-overrun",
             Fault::DriverOverTemperature => "driver-over-temperature",
+            Fault::ImuYawRateImplausible => "imu-yaw-rate-implausible",
+            Fault::ImuHeadingInconsistent => "imu-heading-inconsistent",
+            Fault::ImuExtraPublisher => "imu-extra-publisher",
+            Fault::ImuSampleRate => "imu-sample-rate",
         }
     }
 }

@@ -8,12 +8,13 @@
 //!
 //! Frames: world x, y in metres; heading counter-clockwise from +x (z up), rad.
 
-use super::config::{ConfigError, EndOfMission, NgcConfig};
+use super::config::{ConfigError, EndOfMission, NgcConfig, Reaction};
 use super::encoder::Encoder;
 use super::failsafe::{self, BatteryMonitor, Observations, Reactions};
 use super::fin_scheduler::{FinCommand, FinScheduler};
 use super::guidance::LosGuidance;
 use super::heading_control::turn_demand;
+use super::imu_plausibility::ImuPlausibility;
 pub use super::interface::{BODY_LENGTH_M, Command, CoreInput, CoreOutput, Rejection, Telemetry};
 use super::mission::{Waypoint, check_mission};
 use super::navigation::{
@@ -22,7 +23,7 @@ use super::navigation::{
 use super::speed_loop::SpeedLoop;
 use super::table::wrap_pi;
 use super::tail::{max_speed_m_s, tail_hz_for_speed};
-use crate::vocabulary::{FinDirection, Mode, RejectReason};
+use crate::vocabulary::{Fault, FinDirection, Mode, RejectReason};
 
 /// The navigation, guidance and control core.
 #[derive(Debug, Clone)]
@@ -49,6 +50,7 @@ pub struct Core {
     mission_complete: bool,
     cross_track_m: f64,
     reactions: Reactions,
+    imu_checks: ImuPlausibility,
     out: CoreOutput,
 }
 
@@ -78,8 +80,21 @@ impl Core {
             mission_complete: false,
             cross_track_m: 0.0,
             reactions: Reactions::default(),
+            imu_checks: ImuPlausibility::new(
+                &cfg.heading_control.manoeuvring_map,
+                cfg.tail.max_hz,
+                cfg.rates.imu_max_hz,
+            ),
             out: CoreOutput::default(),
         })
+    }
+
+    /// The IMU feed as the shell sees it (publishers attached, samples received since start),
+    /// at `now_s`; checked against one source at `rates.imu_max_hz`. A harness without a bus
+    /// need not call it.
+    pub fn observe_imu_feed(&mut self, now_s: f64, publishers: usize, samples_received: u64) {
+        self.imu_checks
+            .observe_feed(now_s, publishers, samples_received);
     }
 
     pub fn mode(&self) -> Mode {
@@ -323,8 +338,15 @@ impl Core {
 
         // IMU and heading filter.
         let imu = check_imu(&cfg.navigation, input.imu.as_ref(), input.now_s);
+        let plausibility = match input.imu {
+            Some(m) if !imu.stale && !imu.invalid => self.imu_checks.check_sample(&m),
+            _ => {
+                self.imu_checks.reset_sample_history();
+                self.imu_checks.checks()
+            }
+        };
         match input.imu {
-            Some(m) if !imu.stale && !imu.invalid => {
+            Some(m) if !imu.stale && !imu.invalid && !plausibility.any() => {
                 let window = window_for_tail_hz(&cfg.navigation, tail_hz_for_nav);
                 self.filter.push(&m, window, tail_hz_for_nav);
             }
@@ -352,7 +374,22 @@ impl Core {
             tail_read_error: self.tail_enc.read_error(),
             battery_v: input.battery_v,
         };
-        let (faults, reactions) = failsafe::evaluate(&cfg.failsafe, &mut self.battery, &obs);
+        let (mut faults, mut reactions) =
+            failsafe::evaluate(&cfg.failsafe, &mut self.battery, &obs);
+        // Implausible IMU data is treated as an invalid IMU (same configured reaction).
+        faults.set(
+            Fault::ImuYawRateImplausible,
+            plausibility.yaw_rate_implausible,
+        );
+        faults.set(
+            Fault::ImuHeadingInconsistent,
+            plausibility.heading_inconsistent,
+        );
+        faults.set(Fault::ImuExtraPublisher, plausibility.extra_publisher);
+        faults.set(Fault::ImuSampleRate, plausibility.sample_rate_too_high);
+        if cfg.failsafe.imu == Reaction::Failsafe && plausibility.any() {
+            reactions.enter_failsafe_heading_modes = true;
+        }
         self.reactions = reactions;
         let heading_mode = matches!(self.mode, Mode::HeadingHold | Mode::Mission);
         let moving = heading_mode || self.mode == Mode::Manual;

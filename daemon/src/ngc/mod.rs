@@ -3,7 +3,8 @@
 //!
 //! - [`config`]: typed, validated configuration ([`NgcConfig`]).
 //! - [`navigation`]: heading filter tuned to the tail-beat frequency ([`heading_kf`]: Kalman
-//!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning.
+//!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning;
+//!   [`imu_plausibility`]: yaw-rate limit from the map, heading against the gyro, the feed.
 //! - [`guidance`]: line-of-sight waypoint following; [`mission`]: waypoint lists.
 //! - [`heading_control`]: heading error and yaw rate -> signed fin frequency (map
 //!   feed-forward, rate feedback, braking curve).
@@ -31,6 +32,7 @@ pub mod fin_scheduler;
 pub mod guidance;
 pub mod heading_control;
 pub mod heading_kf;
+pub mod imu_plausibility;
 pub mod interface;
 pub mod mission;
 pub mod navigation;

@@ -196,6 +196,11 @@ impl<S: Service + 'static> ControlLoop<S> {
             tracing::warn!("command service failed: {e}");
         }
 
+        self.core.observe_imu_feed(
+            now_s,
+            self.bus.imu_publishers(),
+            self.bus.stats().imu_received,
+        );
         let input = CoreInput {
             now_s,
             imu: self.last_imu,
