@@ -278,7 +278,8 @@ pub struct Event {
     pub new_value: i64,
     /// [`EventKind`] as u32.
     pub kind: u32,
-    /// The single [`crate::vocabulary::Fault`] bit for fault events, else 0.
+    /// The single [`crate::vocabulary::Fault`] of a fault event as its mask (`1 << bit`, the
+    /// enum's value), else 0.
     pub fault_bit: u32,
 }
 

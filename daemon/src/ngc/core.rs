@@ -120,8 +120,14 @@ impl Core {
             return Err(Rejection::new(
                 RejectReason::FaultActive,
                 format!(
-                    "active faults forbid moving: {:?}",
-                    self.out.telemetry.faults
+                    "active faults forbid moving: {}",
+                    self.out
+                        .telemetry
+                        .faults
+                        .iter()
+                        .map(|f| f.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             ));
         }

@@ -167,11 +167,19 @@ fn push_fault_changes(out: &mut Events, stamp_ns: u64, before: FaultSet, after: 
 pub fn core_command(request: &CommandRequest) -> Result<Command, Rejection> {
     let decoded = request.decode().map_err(|reason| Rejection {
         reason,
-        message: format!(
-            "request of kind {} is {}",
-            request.kind().map_or("unknown", |k| k.name()),
-            reason.name()
-        ),
+        message: match request.kind() {
+            Some(crate::bus::messages::CommandKind::SetMode) => format!(
+                "set-mode {} is {}: modes are 0 idle, 1 heading-hold, 2 mission, 3 manual, \
+                 4 failsafe",
+                request.mode,
+                reason.name()
+            ),
+            kind => format!(
+                "request of kind {} is {}",
+                kind.map_or("unknown", |k| k.name()),
+                reason.name()
+            ),
+        },
     })?;
     Ok(match decoded {
         msg::Command::SetMode(mode) => Command::SetMode(mode),
@@ -313,5 +321,16 @@ mod tests {
         let r = reply(3, Err(nan), &CommandRequest::set_speed(f64::NAN));
         assert!(!r.is_accepted());
         assert_eq!(r.reason(), Some(RejectReason::NotFinite));
+    }
+
+    #[test]
+    fn a_bad_set_mode_names_its_value() {
+        let request = CommandRequest {
+            mode: 99,
+            ..CommandRequest::set_mode(Mode::Idle)
+        };
+        let r = core_command(&request).expect_err("mode 99 is malformed");
+        assert_eq!(r.reason, RejectReason::Malformed);
+        assert!(r.message.contains("set-mode 99"), "{}", r.message);
     }
 }
