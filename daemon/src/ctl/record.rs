@@ -2,9 +2,11 @@
 //!
 //! Each state and event is written as a JSON message (the objects of [`super::view`]) on the
 //! topics `/scomber/state` and `/scomber/events`, with a JSON Schema derived from those objects,
-//! so Foxglove Studio opens the file as it is. MCAP `log_time` is the wall-clock receive time
-//! (CLOCK_REALTIME ns, so viewers show real dates); `publish_time` is the message's own
-//! CLOCK_MONOTONIC `stamp_ns`.
+//! so Foxglove Studio opens the file as it is. MCAP `log_time` is the wall-clock time of the
+//! message's own stamp (CLOCK_REALTIME ns, so viewers show real dates: `stamp_ns` moved to the
+//! wall clock by the current offset between the two clocks), so the event history a recording
+//! starts with keeps the times the events happened, before the recording began;
+//! `publish_time` is the message's CLOCK_MONOTONIC `stamp_ns`.
 //!
 //! Crash safety: messages go into MCAP chunks of at most [`CHUNK_MAX_MESSAGES`] messages or
 //! [`CHUNK_MAX_AGE`] of recording, whichever comes first; each chunk is written and flushed to
@@ -81,6 +83,18 @@ fn realtime_ns() -> u64 {
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_nanos() as u64)
         .unwrap_or(0)
+}
+
+/// The CLOCK_REALTIME ns of a CLOCK_MONOTONIC stamp (taken on this machine), by the clocks'
+/// offset now; an unknown (0) or future stamp is "now".
+fn wall_time_of(stamp_ns: u64) -> u64 {
+    let now_mono = crate::bus::monotonic_ns();
+    let age = if stamp_ns == 0 {
+        0
+    } else {
+        now_mono.saturating_sub(stamp_ns)
+    };
+    realtime_ns().saturating_sub(age)
 }
 
 /// Writes states and events into an MCAP file.
@@ -198,7 +212,7 @@ impl<W: Write + Seek> Recorder<W> {
         let header = mcap::records::MessageHeader {
             channel_id: channel,
             sequence,
-            log_time: realtime_ns(),
+            log_time: wall_time_of(stamp_ns),
             publish_time: stamp_ns,
         };
         self.writer
@@ -485,6 +499,30 @@ mod tests {
         assert!(matches!(e, RecordError::DiskFull { .. }));
         assert!(e.to_string().contains("ENOSPC"), "{e}");
         assert!(e.to_string().contains("last completed chunk"), "{e}");
+    }
+
+    #[test]
+    fn an_event_from_before_the_recording_keeps_its_own_time() {
+        let mut buf = std::io::Cursor::new(Vec::new());
+        let mut rec = Recorder::new(&mut buf, "mem".to_string()).expect("writer");
+        let now = crate::bus::monotonic_ns();
+        let ten_s = 10_000_000_000u64;
+        rec.event(&Event::mode_changed(
+            now.saturating_sub(ten_s),
+            crate::vocabulary::Mode::Idle,
+            crate::vocabulary::Mode::Manual,
+        ))
+        .expect("write");
+        rec.finish().expect("finish");
+        let bytes = buf.into_inner();
+        let wall_now = realtime_ns();
+        let logged: Vec<u64> = mcap::MessageStream::new(&bytes)
+            .expect("stream")
+            .map(|m| m.expect("message").log_time)
+            .collect();
+        assert_eq!(logged.len(), 1);
+        let age_s = wall_now.saturating_sub(logged[0]) as f64 * 1e-9;
+        assert!((age_s - 10.0).abs() < 5.0, "logged {age_s} s ago");
     }
 
     #[test]
