@@ -12,6 +12,10 @@
 //! - [`service`]: the imperative shell: clocks, control thread, encoder files, systemd.
 //! - [`ctl`]: scomberctl, the operator tool (command line, mission files, views).
 //! - [`vocabulary`]: modes, faults, rejection reasons shared by the core and the bus.
+//! - `wire_enum!`: the one declaration of every enum carried on a wire as an integer.
+
+#[macro_use]
+mod wire_enum;
 
 pub mod bus;
 pub mod ctl;

@@ -1,103 +1,52 @@
 //! Shared vocabulary of the control core and the vehicle bus: operating modes, fault flags,
 //! command-rejection reasons, fin-drive direction and link state.
 //!
-//! These are plain `#[repr(u32)]` enums so that bus messages can carry them as `u32` and every
-//! process (daemon, plant, scomberctl, third-party tools) decodes them the same way.
+//! These are plain `#[repr(u32)]` enums (declared with [`wire_enum!`](crate::wire_enum)) so that
+//! bus messages can carry them as `u32` and every process (daemon, plant, scomberctl, third-party
+//! tools) decodes them the same way.
 
-/// Operating mode of the vehicle.
-#[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum Mode {
-    /// Motors stopped, fins parked feathered.
-    #[default]
-    Idle = 0,
-    /// Hold a commanded heading at a commanded speed.
-    HeadingHold = 1,
-    /// Follow an uploaded list of waypoints with line-of-sight guidance.
-    Mission = 2,
-    /// Operator sets fin-drive frequency/direction and tail frequency directly.
-    Manual = 3,
-    /// A failsafe stopped the vehicle; leaves only by an operator command.
-    Failsafe = 4,
-}
-
-impl Mode {
-    pub const ALL: [Mode; 5] = [
-        Mode::Idle,
-        Mode::HeadingHold,
-        Mode::Mission,
-        Mode::Manual,
-        Mode::Failsafe,
-    ];
-
-    pub fn from_u32(value: u32) -> Option<Mode> {
-        Self::ALL.into_iter().find(|m| *m as u32 == value)
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Mode::Idle => "idle",
-            Mode::HeadingHold => "heading-hold",
-            Mode::Mission => "mission",
-            Mode::Manual => "manual",
-            Mode::Failsafe => "failsafe",
-        }
+wire_enum! {
+    /// Operating mode of the vehicle.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+    pub enum Mode: u32, decode from_u32 {
+        /// Motors stopped, fins parked feathered.
+        #[default]
+        Idle = 0 => "idle",
+        /// Hold a commanded heading at a commanded speed.
+        HeadingHold = 1 => "heading-hold",
+        /// Follow an uploaded list of waypoints with line-of-sight guidance.
+        Mission = 2 => "mission",
+        /// Operator sets fin-drive frequency/direction and tail frequency directly.
+        Manual = 3 => "manual",
+        /// A failsafe stopped the vehicle; leaves only by an operator command.
+        Failsafe = 4 => "failsafe",
     }
 }
 
-/// One fault condition. Each is a bit in a [`FaultSet`].
-#[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Fault {
-    /// No IMU sample newer than the configured staleness.
-    ImuStale = 1 << 0,
-    /// The IMU flagged its sample invalid, or a value was NaN/infinite/out of range.
-    ImuInvalid = 1 << 1,
-    /// The serial link to the motor driver is down.
-    LinkDown = 1 << 2,
-    /// Fin motor driven but its encoder count did not change.
-    FinEncoderFrozen = 1 << 3,
-    /// Tail motor driven but its encoder count did not change.
-    TailEncoderFrozen = 1 << 4,
-    /// The fin encoder could not be read.
-    FinEncoderRead = 1 << 5,
-    /// The tail encoder could not be read.
-    TailEncoderRead = 1 << 6,
-    /// Battery voltage read back from the driver is below the configured threshold.
-    BatteryLow = 1 << 7,
-    /// The control loop missed its deadline.
-    LoopOverrun = 1 << 8,
-    /// Driver temperature above the configured limit.
-    DriverOverTemperature = 1 << 9,
-}
-
-impl Fault {
-    pub const ALL: [Fault; 10] = [
-        Fault::ImuStale,
-        Fault::ImuInvalid,
-        Fault::LinkDown,
-        Fault::FinEncoderFrozen,
-        Fault::TailEncoderFrozen,
-        Fault::FinEncoderRead,
-        Fault::TailEncoderRead,
-        Fault::BatteryLow,
-        Fault::LoopOverrun,
-        Fault::DriverOverTemperature,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Fault::ImuStale => "imu-stale",
-            Fault::ImuInvalid => "imu-invalid",
-            Fault::LinkDown => "link-down",
-            Fault::FinEncoderFrozen => "fin-encoder-frozen",
-            Fault::TailEncoderFrozen => "tail-encoder-frozen",
-            Fault::FinEncoderRead => "fin-encoder-read",
-            Fault::TailEncoderRead => "tail-encoder-read",
-            Fault::BatteryLow => "battery-low",
-            Fault::LoopOverrun => "loop-overrun",
-            Fault::DriverOverTemperature => "driver-over-temperature",
-        }
+wire_enum! {
+    /// One fault condition. Each is a bit in a [`FaultSet`]; its wire value is that bit's mask.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum Fault: u32, decode from_mask {
+        /// No IMU sample newer than the configured staleness.
+        ImuStale = 1 << 0 => "imu-stale",
+        /// The IMU flagged its sample invalid, or a value was NaN/infinite/out of range.
+        ImuInvalid = 1 << 1 => "imu-invalid",
+        /// The serial link to the motor driver is down.
+        LinkDown = 1 << 2 => "link-down",
+        /// Fin motor driven but its encoder count did not change.
+        FinEncoderFrozen = 1 << 3 => "fin-encoder-frozen",
+        /// Tail motor driven but its encoder count did not change.
+        TailEncoderFrozen = 1 << 4 => "tail-encoder-frozen",
+        /// The fin encoder could not be read.
+        FinEncoderRead = 1 << 5 => "fin-encoder-read",
+        /// The tail encoder could not be read.
+        TailEncoderRead = 1 << 6 => "tail-encoder-read",
+        /// Battery voltage read back from the driver is below the configured threshold.
+        BatteryLow = 1 << 7 => "battery-low",
+        /// The control loop missed its deadline.
+        LoopOverrun = 1 << 8 => "loop-overrun",
+        /// Driver temperature above the configured limit.
+        DriverOverTemperature = 1 << 9 => "driver-over-temperature",
     }
 }
 
@@ -138,61 +87,51 @@ impl FaultSet {
     }
 }
 
-/// Why a command was rejected.
-#[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum RejectReason {
-    /// A value was NaN or infinite.
-    NotFinite = 1,
-    /// A value was outside its allowed range.
-    OutOfRange = 2,
-    /// The command is not allowed in the current mode.
-    WrongMode = 3,
-    /// A mission had no waypoints or too many.
-    BadMission = 4,
-    /// An active fault forbids it (e.g. leaving failsafe while the IMU is stale).
-    FaultActive = 5,
-    /// Unknown command kind or malformed request.
-    Malformed = 6,
-}
-
-impl RejectReason {
-    pub fn name(self) -> &'static str {
-        match self {
-            RejectReason::NotFinite => "not-finite",
-            RejectReason::OutOfRange => "out-of-range",
-            RejectReason::WrongMode => "wrong-mode",
-            RejectReason::BadMission => "bad-mission",
-            RejectReason::FaultActive => "fault-active",
-            RejectReason::Malformed => "malformed",
-        }
+wire_enum! {
+    /// Why a command was rejected.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum RejectReason: u32, decode from_u32 {
+        /// A value was NaN or infinite.
+        NotFinite = 1 => "not-finite",
+        /// A value was outside its allowed range.
+        OutOfRange = 2 => "out-of-range",
+        /// The command is not allowed in the current mode.
+        WrongMode = 3 => "wrong-mode",
+        /// A mission had no waypoints or too many.
+        BadMission = 4 => "bad-mission",
+        /// An active fault forbids it (e.g. leaving failsafe while the IMU is stale).
+        FaultActive = 5 => "fault-active",
+        /// Unknown command kind or malformed request.
+        Malformed = 6 => "malformed",
     }
 }
 
-/// Direction the fin-drive motor spins. Positive turns the vehicle to port (counter-clockwise
-/// seen from above, positive yaw rate about a z-up axis); the reversed beat is the mirrored
-/// stroke and turns it to starboard.
-#[repr(i32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum FinDirection {
-    /// Fin drive disengaged, fins parked feathered.
-    #[default]
-    Parked = 0,
-    /// Motor forward: yaw moment positive (turn to port / counter-clockwise, z up).
-    Port = 1,
-    /// Motor reversed: yaw moment negative (turn to starboard / clockwise, z up).
-    Starboard = -1,
+wire_enum! {
+    /// Direction the fin-drive motor spins. Positive turns the vehicle to port (counter-clockwise
+    /// seen from above, positive yaw rate about a z-up axis); the reversed beat is the mirrored
+    /// stroke and turns it to starboard.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+    pub enum FinDirection: i32, decode from_i32 {
+        /// Fin drive disengaged, fins parked feathered.
+        #[default]
+        Parked = 0,
+        /// Motor forward: yaw moment positive (turn to port / counter-clockwise, z up).
+        Port = 1,
+        /// Motor reversed: yaw moment negative (turn to starboard / clockwise, z up).
+        Starboard = -1,
+    }
 }
 
-/// State of the serial link to the motor driver.
-#[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum LinkState {
-    #[default]
-    Connecting = 0,
-    Up = 1,
-    Down = 2,
-    ShutDown = 3,
+wire_enum! {
+    /// State of the serial link to the motor driver.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+    pub enum LinkState: u32, decode from_u32 {
+        #[default]
+        Connecting = 0 => "connecting",
+        Up = 1 => "up",
+        Down = 2 => "down",
+        ShutDown = 3 => "shut-down",
+    }
 }
 
 #[cfg(test)]

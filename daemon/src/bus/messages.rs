@@ -184,78 +184,35 @@ impl VehicleState {
 
 /// Decodes a [`LinkState`] carried as u32.
 pub fn link_state_from_u32(value: u32) -> Option<LinkState> {
-    [
-        LinkState::Connecting,
-        LinkState::Up,
-        LinkState::Down,
-        LinkState::ShutDown,
-    ]
-    .into_iter()
-    .find(|s| *s as u32 == value)
+    LinkState::from_u32(value)
 }
 
 /// Name of a [`LinkState`] for logs and tools.
 pub fn link_state_name(state: LinkState) -> &'static str {
-    match state {
-        LinkState::Connecting => "connecting",
-        LinkState::Up => "up",
-        LinkState::Down => "down",
-        LinkState::ShutDown => "shut-down",
-    }
+    state.name()
 }
 
 /// Decodes a [`FinDirection`] carried as i32.
 pub fn fin_direction_from_i32(value: i32) -> Option<FinDirection> {
-    [
-        FinDirection::Parked,
-        FinDirection::Port,
-        FinDirection::Starboard,
-    ]
-    .into_iter()
-    .find(|d| *d as i32 == value)
+    FinDirection::from_i32(value)
 }
 
-/// What an [`Event`] reports.
-#[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum EventKind {
-    /// `old_value`/`new_value` are [`Mode`] values.
-    ModeChanged = 1,
-    /// `fault_bit` is the [`crate::vocabulary::Fault`] raised; values are the fault sets before/after.
-    FaultRaised = 2,
-    /// `fault_bit` is the fault cleared; values are the fault sets before/after.
-    FaultCleared = 3,
-    /// `old_value` is the waypoint index reached, `new_value` the next one.
-    WaypointReached = 4,
-    /// `new_value` is the number of waypoints completed.
-    MissionComplete = 5,
-    /// `old_value`/`new_value` are [`LinkState`] values.
-    LinkStateChanged = 6,
-}
-
-impl EventKind {
-    pub const ALL: [EventKind; 6] = [
-        EventKind::ModeChanged,
-        EventKind::FaultRaised,
-        EventKind::FaultCleared,
-        EventKind::WaypointReached,
-        EventKind::MissionComplete,
-        EventKind::LinkStateChanged,
-    ];
-
-    pub fn from_u32(value: u32) -> Option<EventKind> {
-        Self::ALL.into_iter().find(|k| *k as u32 == value)
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            EventKind::ModeChanged => "mode-changed",
-            EventKind::FaultRaised => "fault-raised",
-            EventKind::FaultCleared => "fault-cleared",
-            EventKind::WaypointReached => "waypoint-reached",
-            EventKind::MissionComplete => "mission-complete",
-            EventKind::LinkStateChanged => "link-state-changed",
-        }
+wire_enum! {
+    /// What an [`Event`] reports.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum EventKind: u32, decode from_u32 {
+        /// `old_value`/`new_value` are [`Mode`] values.
+        ModeChanged = 1 => "mode-changed",
+        /// `fault_bit` is the [`crate::vocabulary::Fault`] raised; values are the fault sets before/after.
+        FaultRaised = 2 => "fault-raised",
+        /// `fault_bit` is the fault cleared; values are the fault sets before/after.
+        FaultCleared = 3 => "fault-cleared",
+        /// `old_value` is the waypoint index reached, `new_value` the next one.
+        WaypointReached = 4 => "waypoint-reached",
+        /// `new_value` is the number of waypoints completed.
+        MissionComplete = 5 => "mission-complete",
+        /// `old_value`/`new_value` are [`LinkState`] values.
+        LinkStateChanged = 6 => "link-state-changed",
     }
 }
 
@@ -320,47 +277,22 @@ impl Event {
     }
 }
 
-/// Which command a [`CommandRequest`] carries.
-#[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum CommandKind {
-    /// Field `mode` ([`Mode`] as u32).
-    SetMode = 1,
-    /// Field `heading_rad`.
-    SetHeading = 2,
-    /// Field `speed_bl_s`.
-    SetSpeed = 3,
-    /// Fields `waypoints[..waypoint_count]`.
-    UploadMission = 4,
-    /// Fields `fin_hz_signed` (sign = direction, + = port) and `tail_hz`.
-    Manual = 5,
-    /// No fields: stop both motors, park the fins, mode idle.
-    Stop = 6,
-}
-
-impl CommandKind {
-    pub const ALL: [CommandKind; 6] = [
-        CommandKind::SetMode,
-        CommandKind::SetHeading,
-        CommandKind::SetSpeed,
-        CommandKind::UploadMission,
-        CommandKind::Manual,
-        CommandKind::Stop,
-    ];
-
-    pub fn from_u32(value: u32) -> Option<CommandKind> {
-        Self::ALL.into_iter().find(|k| *k as u32 == value)
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            CommandKind::SetMode => "set-mode",
-            CommandKind::SetHeading => "set-heading",
-            CommandKind::SetSpeed => "set-speed",
-            CommandKind::UploadMission => "upload-mission",
-            CommandKind::Manual => "manual",
-            CommandKind::Stop => "stop",
-        }
+wire_enum! {
+    /// Which command a [`CommandRequest`] carries.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum CommandKind: u32, decode from_u32 {
+        /// Field `mode` ([`Mode`] as u32).
+        SetMode = 1 => "set-mode",
+        /// Field `heading_rad`.
+        SetHeading = 2 => "set-heading",
+        /// Field `speed_bl_s`.
+        SetSpeed = 3 => "set-speed",
+        /// Fields `waypoints[..waypoint_count]`.
+        UploadMission = 4 => "upload-mission",
+        /// Fields `fin_hz_signed` (sign = direction, + = port) and `tail_hz`.
+        Manual = 5 => "manual",
+        /// No fields: stop both motors, park the fins, mode idle.
+        Stop = 6 => "stop",
     }
 }
 
@@ -606,16 +538,7 @@ impl CommandReply {
 
 /// Decodes a [`RejectReason`] carried as u32.
 pub fn reject_reason_from_u32(value: u32) -> Option<RejectReason> {
-    [
-        RejectReason::NotFinite,
-        RejectReason::OutOfRange,
-        RejectReason::WrongMode,
-        RejectReason::BadMission,
-        RejectReason::FaultActive,
-        RejectReason::Malformed,
-    ]
-    .into_iter()
-    .find(|r| *r as u32 == value)
+    RejectReason::from_u32(value)
 }
 
 #[cfg(test)]

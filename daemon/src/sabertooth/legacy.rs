@@ -7,25 +7,20 @@
 
 use super::types::{Channel, EncodeError, check_range};
 
-/// Baud-rate settings of command 15 (stored in the driver's EEPROM; it restarts after it).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum BaudRate {
-    B2400 = 1,
-    B9600 = 2,
-    B19200 = 3,
-    B38400 = 4,
-    B115200 = 5,
+wire_enum! {
+    /// Baud-rate settings of command 15 (stored in the driver's EEPROM; it restarts after it);
+    /// the wire value is the command's data byte.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum BaudRate: u8, decode from_data {
+        B2400 = 1,
+        B9600 = 2,
+        B19200 = 3,
+        B38400 = 4,
+        B115200 = 5,
+    }
 }
 
 impl BaudRate {
-    pub const ALL: [BaudRate; 5] = [
-        BaudRate::B2400,
-        BaudRate::B9600,
-        BaudRate::B19200,
-        BaudRate::B38400,
-        BaudRate::B115200,
-    ];
-
     pub fn bits_per_s(self) -> u32 {
         match self {
             BaudRate::B2400 => 2400,
@@ -38,10 +33,6 @@ impl BaudRate {
 
     pub fn from_bits_per_s(baud: u32) -> Option<BaudRate> {
         Self::ALL.into_iter().find(|b| b.bits_per_s() == baud)
-    }
-
-    fn from_data(data: u8) -> Option<BaudRate> {
-        Self::ALL.into_iter().find(|b| *b as u8 == data)
     }
 }
 

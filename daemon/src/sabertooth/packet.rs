@@ -23,75 +23,36 @@ pub fn is_packet_command(command: u8) -> bool {
     matches!(command, SET | GET | REPLY)
 }
 
-/// What a Set changes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum SetKind {
-    /// 0x00: the target's value (motor value -2047..=2047, ramp, ...).
-    Value,
-    /// 0x10: resets the driver's serial timeout without changing anything.
-    KeepAlive,
-    /// 0x20: value != 0 shuts the target down (hard brake), 0 starts it up again.
-    Shutdown,
-    /// 0x40: serial timeout; value in milliseconds (assumed from the vendor library's
-    /// argument name; verify on hardware), 0 disables it.
-    Timeout,
-}
-
-impl SetKind {
-    pub const ALL: [SetKind; 4] = [
-        SetKind::Value,
-        SetKind::KeepAlive,
-        SetKind::Shutdown,
-        SetKind::Timeout,
-    ];
-
-    fn bits(self) -> u8 {
-        match self {
-            SetKind::Value => 0x00,
-            SetKind::KeepAlive => 0x10,
-            SetKind::Shutdown => 0x20,
-            SetKind::Timeout => 0x40,
-        }
-    }
-
-    fn from_bits(bits: u8) -> Option<SetKind> {
-        Self::ALL.into_iter().find(|k| k.bits() == bits)
+wire_enum! {
+    /// What a Set changes (its wire value is the type byte without the sign bit).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum SetKind: u8, decode from_bits, encode bits {
+        /// 0x00: the target's value (motor value -2047..=2047, ramp, ...).
+        Value = 0x00,
+        /// 0x10: resets the driver's serial timeout without changing anything.
+        KeepAlive = 0x10,
+        /// 0x20: value != 0 shuts the target down (hard brake), 0 starts it up again.
+        Shutdown = 0x20,
+        /// 0x40: serial timeout; value in milliseconds (assumed from the vendor library's
+        /// argument name; verify on hardware), 0 disables it.
+        Timeout = 0x40,
     }
 }
 
-/// What a Get asks for (and a Reply answers).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum GetKind {
-    /// 0x00: the target's current value (e.g. motor value -2047..=2047).
-    Value,
-    /// 0x10: battery voltage, value / 10 = volts.
-    Battery,
-    /// 0x20: motor current (scale: sources disagree, see the link's
-    /// `current_scale_a_per_unit`).
-    Current,
-    /// 0x40: temperature, value = degrees C.
-    Temperature,
-}
-
-impl GetKind {
-    pub const ALL: [GetKind; 4] = [
-        GetKind::Value,
-        GetKind::Battery,
-        GetKind::Current,
-        GetKind::Temperature,
-    ];
-
-    fn bits(self) -> u8 {
-        match self {
-            GetKind::Value => 0x00,
-            GetKind::Battery => 0x10,
-            GetKind::Current => 0x20,
-            GetKind::Temperature => 0x40,
-        }
-    }
-
-    fn from_bits(bits: u8) -> Option<GetKind> {
-        Self::ALL.into_iter().find(|k| k.bits() == bits)
+wire_enum! {
+    /// What a Get asks for (and a Reply answers); its wire value is the type byte without the
+    /// unscaled and sign bits.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum GetKind: u8, decode from_bits, encode bits {
+        /// 0x00: the target's current value (e.g. motor value -2047..=2047).
+        Value = 0x00,
+        /// 0x10: battery voltage, value / 10 = volts.
+        Battery = 0x10,
+        /// 0x20: motor current (scale: sources disagree, see the link's
+        /// `current_scale_a_per_unit`).
+        Current = 0x20,
+        /// 0x40: temperature, value = degrees C.
+        Temperature = 0x40,
     }
 }
 

@@ -98,42 +98,20 @@ impl Channel {
     }
 }
 
-/// What a packet-serial Set/Get addresses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Target {
-    /// 'M': motor output.
-    Motor,
-    /// 'P': power output.
-    Power,
-    /// 'R': ramping.
-    Ramp,
-    /// 'Q': freewheel.
-    Freewheel,
-    /// 'T': current limit.
-    CurrentLimit,
-}
-
-impl Target {
-    pub const ALL: [Target; 5] = [
-        Target::Motor,
-        Target::Power,
-        Target::Ramp,
-        Target::Freewheel,
-        Target::CurrentLimit,
-    ];
-
-    pub fn byte(self) -> u8 {
-        match self {
-            Target::Motor => b'M',
-            Target::Power => b'P',
-            Target::Ramp => b'R',
-            Target::Freewheel => b'Q',
-            Target::CurrentLimit => b'T',
-        }
-    }
-
-    pub fn from_byte(byte: u8) -> Option<Target> {
-        Self::ALL.into_iter().find(|t| t.byte() == byte)
+wire_enum! {
+    /// What a packet-serial Set/Get addresses; the wire value is its letter.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum Target: u8, decode from_byte, encode byte {
+        /// 'M': motor output.
+        Motor = b'M',
+        /// 'P': power output.
+        Power = b'P',
+        /// 'R': ramping.
+        Ramp = b'R',
+        /// 'Q': freewheel.
+        Freewheel = b'Q',
+        /// 'T': current limit.
+        CurrentLimit = b'T',
     }
 }
 
