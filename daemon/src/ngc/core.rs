@@ -17,12 +17,12 @@ use super::heading_control::turn_demand;
 pub use super::interface::{BODY_LENGTH_M, Command, CoreInput, CoreOutput, Rejection, Telemetry};
 use super::mission::{Waypoint, check_mission};
 use super::navigation::{
-    DeadReckoning, HeadingFilter, SpeedEstimator, check_imu, window_for_tail_hz,
+    DeadReckoning, HeadingFilter, ImuStatus, SpeedEstimator, check_imu, window_for_tail_hz,
 };
 use super::speed_loop::SpeedLoop;
 use super::table::wrap_pi;
 use super::tail::{max_speed_m_s, tail_hz_for_speed};
-use crate::vocabulary::{FinDirection, Mode, RejectReason};
+use crate::vocabulary::{FaultSet, FinDirection, Mode, RejectReason};
 
 /// The navigation, guidance and control core.
 #[derive(Debug, Clone)]
@@ -290,14 +290,35 @@ impl Core {
     /// One control step of `dt_s` seconds. A `dt_s` that is not a positive finite number
     /// changes nothing and repeats the last output; a `dt_s` longer than
     /// `rates.max_step_s` is clamped to it.
+    ///
+    /// The stages run in this order, each a function of its own: [`Self::read_encoders`],
+    /// [`Self::navigate`], [`Self::monitor_faults`], [`Self::guide`],
+    /// [`Self::schedule_fin_drive`], [`Self::tail_target_hz`], [`Self::run_speed_loops`],
+    /// [`Self::telemetry`].
     pub fn step(&mut self, input: &CoreInput, dt_s: f64) -> CoreOutput {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return self.out;
         }
         let dt = dt_s.min(self.cfg.rates.max_step_s);
-        let cfg = &self.cfg;
+        let motors = self.read_encoders(input, dt);
+        let nav = self.navigate(input, &motors, dt);
+        let (faults, reactions) = self.monitor_faults(input, &nav);
+        self.guide(nav.heading_rad);
+        let err = wrap_pi(self.heading_sp_rad - nav.heading_rad);
+        let fin_cmd = self.schedule_fin_drive(err, &nav, dt);
+        let tail_target_hz = self.tail_target_hz();
+        let drive = self.run_speed_loops(input, &reactions, fin_cmd, tail_target_hz, &motors, dt);
+        self.out = CoreOutput {
+            fin_duty: drive.fin_duty,
+            tail_duty: drive.tail_duty,
+            telemetry: self.telemetry(input, &nav, err, &motors, &drive, faults),
+        };
+        self.out
+    }
 
-        // Encoders: the duty applied since the last step (none while the link is down).
+    /// Encoders: the duty applied since the last step (none while the link is down), and the
+    /// measured motor speeds.
+    fn read_encoders(&mut self, input: &CoreInput, dt: f64) -> MotorSpeeds {
         let (applied_fin, applied_tail) = if input.link_up {
             (self.out.fin_duty, self.out.tail_duty)
         } else {
@@ -305,46 +326,62 @@ impl Core {
         };
         self.fin_enc.update(input.fin_encoder, applied_fin, dt);
         self.tail_enc.update(input.tail_encoder, applied_tail, dt);
-        let fin_hz_meas = if self.fin_enc.valid() {
+        let fin_hz = if self.fin_enc.valid() {
             self.fin_enc.speed_hz()
         } else {
             0.0
         };
-        let tail_hz_meas = if self.tail_enc.valid() {
+        let tail_hz = if self.tail_enc.valid() {
             self.tail_enc.speed_hz()
         } else {
             0.0
         };
         let tail_hz_for_nav = if self.tail_enc.valid() {
-            tail_hz_meas
+            tail_hz
         } else {
             self.out.telemetry.tail_hz_commanded
         };
+        MotorSpeeds {
+            fin_hz,
+            tail_hz,
+            tail_hz_for_nav,
+        }
+    }
 
-        // IMU and heading filter.
+    /// Navigation: IMU checks, heading filter, speed estimate and dead reckoning.
+    fn navigate(&mut self, input: &CoreInput, motors: &MotorSpeeds, dt: f64) -> Navigation {
+        let cfg = &self.cfg;
         let imu = check_imu(&cfg.navigation, input.imu.as_ref(), input.now_s);
         match input.imu {
             Some(m) if !imu.stale && !imu.invalid => {
-                let window = window_for_tail_hz(&cfg.navigation, tail_hz_for_nav);
-                self.filter.push(&m, window, tail_hz_for_nav);
+                let window = window_for_tail_hz(&cfg.navigation, motors.tail_hz_for_nav);
+                self.filter.push(&m, window, motors.tail_hz_for_nav);
             }
             _ => self.filter.reset(),
         }
-        let heading = self.filter.heading_rad();
-        let rate = self.filter.yaw_rate_rad_s();
-        let speed = self.speed.update(
+        let heading_rad = self.filter.heading_rad();
+        let yaw_rate_rad_s = self.filter.yaw_rate_rad_s();
+        let speed_m_s = self.speed.update(
             &cfg.navigation,
             &cfg.heading_control.manoeuvring_map,
-            tail_hz_for_nav,
-            fin_hz_meas,
+            motors.tail_hz_for_nav,
+            motors.fin_hz,
             dt,
         );
-        self.dr.update(heading, speed, dt);
+        self.dr.update(heading_rad, speed_m_s, dt);
+        Navigation {
+            imu,
+            heading_rad,
+            yaw_rate_rad_s,
+            speed_m_s,
+        }
+    }
 
-        // Faults and reactions.
+    /// Faults and reactions: a moving mode that a fault forbids falls to Failsafe.
+    fn monitor_faults(&mut self, input: &CoreInput, nav: &Navigation) -> (FaultSet, Reactions) {
         let obs = Observations {
-            imu_stale: imu.stale,
-            imu_invalid: imu.invalid,
+            imu_stale: nav.imu.stale,
+            imu_invalid: nav.imu.invalid,
             link_down: !input.link_up,
             fin_frozen: self.fin_enc.frozen(),
             tail_frozen: self.tail_enc.frozen(),
@@ -352,7 +389,7 @@ impl Core {
             tail_read_error: self.tail_enc.read_error(),
             battery_v: input.battery_v,
         };
-        let (faults, reactions) = failsafe::evaluate(&cfg.failsafe, &mut self.battery, &obs);
+        let (faults, reactions) = failsafe::evaluate(&self.cfg.failsafe, &mut self.battery, &obs);
         self.reactions = reactions;
         let heading_mode = matches!(self.mode, Mode::HeadingHold | Mode::Mission);
         let moving = heading_mode || self.mode == Mode::Manual;
@@ -363,16 +400,20 @@ impl Core {
             self.mode = Mode::Failsafe;
             self.fin.force_release();
         }
+        (faults, reactions)
+    }
 
-        // Guidance.
+    /// Guidance: the heading setpoint by mode (line of sight in a mission, which may end it).
+    fn guide(&mut self, heading_rad: f64) {
+        let cfg = &self.cfg;
         self.cross_track_m = 0.0;
         match self.mode {
             Mode::Idle | Mode::Failsafe | Mode::Manual => {
-                self.heading_sp_rad = heading;
+                self.heading_sp_rad = heading_rad;
             }
             Mode::HeadingHold => {
                 if self.hold_pending && self.filter.initialised() {
-                    self.heading_sp_rad = heading;
+                    self.heading_sp_rad = heading_rad;
                     self.hold_pending = false;
                 }
             }
@@ -403,13 +444,16 @@ impl Core {
                 }
             }
         }
-        let cfg = &self.cfg;
-        let err = wrap_pi(self.heading_sp_rad - heading);
+    }
 
-        // Fin drive.
+    /// Heading control and fin scheduling: the turn demand for heading error `err` (rad),
+    /// engaged or parked by the scheduler; manual drive as commanded.
+    fn schedule_fin_drive(&mut self, err: f64, nav: &Navigation, dt: f64) -> FinCommand {
+        let cfg = &self.cfg;
         let crank = self.fin_enc.valid().then(|| self.fin_enc.crank_rad());
-        let fin_cmd = match self.mode {
+        match self.mode {
             Mode::HeadingHold | Mode::Mission => {
+                let (rate, speed) = (nav.yaw_rate_rad_s, nav.speed_m_s);
                 let d = turn_demand(&cfg.heading_control, cfg.fin_drive.max_hz, err, rate, speed);
                 match self.fin.schedule(
                     &cfg.heading_control,
@@ -430,29 +474,45 @@ impl Core {
                 self.fin.force_release();
                 self.fin.park(&cfg.fin_drive, crank)
             }
-        };
+        }
+    }
 
-        // Tail drive.
-        let tail_target_hz = match self.mode {
-            Mode::HeadingHold | Mode::Mission => tail_hz_for_speed(&cfg.tail, self.speed_sp_m_s),
+    /// Tail drive: the tail-beat frequency target, Hz.
+    fn tail_target_hz(&self) -> f64 {
+        match self.mode {
+            Mode::HeadingHold | Mode::Mission => {
+                tail_hz_for_speed(&self.cfg.tail, self.speed_sp_m_s)
+            }
             Mode::Manual => self.manual_tail_hz,
             Mode::Idle | Mode::Failsafe => 0.0,
-        };
+        }
+    }
 
-        // Speed loops.
+    /// Speed loops: duties that drive each motor to its target, zero where the link, a fault
+    /// or an invalid encoder forbids driving.
+    fn run_speed_loops(
+        &mut self,
+        input: &CoreInput,
+        reactions: &Reactions,
+        fin_cmd: FinCommand,
+        tail_target_hz: f64,
+        motors: &MotorSpeeds,
+        dt: f64,
+    ) -> Drive {
+        let cfg = &self.cfg;
         let fin_ok = input.link_up && !reactions.stop_fin && self.fin_enc.valid();
         let (fin_hz_cmd, fin_duty) = match fin_cmd {
             FinCommand::Run { hz_signed } if fin_ok => (
                 hz_signed,
                 self.fin_loop
-                    .step(&cfg.speed_loops.fin, hz_signed, fin_hz_meas, dt),
+                    .step(&cfg.speed_loops.fin, hz_signed, motors.fin_hz, dt),
             ),
             FinCommand::Run { hz_signed } => {
                 self.fin_loop.reset(0.0);
                 (hz_signed, 0.0)
             }
             FinCommand::Hold => {
-                self.fin_loop.reset(fin_hz_meas);
+                self.fin_loop.reset(motors.fin_hz);
                 (0.0, 0.0)
             }
         };
@@ -466,52 +526,96 @@ impl Core {
                 0.0
             } else {
                 self.tail_loop
-                    .step(&cfg.speed_loops.tail, tail_target_hz, tail_hz_meas, dt)
+                    .step(&cfg.speed_loops.tail, tail_target_hz, motors.tail_hz, dt)
             };
+        Drive {
+            fin_hz_cmd,
+            fin_duty,
+            tail_target_hz,
+            tail_duty,
+        }
+    }
 
+    /// Telemetry: what this step estimated, commanded and measured.
+    fn telemetry(
+        &self,
+        input: &CoreInput,
+        nav: &Navigation,
+        err: f64,
+        motors: &MotorSpeeds,
+        drive: &Drive,
+        faults: FaultSet,
+    ) -> Telemetry {
         let fin_engaged = match self.mode {
             Mode::Manual => self.manual_fin_hz != 0.0,
             _ => self.fin.engaged(),
         };
         let fin_direction = if !fin_engaged {
             FinDirection::Parked
-        } else if fin_hz_cmd >= 0.0 {
+        } else if drive.fin_hz_cmd >= 0.0 {
             FinDirection::Port
         } else {
             FinDirection::Starboard
         };
-        self.out = CoreOutput {
-            fin_duty,
-            tail_duty,
-            telemetry: Telemetry {
-                stamp_s: input.now_s,
-                mode: self.mode,
-                heading_est_rad: heading,
-                yaw_rate_est_rad_s: rate,
-                speed_est_m_s: speed,
-                x_m: self.dr.x_m,
-                y_m: self.dr.y_m,
-                heading_setpoint_rad: self.heading_sp_rad,
-                heading_error_rad: err,
-                speed_setpoint_m_s: self.speed_sp_m_s,
-                fin_direction,
-                fin_engaged,
-                fin_parked: self.fin.parked() && !fin_engaged,
-                fin_engagements: self.fin.engagements(),
-                fin_hz_commanded: fin_hz_cmd,
-                fin_hz_measured: fin_hz_meas,
-                fin_crank_rad: self.fin_enc.crank_rad(),
-                tail_hz_commanded: tail_target_hz,
-                tail_hz_measured: tail_hz_meas,
-                fin_duty,
-                tail_duty,
-                faults,
-                waypoint_index: self.los.index.min(u32::MAX as usize) as u32,
-                waypoints_total: self.mission.len().min(u32::MAX as usize) as u32,
-                mission_complete: self.mission_complete,
-                cross_track_m: self.cross_track_m,
-            },
-        };
-        self.out
+        Telemetry {
+            stamp_s: input.now_s,
+            mode: self.mode,
+            heading_est_rad: nav.heading_rad,
+            yaw_rate_est_rad_s: nav.yaw_rate_rad_s,
+            speed_est_m_s: nav.speed_m_s,
+            x_m: self.dr.x_m,
+            y_m: self.dr.y_m,
+            heading_setpoint_rad: self.heading_sp_rad,
+            heading_error_rad: err,
+            speed_setpoint_m_s: self.speed_sp_m_s,
+            fin_direction,
+            fin_engaged,
+            fin_parked: self.fin.parked() && !fin_engaged,
+            fin_engagements: self.fin.engagements(),
+            fin_hz_commanded: drive.fin_hz_cmd,
+            fin_hz_measured: motors.fin_hz,
+            fin_crank_rad: self.fin_enc.crank_rad(),
+            tail_hz_commanded: drive.tail_target_hz,
+            tail_hz_measured: motors.tail_hz,
+            fin_duty: drive.fin_duty,
+            tail_duty: drive.tail_duty,
+            faults,
+            waypoint_index: self.los.index.min(u32::MAX as usize) as u32,
+            waypoints_total: self.mission.len().min(u32::MAX as usize) as u32,
+            mission_complete: self.mission_complete,
+            cross_track_m: self.cross_track_m,
+        }
     }
+}
+
+/// Measured motor speeds of one step.
+#[derive(Debug, Clone, Copy)]
+struct MotorSpeeds {
+    /// Fin crank rate from its encoder, Hz (0 while the encoder is invalid).
+    fin_hz: f64,
+    /// Tail crank rate from its encoder, Hz (0 while the encoder is invalid).
+    tail_hz: f64,
+    /// Tail-beat frequency navigation uses, Hz: measured, or the last commanded while the
+    /// tail encoder is invalid.
+    tail_hz_for_nav: f64,
+}
+
+/// What navigation estimated in one step.
+#[derive(Debug, Clone, Copy)]
+struct Navigation {
+    imu: ImuStatus,
+    heading_rad: f64,
+    yaw_rate_rad_s: f64,
+    speed_m_s: f64,
+}
+
+/// What the speed loops commanded in one step.
+#[derive(Debug, Clone, Copy)]
+struct Drive {
+    /// Fin-drive frequency commanded, Hz, signed (+ = port).
+    fin_hz_cmd: f64,
+    fin_duty: f64,
+    /// Tail-beat frequency target, Hz.
+    tail_target_hz: f64,
+    tail_duty: f64,
 }
