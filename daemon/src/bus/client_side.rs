@@ -5,15 +5,15 @@
 use std::time::{Duration, Instant};
 
 use iceoryx2::port::listener::Listener;
-use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::Node;
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 
+use super::endpoint::TopicSubscriber;
 use super::error::BusError;
 use super::messages::{CommandReply, CommandRequest, Event, VehicleState};
-use super::node::{self, CommandClient, CommandService, PubSubService};
+use super::node::{self, CommandClient, CommandService};
 use super::services::{EVENTS_QOS, STATE_QOS, ServiceNames};
 use crate::service::clock::monotonic_ns;
 
@@ -27,12 +27,10 @@ const REPLY_POLL: Duration = Duration::from_micros(200);
 /// are created on first use, so a pure monitor costs the daemon only two subscriber slots.
 pub struct MonitorBus<S: Service> {
     names: ServiceNames,
-    state_sub: Subscriber<S, VehicleState, ()>,
-    events_sub: Subscriber<S, Event, ()>,
+    state: TopicSubscriber<S, VehicleState>,
+    events: TopicSubscriber<S, Event>,
     events_listener: Option<(Listener<S>, EventFactory<S>)>,
     command: Option<(CommandClient<S>, CommandService<S>)>,
-    state_service: PubSubService<S, VehicleState>,
-    _events_service: PubSubService<S, Event>,
     requests_sent: u64,
     node: Node<S>,
 }
@@ -43,18 +41,14 @@ impl<S: Service> MonitorBus<S> {
     pub fn open(prefix: &str, node_name: &str) -> Result<Self, BusError> {
         let names = ServiceNames::new(prefix)?;
         let node = node::create_node::<S>(node_name)?;
-        let state_service = node::open_pubsub::<S, VehicleState>(&node, &names.state, &STATE_QOS)?;
-        let events_service = node::open_pubsub::<S, Event>(&node, &names.events, &EVENTS_QOS)?;
         // Events first: by the time the first state arrives, the daemon has connected the
         // event subscriber too and handed it the event history.
-        let events_sub = node::subscriber(&events_service, &names.events, &EVENTS_QOS)?;
+        let events = TopicSubscriber::open(&node, &names.events, &EVENTS_QOS)?;
         Ok(MonitorBus {
-            state_sub: node::subscriber(&state_service, &names.state, &STATE_QOS)?,
-            events_sub,
+            state: TopicSubscriber::open(&node, &names.state, &STATE_QOS)?,
+            events,
             events_listener: None,
             command: None,
-            state_service,
-            _events_service: events_service,
             requests_sent: 0,
             names,
             node,
@@ -80,19 +74,7 @@ impl<S: Service> MonitorBus<S> {
     /// Every state received since the last call, oldest first (at most the queue length,
     /// [`STATE_QOS`]`.subscriber_buffer`; older ones were overwritten).
     pub fn states(&mut self) -> Result<Vec<VehicleState>, BusError> {
-        let mut out = Vec::new();
-        loop {
-            match self.state_sub.receive() {
-                Ok(Some(sample)) => out.push(*sample.payload()),
-                Ok(None) => return Ok(out),
-                Err(e) => {
-                    return Err(BusError::Receive {
-                        service: self.names.state.clone(),
-                        detail: format!("{e:?}"),
-                    });
-                }
-            }
-        }
+        self.state.all()
     }
 
     /// The newest state received since the last call (drains the queue), `None` if none.
@@ -103,19 +85,7 @@ impl<S: Service> MonitorBus<S> {
     /// Every event received since the last call, oldest first. The first call after opening
     /// also returns the recent history (up to [`EVENTS_QOS`]`.history_size` events).
     pub fn events(&mut self) -> Result<Vec<Event>, BusError> {
-        let mut out = Vec::new();
-        loop {
-            match self.events_sub.receive() {
-                Ok(Some(sample)) => out.push(*sample.payload()),
-                Ok(None) => return Ok(out),
-                Err(e) => {
-                    return Err(BusError::Receive {
-                        service: self.names.events.clone(),
-                        detail: format!("{e:?}"),
-                    });
-                }
-            }
-        }
+        self.events.all()
     }
 
     /// Sleeps until the daemon signals a new event or `timeout` passes; `true` if woken.
@@ -153,7 +123,7 @@ impl<S: Service> MonitorBus<S> {
 
     /// Whether a state publisher is attached.
     pub fn state_publishers(&self) -> usize {
-        self.state_service.dynamic_config().number_of_publishers()
+        self.state.publishers()
     }
 
     /// Sends `request` (stamped now, next client sequence) and waits up to `timeout` for the

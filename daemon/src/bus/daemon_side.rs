@@ -8,27 +8,17 @@
 //! loans. [`DaemonBus`] holds both on one thread (tools, tests, fake daemons).
 
 use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::Node;
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 
+pub use super::endpoint::Published;
+use super::endpoint::{TopicPublisher, TopicSubscriber};
 use super::error::BusError;
 use super::messages::{CommandReply, CommandRequest, Event, ImuSample, VehicleState};
-use super::node::{self, CommandServer, CommandService, PubSubService};
+use super::node::{self, CommandServer, CommandService};
 use super::services::{EVENTS_QOS, IMU_QOS, STATE_QOS, ServiceNames};
-
-/// Result of one publish.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Published {
-    /// The sequence number the bus gave the sample.
-    pub sequence: u64,
-    /// Subscribers it was delivered to (a full queue loses its oldest sample instead).
-    pub receivers: usize,
-}
 
 /// Counters of a [`DaemonBus`] since it was opened.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -44,9 +34,8 @@ pub struct DaemonBusStats {
 /// The daemon's inputs: the IMU subscriber and the command server.
 pub struct DaemonInputs<S: Service> {
     names: ServiceNames,
-    imu_sub: Subscriber<S, ImuSample, ()>,
+    imu: TopicSubscriber<S, ImuSample>,
     server: CommandServer<S>,
-    imu_service: PubSubService<S, ImuSample>,
     command_service: CommandService<S>,
     stats: DaemonBusStats,
     node: Node<S>,
@@ -54,12 +43,9 @@ pub struct DaemonInputs<S: Service> {
 
 /// The daemon's outputs: the state and event publishers and the event wake-up.
 pub struct DaemonOutputs<S: Service> {
-    names: ServiceNames,
-    state_pub: Publisher<S, VehicleState, ()>,
-    events_pub: Publisher<S, Event, ()>,
+    state: TopicPublisher<S, VehicleState>,
+    events: TopicPublisher<S, Event>,
     events_notifier: Notifier<S>,
-    state_service: PubSubService<S, VehicleState>,
-    events_service: PubSubService<S, Event>,
     _events_wakeup: EventFactory<S>,
     stats: DaemonBusStats,
     _node: Node<S>,
@@ -144,12 +130,11 @@ impl<S: Service> DaemonInputs<S> {
     pub fn open(prefix: &str, node_name: &str) -> Result<Self, BusError> {
         let names = ServiceNames::new(prefix)?;
         let node = node::create_node::<S>(node_name)?;
-        let imu_service = node::open_pubsub::<S, ImuSample>(&node, &names.imu, &IMU_QOS)?;
+        let imu = TopicSubscriber::open(&node, &names.imu, &IMU_QOS)?;
         let command_service = node::open_command::<S>(&node, &names.command)?;
         Ok(DaemonInputs {
-            imu_sub: node::subscriber(&imu_service, &names.imu, &IMU_QOS)?,
+            imu,
             server: node::command_server(&command_service, &names.command)?,
-            imu_service,
             command_service,
             stats: DaemonBusStats::default(),
             names,
@@ -165,21 +150,9 @@ impl<S: Service> DaemonInputs<S> {
     /// `None` if nothing arrived since the last call.
     pub fn latest_imu(&mut self) -> Result<Option<ImuSample>, BusError> {
         let mut newest = None;
-        loop {
-            match self.imu_sub.receive() {
-                Ok(Some(sample)) => {
-                    self.stats.imu_received += 1;
-                    newest = Some(*sample.payload());
-                }
-                Ok(None) => return Ok(newest),
-                Err(e) => {
-                    return Err(BusError::Receive {
-                        service: self.names.imu.clone(),
-                        detail: format!("{e:?}"),
-                    });
-                }
-            }
-        }
+        let received = self.imu.drain(|sample| newest = Some(sample))?;
+        self.stats.imu_received += received as u64;
+        Ok(newest)
     }
 
     /// Answers every pending command with `f` (non-blocking). The reply's `sequence` is set to
@@ -216,7 +189,7 @@ impl<S: Service> DaemonInputs<S> {
 
     /// Publishers attached to the IMU service.
     pub fn imu_publishers(&self) -> usize {
-        self.imu_service.dynamic_config().number_of_publishers()
+        self.imu.publishers()
     }
 
     /// Command clients attached.
@@ -236,18 +209,15 @@ impl<S: Service> DaemonOutputs<S> {
     pub fn open(prefix: &str, node_name: &str) -> Result<Self, BusError> {
         let names = ServiceNames::new(prefix)?;
         let node = node::create_node::<S>(node_name)?;
-        let state_service = node::open_pubsub::<S, VehicleState>(&node, &names.state, &STATE_QOS)?;
-        let events_service = node::open_pubsub::<S, Event>(&node, &names.events, &EVENTS_QOS)?;
+        let state = TopicPublisher::open(&node, &names.state, &STATE_QOS)?;
+        let events = TopicPublisher::open(&node, &names.events, &EVENTS_QOS)?;
         let events_wakeup = node::open_event::<S>(&node, &names.events)?;
         Ok(DaemonOutputs {
-            state_pub: node::publisher(&state_service, &names.state)?,
-            events_pub: node::publisher(&events_service, &names.events)?,
+            state,
+            events,
             events_notifier: node::notifier(&events_wakeup, &names.events)?,
-            state_service,
-            events_service,
             _events_wakeup: events_wakeup,
             stats: DaemonBusStats::default(),
-            names,
             _node: node,
         })
     }
@@ -261,53 +231,31 @@ impl<S: Service> DaemonOutputs<S> {
         // First hand the event history to monitors that attached since the last event
         // (iceoryx2 delivers history when a publisher updates its connections; cheap if none),
         // so a monitor that sees its first state also has the recent events.
-        if let Err(e) = self.events_pub.update_connections() {
+        if let Err(e) = self.events.update_connections() {
             tracing::debug!(error = ?e, "event publisher could not reach a new subscriber");
         }
-        let sequence = self.stats.states_published + 1;
-        let sample = VehicleState { sequence, ..*state };
-        let receivers = self
-            .state_pub
-            .send_copy(sample)
-            .map_err(|e| BusError::Send {
-                service: self.names.state.clone(),
-                detail: format!("{e:?}"),
-            })?;
-        self.stats.states_published = sequence;
-        Ok(Published {
-            sequence,
-            receivers,
-        })
+        let published = self.state.publish(*state)?;
+        self.stats.states_published = published.sequence;
+        Ok(published)
     }
 
     /// Publishes `event` with the next event sequence number and wakes event listeners.
     pub fn publish_event(&mut self, event: &Event) -> Result<Published, BusError> {
-        let sequence = self.stats.events_published + 1;
-        let sample = Event { sequence, ..*event };
-        let receivers = self
-            .events_pub
-            .send_copy(sample)
-            .map_err(|e| BusError::Send {
-                service: self.names.events.clone(),
-                detail: format!("{e:?}"),
-            })?;
-        self.stats.events_published = sequence;
+        let published = self.events.publish(*event)?;
+        self.stats.events_published = published.sequence;
         if let Err(e) = self.events_notifier.notify() {
             tracing::debug!(error = ?e, "event wake-up notification failed");
         }
-        Ok(Published {
-            sequence,
-            receivers,
-        })
+        Ok(published)
     }
 
     /// Subscribers attached to the state service (monitors, including dead ones not yet cleaned).
     pub fn state_subscribers(&self) -> usize {
-        self.state_service.dynamic_config().number_of_subscribers()
+        self.state.subscribers()
     }
 
     /// Subscribers attached to the events service.
     pub fn event_subscribers(&self) -> usize {
-        self.events_service.dynamic_config().number_of_subscribers()
+        self.events.subscribers()
     }
 }

@@ -8,6 +8,7 @@
 
 pub mod client_side;
 pub mod daemon_side;
+pub mod endpoint;
 pub mod error;
 pub mod messages;
 pub mod node;
@@ -17,7 +18,8 @@ pub mod services;
 /// The bus time base (CLOCK_MONOTONIC, ns), the shell's clock.
 pub use crate::service::clock::monotonic_ns;
 pub use client_side::MonitorBus;
-pub use daemon_side::{DaemonBus, DaemonBusStats, Published};
+pub use daemon_side::{DaemonBus, DaemonBusStats};
+pub use endpoint::{Published, Sequenced, TopicPublisher, TopicSubscriber};
 pub use error::BusError;
 pub use messages::{
     Command, CommandKind, CommandReply, CommandRequest, Event, EventKind, ImuSample, MAX_WAYPOINTS,

@@ -3,13 +3,12 @@
 //! The daemon never reads it (it would be cheating: the daemon sees only the IMU, encoders and
 //! driver read-back).
 
-use iceoryx2::port::publisher::Publisher;
 use iceoryx2::prelude::{Node, ZeroCopySend};
 use iceoryx2::service::Service;
 
-use scomber_daemon::bus::BusError;
-use scomber_daemon::bus::node::{self, PubSubService};
+use scomber_daemon::bus::node;
 use scomber_daemon::bus::services::{PubSubQos, ServiceNames};
+use scomber_daemon::bus::{BusError, Sequenced, TopicPublisher, TopicSubscriber};
 
 /// Suffix of the truth topic under the bus prefix.
 pub const TRUTH_SUFFIX: &str = "plant/truth";
@@ -77,12 +76,15 @@ impl PlantTruth {
     pub const PYTHON_STRUCT_FORMAT: &'static str = "<4Q12d2I";
 }
 
+impl Sequenced for PlantTruth {
+    fn with_sequence(self, sequence: u64) -> Self {
+        PlantTruth { sequence, ..self }
+    }
+}
+
 /// Publishes [`PlantTruth`] on `<prefix>/plant/truth`.
 pub struct TruthPublisher<S: Service> {
-    name: String,
-    publisher: Publisher<S, PlantTruth, ()>,
-    _service: PubSubService<S, PlantTruth>,
-    published: u64,
+    truth: TopicPublisher<S, PlantTruth>,
     _node: Node<S>,
 }
 
@@ -92,39 +94,25 @@ impl<S: Service> TruthPublisher<S> {
         ServiceNames::new(prefix)?;
         let name = truth_service_name(prefix);
         let node = node::create_node::<S>(node_name)?;
-        let service = node::open_pubsub::<S, PlantTruth>(&node, &name, &TRUTH_QOS)?;
         Ok(TruthPublisher {
-            publisher: node::publisher(&service, &name)?,
-            _service: service,
-            published: 0,
-            name,
+            truth: TopicPublisher::open(&node, &name, &TRUTH_QOS)?,
             _node: node,
         })
     }
 
     /// Publishes `truth` with the next sequence number (`truth.sequence` is ignored).
     pub fn publish(&mut self, truth: &PlantTruth) -> Result<u64, BusError> {
-        let sequence = self.published + 1;
-        self.publisher
-            .send_copy(PlantTruth { sequence, ..*truth })
-            .map_err(|e| BusError::Send {
-                service: self.name.clone(),
-                detail: format!("{e:?}"),
-            })?;
-        self.published = sequence;
-        Ok(sequence)
+        Ok(self.truth.publish(*truth)?.sequence)
     }
 
     pub fn published(&self) -> u64 {
-        self.published
+        self.truth.published()
     }
 }
 
 /// A subscriber to the truth topic (tests, operator tools).
 pub struct TruthSubscriber<S: Service> {
-    name: String,
-    subscriber: iceoryx2::port::subscriber::Subscriber<S, PlantTruth, ()>,
-    _service: PubSubService<S, PlantTruth>,
+    truth: TopicSubscriber<S, PlantTruth>,
     _node: Node<S>,
 }
 
@@ -133,30 +121,15 @@ impl<S: Service> TruthSubscriber<S> {
         ServiceNames::new(prefix)?;
         let name = truth_service_name(prefix);
         let node = node::create_node::<S>(node_name)?;
-        let service = node::open_pubsub::<S, PlantTruth>(&node, &name, &TRUTH_QOS)?;
         Ok(TruthSubscriber {
-            subscriber: node::subscriber(&service, &name, &TRUTH_QOS)?,
-            _service: service,
-            name,
+            truth: TopicSubscriber::open(&node, &name, &TRUTH_QOS)?,
             _node: node,
         })
     }
 
     /// Every sample received since the last call, oldest first (at most the queue length).
     pub fn samples(&mut self) -> Result<Vec<PlantTruth>, BusError> {
-        let mut out = Vec::new();
-        loop {
-            match self.subscriber.receive() {
-                Ok(Some(sample)) => out.push(*sample.payload()),
-                Ok(None) => return Ok(out),
-                Err(e) => {
-                    return Err(BusError::Receive {
-                        service: self.name.clone(),
-                        detail: format!("{e:?}"),
-                    });
-                }
-            }
-        }
+        self.truth.all()
     }
 }
 
