@@ -39,7 +39,7 @@ pub struct LockstepSetup {
     pub ngc: NgcConfig,
     pub imu: ImuModel,
     /// Sabertooth channel (1 or 2) of the fin motor; the tail is on the other.
-    pub fin_channel: u8,
+    pub fin_channel: Channel,
     pub driver: DriverConfig,
 }
 
@@ -68,7 +68,7 @@ impl Lockstep {
         let core = Core::new(&setup.ngc)?;
         let control_dt_s = 1.0 / setup.ngc.rates.control_hz;
         let substeps = (control_dt_s / vehicle.step_size_s()).ceil().max(1.0) as usize;
-        let (fin_channel, tail_channel) = if setup.fin_channel == 2 {
+        let (fin_channel, tail_channel) = if setup.fin_channel == Channel::Two {
             (Channel::Two, Channel::One)
         } else {
             (Channel::One, Channel::Two)

@@ -121,7 +121,6 @@ impl SimConfig {
         })
     }
 
-    /// Sabertooth channel of the fin motor.
     /// The lockstep set-up this file describes (the daemon's core, the plant, the IMU model and
     /// the emulated driver as the daemon's link would find it).
     pub fn lockstep_setup(&self) -> crate::lockstep::LockstepSetup {
@@ -134,13 +133,14 @@ impl SimConfig {
         }
     }
 
+    /// Sabertooth channel of the fin motor.
     pub fn fin_channel(&self) -> Channel {
-        channel(self.daemon.motors.fin_channel)
+        self.daemon.motors.fin_channel
     }
 
     /// Sabertooth channel of the tail motor.
     pub fn tail_channel(&self) -> Channel {
-        channel(self.daemon.motors.tail_channel)
+        self.daemon.motors.tail_channel
     }
 
     /// The emulated driver's DIP switches and power-up ramp, from `[link]` (the daemon sets the
@@ -153,15 +153,6 @@ impl SimConfig {
             ramp: link.ramp,
             current_scale_a_per_unit: link.current_scale_a_per_unit,
         }
-    }
-}
-
-fn channel(number: u8) -> Channel {
-    // DaemonConfig validated 1 or 2.
-    if number == 2 {
-        Channel::Two
-    } else {
-        Channel::One
     }
 }
 

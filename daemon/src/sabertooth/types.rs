@@ -98,6 +98,31 @@ impl Channel {
     }
 }
 
+/// `1`, `2` or `*`, as the driver's documentation and the configuration files write them.
+impl std::fmt::Display for Channel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Channel::One => "1",
+            Channel::Two => "2",
+            Channel::All => "*",
+        })
+    }
+}
+
+/// A motor channel in a configuration file is the integer `1` or `2` (one motor each; `All`
+/// is no motor's channel, so it cannot be configured).
+impl<'de> serde::Deserialize<'de> for Channel {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        match i64::deserialize(deserializer)? {
+            1 => Ok(Channel::One),
+            2 => Ok(Channel::Two),
+            n => Err(serde::de::Error::custom(format!(
+                "motor channel {n} is out of range: allowed 1 or 2"
+            ))),
+        }
+    }
+}
+
 wire_enum! {
     /// What a packet-serial Set/Get addresses; the wire value is its letter.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -22,6 +22,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::ngc::config::NgcConfig;
+use crate::sabertooth::Channel;
 use crate::sabertooth::link::LinkConfig;
 use crate::service::realtime::RealtimeConfig;
 
@@ -51,12 +52,12 @@ pub struct BusConfig {
     pub state_rate_hz: f64,
 }
 
-/// `[motors]`: Sabertooth channel (1 or 2) of each motor.
+/// `[motors]`: Sabertooth channel (`1` or `2` in the file) of each motor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MotorsConfig {
-    pub fin_channel: u8,
-    pub tail_channel: u8,
+    pub fin_channel: Channel,
+    pub tail_channel: Channel,
 }
 
 /// `[encoder_files]`: paths of the counter interface's `count` files.
@@ -141,7 +142,7 @@ impl DaemonConfig {
             ("motors.fin_channel", self.motors.fin_channel),
             ("motors.tail_channel", self.motors.tail_channel),
         ] {
-            if !(1..=2).contains(&ch) {
+            if ch.index().is_none() {
                 return Err(format!("{key} = {ch} is out of range: allowed 1 or 2"));
             }
         }
@@ -180,7 +181,7 @@ impl DaemonConfig {
         fin_duty: f64,
         tail_duty: f64,
     ) -> crate::sabertooth::link::MotorDuties {
-        if self.motors.fin_channel == 1 {
+        if self.motors.fin_channel == Channel::One {
             crate::sabertooth::link::MotorDuties {
                 channel_1: fin_duty,
                 channel_2: tail_duty,
@@ -290,7 +291,12 @@ mod tests {
             (
                 "fin_channel = 1",
                 "fin_channel = 3",
-                "motors.fin_channel = 3",
+                "motor channel 3 is out of range: allowed 1 or 2\nin `motors.fin_channel`",
+            ),
+            (
+                "fin_channel = 1",
+                "fin_channel = \"1\"",
+                "in `motors.fin_channel`",
             ),
             ("[bus]", "[bus]\nbogus = 1", "unknown field `bogus`"),
         ];
@@ -345,8 +351,8 @@ mod tests {
         let (text, path) = shipped("sim.toml");
         let mut cfg = DaemonConfig::parse(&text, &path).unwrap();
         cfg.motors = MotorsConfig {
-            fin_channel: 2,
-            tail_channel: 1,
+            fin_channel: Channel::Two,
+            tail_channel: Channel::One,
         };
         let d = cfg.channel_duties(0.5, -0.25);
         assert_eq!((d.channel_1, d.channel_2), (-0.25, 0.5));

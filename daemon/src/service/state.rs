@@ -5,6 +5,7 @@ use crate::bus::messages::{
     self as msg, CommandReply, CommandRequest, Event, EventKind, VehicleState,
 };
 use crate::ngc::{BODY_LENGTH_M, Command, Rejection, Telemetry, Waypoint};
+use crate::sabertooth::Channel;
 use crate::service::loop_stats::LoopStats;
 use crate::vocabulary::{Fault, FaultSet, LinkState, Mode};
 
@@ -23,11 +24,11 @@ impl LinkSnapshot {
     /// Reads the link status, picking the fin and tail channels (1-based) out of it.
     pub fn from_status(
         status: &crate::sabertooth::link::LinkStatus,
-        fin_channel: u8,
-        tail_channel: u8,
+        fin_channel: Channel,
+        tail_channel: Channel,
     ) -> LinkSnapshot {
         let pick =
-            |values: &[Option<f64>; 2], channel: u8| values[usize::from(channel.clamp(1, 2) - 1)];
+            |values: &[Option<f64>; 2], channel: Channel| values[channel.index().unwrap_or(0)];
         LinkSnapshot {
             state: status.state,
             battery_v: status.battery_v,
