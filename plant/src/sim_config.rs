@@ -13,6 +13,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use scomber_daemon::ngc::BODY_LENGTH_M;
+use scomber_daemon::ngc::config::NgcConfig;
 use scomber_daemon::sabertooth::{Address, Channel, DriverConfig};
 use scomber_daemon::service::config::{DaemonConfig, DaemonConfigError};
 
@@ -154,6 +156,39 @@ impl SimConfig {
             current_scale_a_per_unit: link.current_scale_a_per_unit,
         }
     }
+}
+
+/// Facts the daemon's configuration and the vehicle file both state, which must agree: the
+/// encoders' counts per motor revolution and gear ratios (`ngc.encoders.*` against
+/// `[fin_motor]`/`[tail_motor]`), and the body length behind the BL/s speed unit
+/// ([`BODY_LENGTH_M`] against `body.body_length_m`). One line per disagreement, naming both
+/// keys and both values; empty when they agree.
+pub fn cross_file_mismatches(ngc: &NgcConfig, vehicle: &VehicleParams) -> Vec<String> {
+    let mut out = Vec::new();
+    for (name, encoder, motor) in [
+        ("fin", &ngc.encoders.fin, &vehicle.fin_motor),
+        ("tail", &ngc.encoders.tail, &vehicle.tail_motor),
+    ] {
+        if encoder.counts_per_rev != motor.counts_per_rev {
+            out.push(format!(
+                "ngc.encoders.{name}.counts_per_rev = {} but {name}_motor.counts_per_rev = {}",
+                encoder.counts_per_rev, motor.counts_per_rev
+            ));
+        }
+        if encoder.gear_ratio != motor.gear_ratio {
+            out.push(format!(
+                "ngc.encoders.{name}.gear_ratio = {} but {name}_motor.gear_ratio = {}",
+                encoder.gear_ratio, motor.gear_ratio
+            ));
+        }
+    }
+    if BODY_LENGTH_M != vehicle.body.body_length_m {
+        out.push(format!(
+            "the daemon's BODY_LENGTH_M = {BODY_LENGTH_M} m but body.body_length_m = {} m",
+            vehicle.body.body_length_m
+        ));
+    }
+    out
 }
 
 impl PlantTable {

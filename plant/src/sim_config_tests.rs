@@ -160,3 +160,32 @@ fn defining_file_follows_include_precedence() {
     let err = defining_file(&dir.0.join("loop.toml"), &key, 0).unwrap_err();
     assert!(err.contains("deeper"), "{err}");
 }
+
+#[test]
+fn the_daemon_and_the_vehicle_agree_on_encoders_gears_and_body_length() {
+    let vehicle = VehicleParams::load(configs_dir().join("vehicle.toml")).unwrap();
+    for name in ["sim.toml", "onboard.toml"] {
+        let daemon = DaemonConfig::load(&configs_dir().join(name)).unwrap();
+        let mismatches = cross_file_mismatches(&daemon.ngc, &vehicle);
+        assert!(mismatches.is_empty(), "{name}: {mismatches:?}");
+    }
+}
+
+#[test]
+fn a_disagreement_names_both_keys_and_values() {
+    let mut vehicle = VehicleParams::load(configs_dir().join("vehicle.toml")).unwrap();
+    let daemon = DaemonConfig::load(&configs_dir().join("sim.toml")).unwrap();
+    vehicle.tail_motor.gear_ratio += 1.0;
+    vehicle.fin_motor.counts_per_rev *= 2;
+    vehicle.body.body_length_m = 1.0;
+    let mismatches = cross_file_mismatches(&daemon.ngc, &vehicle);
+    assert_eq!(mismatches.len(), 3, "{mismatches:?}");
+    let all = mismatches.join("\n");
+    for needle in [
+        "ngc.encoders.tail.gear_ratio = 19 but tail_motor.gear_ratio = 20",
+        "ngc.encoders.fin.counts_per_rev = 64 but fin_motor.counts_per_rev = 128",
+        "BODY_LENGTH_M = 0.8 m but body.body_length_m = 1 m",
+    ] {
+        assert!(all.contains(needle), "{all}");
+    }
+}
