@@ -1,4 +1,4 @@
-//! scomberd's failsafes with the daemon as a real process (issue 4, item 7 and "Done when"):
+//! scomberd's failsafes with the daemon as a real process:
 //! it starts, publishes, answers commands, reacts to each failsafe and shuts down cleanly.
 //!
 //! No plant process: the test plays the hardware itself ([`hil_support::hardware::Hardware`]:

@@ -1,4 +1,4 @@
-//! Across processes (issue 5): `scomber-plant hil` and `scomberd` as real processes over the pty
+//! Across processes: `scomber-plant hil` and `scomberd` as real processes over the pty
 //! and shared memory, each test on its own bus prefix and paths (see `hil_support`).
 //!
 //! Bounds: every wait is bounded; the only time bound asserted is the serial-timeout stop,
@@ -17,7 +17,7 @@ use scomber_daemon::bus::messages::link_state_from_u32;
 use scomber_daemon::service::clock::monotonic_ns;
 use scomber_daemon::vocabulary::{LinkState, Mode};
 
-/// Heading tolerance for "reached", rad (5°, the step-response band of issue 5).
+/// Heading tolerance for "reached", rad (5°, the band the step-response study settles into).
 const REACHED_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
 /// Longest a 60–90° turn at 0.25 BL/s may take here (measured ~6–8 s on a loaded machine).
 const TURN_TIMEOUT: Duration = Duration::from_secs(40);

@@ -1,4 +1,4 @@
-//! Monitors do no harm (issue 6 item 3): eight monitors that never read, a reference monitor
+//! Monitors do no harm: eight monitors that never read, a reference monitor
 //! that reads everything and one monitor attaching and leaving a hundred times (thirty over
 //! shared memory) leave the
 //! publisher's sequence numbers gap-free, every publish delivered to every attached monitor

@@ -1,4 +1,4 @@
-//! Navigation, guidance and control core (issue 4, items 2-5): plain structs stepped with
+//! Navigation, guidance and control core: plain structs stepped with
 //! measurements and `dt`; no clocks, no I/O.
 //!
 //! - [`config`]: typed, validated configuration ([`NgcConfig`]).

@@ -162,12 +162,6 @@ impl LegacyCommand {
             _ => other,
         }
     }
-
-    /// `true` if [`LegacyCommand::from_bytes`] would give a typed (non-`Other`) variant for
-    /// this command number (used to keep `Other` from aliasing typed commands on encode).
-    pub fn is_typed_number(command: u8) -> bool {
-        matches!(command, 0..=7 | 14..=17)
-    }
 }
 
 fn float_to_i32(v: f64) -> i32 {

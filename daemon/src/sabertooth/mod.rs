@@ -1,5 +1,5 @@
 //! Sabertooth 2x32 motor driver: the wire protocols as a sans-IO codec, the serial link that
-//! owns the port, and the driver's own side for the simulated plant (issue 3).
+//! owns the port, and the driver's own side for the simulated plant.
 //!
 //! Protocol facts: `shared/hardware/sabertooth-2x32.md`. Layout, one purpose per file:
 //!

@@ -19,11 +19,6 @@ pub fn monotonic_ns() -> u64 {
         .saturating_add(ts.tv_nsec as u64)
 }
 
-/// [`monotonic_ns`] in seconds.
-pub fn monotonic_s() -> f64 {
-    monotonic_ns() as f64 * 1e-9
-}
-
 /// Sleeps until the absolute `CLOCK_MONOTONIC` time `deadline_ns` (no drift: periodic loops add
 /// their period to the previous deadline, not to "now"). Restarts after signals.
 pub fn sleep_until_ns(deadline_ns: u64) {

@@ -1,4 +1,4 @@
-//! `scomber-bench`: the real-time evidence of issue 7, each figure measured side by side with a
+//! `scomber-bench`: the real-time evidence, each figure measured side by side with a
 //! baseline in the same run and printed as one table (see `plant/README-bench.md`).
 //!
 //! Scenarios, one file each: [`loop_timing`] (scomberd's 100 Hz loop vs a plain

@@ -1,4 +1,4 @@
-//! scomber-bench: the real-time evidence benchmark (issue 7). Prints the machine and one table;
+//! scomber-bench: the real-time evidence benchmark. Prints the machine and one table;
 //! every figure is measured next to its baseline in the same run. See plant/README-bench.md.
 //!
 //! Needs `scomberd` from the same cargo profile next to this executable (exit 2 with the build

@@ -1,4 +1,4 @@
-//! The fin motor, transmission and fins as one crank degree of freedom (issue 2 item 4).
+//! The fin motor, transmission and fins as one crank degree of freedom.
 //!
 //! Motor output shaft = crank (1:1: one crank revolution is one fin beat, DESIGN.md). With
 //! `γ = g(θ)`, `g' = dγ/dθ`, `g'' = d²γ/dθ²`, fin yaw inertia `I(φ) = I_s + I_a(φ)`

@@ -9,7 +9,7 @@
 //! Drive modes: `Motor` integrates the crank from its gearmotor's torque at the commanded duty;
 //! the prescribed modes (used by the sweep) hold the crank rate constant; the motor current is
 //! then reported as zero and no electrical energy is integrated (the motor is not simulated).
-//! The fin drive's crank equation is PLANT-A's [`FinDrive::evaluate`] (body coupling: surge and
+//! The fin drive's crank equation is [`FinDrive::evaluate`] (body coupling: surge and
 //! yaw rate enter the fin loads; the fin loads enter the body as a surge/sway force and M_PF on
 //! the forebody).
 
@@ -222,11 +222,6 @@ impl Vehicle {
             self.s[ITAIL_RATE] = TAU * finite_or_zero(tail_hz);
         }
         self.refresh_state(&PlantInput::default());
-    }
-
-    /// Current drive modes.
-    pub fn modes(&self) -> (FinDriveMode, TailDriveMode) {
-        (self.fin_mode, self.tail_mode)
     }
 
     /// Body length BL (m).

@@ -1,4 +1,4 @@
-//! Runs a mission file in lockstep and reports how it went (issue 5, item 2).
+//! Runs a mission file in lockstep and reports how it went.
 //!
 //! The vehicle starts at the mission's start pose in a trimmed straight cruise at the mission's
 //! speed, holding its start heading for a warm-up (the heading filter and the speed loops

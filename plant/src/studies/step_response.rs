@@ -1,4 +1,4 @@
-//! A heading step at a steady cruise, judged against the physical limit (issue 5, item 3).
+//! A heading step at a steady cruise, judged against the physical limit.
 //!
 //! The controller's run: trimmed straight cruise at the requested speed, heading hold at 0 for
 //! the warm-up, then a step to the target heading. Settling time is the time from the step to

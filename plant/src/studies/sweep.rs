@@ -1,4 +1,4 @@
-//! The manoeuvring-map sweep (issue 2 item 6; paper §3.2, Table 3): for each fin-motor frequency
+//! The manoeuvring-map sweep (paper §3.2, Table 3): for each fin-motor frequency
 //! and swimming speed, trim the tail to straight cruise at that speed, run the fin crank at the
 //! constant frequency, wait for a steady turn, and measure the turnabout radius (BL) from the
 //! centre-of-mass path.
@@ -140,18 +140,6 @@ pub fn validate_grid(motor_hz: &[f64], speed_bl_s: &[f64]) -> Result<(), SweepEr
         }
     }
     Ok(())
-}
-
-/// Simulate one cell: straight trim, fins on, speed hold, steady check, circle fit.
-pub fn run_cell(
-    params: &VehicleParams,
-    motor_hz: f64,
-    speed_bl_s: f64,
-    settings: &SweepSettings,
-) -> Result<CellResult, SweepError> {
-    validate_grid(&[motor_hz], &[speed_bl_s])?;
-    let (v, tail_hz) = trimmed_vehicle(params, speed_bl_s)?;
-    run_trimmed_cell(v, tail_hz, motor_hz, speed_bl_s, settings)
 }
 
 /// A vehicle in steady straight cruise at `speed_bl_s` (tail at constant frequency, fins

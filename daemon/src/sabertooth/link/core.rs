@@ -2,7 +2,7 @@
 //! hands it `now`, received bytes and new motor duties, and asks what to transmit and when
 //! its next deadline is. No clock, no port.
 //!
-//! Behaviour (issue 3): on every connect it sets the driver's serial timeout and ramp and
+//! Behaviour: on every connect it sets the driver's serial timeout and ramp and
 //! sends the current motor command; a new motor command is sent as soon as it is handed over
 //! (latest wins); when nothing was sent for `keepalive_interval` a keep-alive goes out (legacy
 //! has none: the motor command is re-sent); battery, current and temperature are polled every
