@@ -1,11 +1,62 @@
-//! The README's configuration reference and the shipped configuration files list the same keys.
+//! The README's configuration reference is generated from the parameter tables (the same
+//! tables validation checks against), and the tables list exactly the keys the shipped
+//! configuration files set.
+//!
+//! After changing a table, write the README's reference with
+//! `SCOMBER_WRITE_README=1 cargo test --test config_reference`.
 
 mod common;
 
 use std::collections::BTreeSet;
 
+use scomber_daemon::ngc::config_validate::PARAMS as NGC;
+use scomber_daemon::params::{MARKDOWN_HEADER, Param, markdown_rows};
+use scomber_daemon::sabertooth::link::config::PARAMS as LINK;
+use scomber_daemon::service::config::{BUS_PARAMS, ENCODER_FILES_PARAMS, MOTORS_PARAMS};
+use scomber_daemon::service::realtime::PARAMS as REALTIME;
+use scomber_plant::sim_config::PARAMS as PLANT;
+
+const START: &str = "<!-- config-reference:start -->";
+const END: &str = "<!-- config-reference:end -->";
+
 /// Keys the schema accepts that the shipped files leave at their default.
 const OPTIONAL: &[&str] = &["plant.truth_rate_hz"];
+
+/// The reference, between the markers: one table per file group.
+fn reference() -> String {
+    let daemon = [
+        markdown_rows("bus.", BUS_PARAMS),
+        markdown_rows("motors.", MOTORS_PARAMS),
+        markdown_rows("encoder_files.", ENCODER_FILES_PARAMS),
+        markdown_rows("realtime.", REALTIME),
+        markdown_rows("link.", LINK),
+    ]
+    .concat();
+    format!(
+        "\n`configs/onboard.toml`, `configs/sim.toml` (scomberd)\n\n{MARKDOWN_HEADER}{daemon}\n\
+         `[plant]` of `configs/sim.toml` (scomber-plant `hil`, `sim`, `step`; ignored by scomberd)\n\n\
+         {MARKDOWN_HEADER}{}\n\
+         `configs/ngc.toml` (the controller, `[ngc.*]`, included by both)\n\n{MARKDOWN_HEADER}{}",
+        markdown_rows("plant.", PLANT),
+        markdown_rows("ngc.", NGC),
+    )
+}
+
+fn keys<C>(prefix: &str, params: &[Param<C>], out: &mut BTreeSet<String>) {
+    out.extend(params.iter().map(|p| format!("{prefix}{}", p.key)));
+}
+
+fn table_keys() -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    keys("bus.", BUS_PARAMS, &mut out);
+    keys("motors.", MOTORS_PARAMS, &mut out);
+    keys("encoder_files.", ENCODER_FILES_PARAMS, &mut out);
+    keys("realtime.", REALTIME, &mut out);
+    keys("link.", LINK, &mut out);
+    keys("plant.", PLANT, &mut out);
+    keys("ngc.", NGC, &mut out);
+    out
+}
 
 fn leaf_keys(table: &toml::Table, prefix: &str, out: &mut BTreeSet<String>) {
     for (key, value) in table {
@@ -24,34 +75,39 @@ fn leaf_keys(table: &toml::Table, prefix: &str, out: &mut BTreeSet<String>) {
     }
 }
 
-fn readme_keys() -> BTreeSet<String> {
-    let readme = std::fs::read_to_string(common::repo().join("README.md")).unwrap();
-    let start = readme
-        .find("<!-- config-reference:start -->")
-        .expect("reference start marker");
-    let end = readme
-        .find("<!-- config-reference:end -->")
-        .expect("reference end marker");
-    readme[start..end]
-        .lines()
-        .filter_map(|line| line.strip_prefix("| `"))
-        .filter_map(|rest| rest.split('`').next())
-        .map(str::to_string)
-        .collect()
+#[test]
+fn readme_reference_is_generated_from_the_parameter_tables() {
+    let path = common::repo().join("README.md");
+    let readme = std::fs::read_to_string(&path).unwrap();
+    let start = readme.find(START).expect("reference start marker") + START.len();
+    let end = readme.find(END).expect("reference end marker");
+    let generated = reference();
+    if readme[start..end] == generated {
+        return;
+    }
+    if std::env::var_os("SCOMBER_WRITE_README").is_some() {
+        let updated = format!("{}{generated}{}", &readme[..start], &readme[end..]);
+        std::fs::write(&path, updated).unwrap();
+        return;
+    }
+    panic!(
+        "README.md's configuration reference differs from the parameter tables; write it with \
+         `SCOMBER_WRITE_README=1 cargo test --test config_reference`. Generated:\n{generated}"
+    );
 }
 
 #[test]
-fn readme_reference_matches_the_shipped_configs() {
+fn the_tables_list_exactly_the_keys_of_the_shipped_configs() {
     let mut shipped = BTreeSet::new();
     for file in ["ngc.toml", "sim.toml", "onboard.toml"] {
         let text = std::fs::read_to_string(common::repo().join("configs").join(file)).unwrap();
         leaf_keys(&toml::from_str(&text).unwrap(), "", &mut shipped);
     }
-    let documented = readme_keys();
+    let documented = table_keys();
     let undocumented: Vec<_> = shipped.difference(&documented).collect();
     assert!(
         undocumented.is_empty(),
-        "keys in configs/ missing from the README reference: {undocumented:?}"
+        "keys in configs/ missing from the parameter tables: {undocumented:?}"
     );
     let unknown: Vec<_> = documented
         .iter()
@@ -59,7 +115,7 @@ fn readme_reference_matches_the_shipped_configs() {
         .collect();
     assert!(
         unknown.is_empty(),
-        "README documents keys no config has: {unknown:?}"
+        "parameter tables list keys no config has: {unknown:?}"
     );
 }
 

@@ -11,6 +11,7 @@
 //!   stepped with measurements and `dt`; no clocks, no I/O.
 //! - [`service`]: the imperative shell: clocks, control thread, encoder files, systemd.
 //! - [`ctl`]: scomberctl, the operator tool (command line, mission files, views).
+//! - [`params`]: parameter tables (key, unit, range, meaning) behind validation and the README.
 //! - [`vocabulary`]: modes, faults, rejection reasons shared by the core and the bus.
 //! - `wire_enum!`: the one declaration of every enum carried on a wire as an integer.
 
@@ -21,6 +22,7 @@ pub mod bus;
 pub mod ctl;
 pub mod mission_file;
 pub mod ngc;
+pub mod params;
 pub mod sabertooth;
 pub mod service;
 pub mod vocabulary;

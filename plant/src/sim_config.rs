@@ -15,6 +15,7 @@ use serde::Deserialize;
 
 use scomber_daemon::ngc::BODY_LENGTH_M;
 use scomber_daemon::ngc::config::NgcConfig;
+use scomber_daemon::params::{Allowed, Bound, Get, Param, check};
 use scomber_daemon::sabertooth::{Address, Channel, DriverConfig};
 use scomber_daemon::service::config::{DaemonConfig, DaemonConfigError};
 
@@ -191,56 +192,115 @@ pub fn cross_file_mismatches(ngc: &NgcConfig, vehicle: &VehicleParams) -> Vec<St
     out
 }
 
-impl PlantTable {
-    /// Checks every value; the message names `plant.<key>`, the value and the allowed range.
-    pub fn validate(&self) -> Result<(), String> {
-        let check = |key: &str, v: f64, lo: f64, hi: f64, unit: &str| {
-            if v.is_finite() && (lo..=hi).contains(&v) {
-                Ok(())
-            } else {
-                Err(format!(
-                    "plant.{key} = {v} is out of range: allowed [{lo}, {hi}] {unit}"
-                ))
-            }
-        };
+const fn n(v: f64) -> Bound {
+    Bound::Num(v)
+}
+
+/// At most one sample per physics tick.
+const PER_TICK: Allowed = Allowed::Closed(n(1.0), Bound::InverseOf("step_s"));
+
+/// Every key of `[plant]` (keys relative to `plant.`): unit, allowed values, meaning.
+/// [`PlantTable::validate`] checks these and the README's reference is generated from them.
+pub const PARAMS: &[Param<PlantTable>] = &[
+    Param {
+        key: "vehicle",
+        unit: "",
+        allowed: &[Allowed::Rule(
+            "a file name, relative to the file that sets it",
+        )],
+        meaning: "physical parameter file",
+        get: Get::Other,
+    },
+    Param {
+        key: "step_s",
+        unit: "s",
         // 0.1 ms .. 10 ms: finer is beyond what a desk machine keeps in real time, coarser
         // misses the 2x32's 1/4 s ramp and the daemon's 100 Hz commands.
-        check("step_s", self.step_s, 1e-4, 0.01, "s")?;
-        let tick_hz = 1.0 / self.step_s;
-        check(
-            "counter_write_hz",
-            self.counter_write_hz,
-            1.0,
-            tick_hz,
-            "Hz (at most 1 / plant.step_s)",
-        )?;
-        check(
-            "truth_rate_hz",
-            self.truth_rate_hz,
-            1.0,
-            tick_hz,
-            "Hz (at most 1 / plant.step_s)",
-        )?;
+        allowed: &[Allowed::Closed(n(1e-4), n(0.01))],
+        meaning: "real-time physics tick of `hil` (also the physics sub-step)",
+        get: Get::Num(|p| p.step_s),
+    },
+    Param {
+        key: "counter_write_hz",
+        unit: "Hz",
+        allowed: &[PER_TICK],
+        meaning: "emulated counter-file rewrite rate",
+        get: Get::Num(|p| p.counter_write_hz),
+    },
+    Param {
+        key: "truth_rate_hz",
+        unit: "Hz",
+        allowed: &[PER_TICK],
+        meaning: "rate of the plant's ground truth on `<prefix>/plant/truth` (optional, default 100)",
+        get: Get::Num(|p| p.truth_rate_hz),
+    },
+    Param {
+        key: "battery_v",
+        unit: "V",
         // Sabertooth 2x32: 6–30 V nominal input (shared/hardware/sabertooth-2x32.md, datasheet).
-        check("battery_v", self.battery_v, 6.0, 30.0, "V")?;
-        check(
-            "driver_temperature_c",
-            self.driver_temperature_c,
-            -40.0,
-            125.0,
-            "degrees C",
-        )?;
-        self.imu.validate().map_err(|e| format!("plant.{e}"))?;
-        if self.imu.rate_hz > tick_hz {
-            return Err(format!(
-                "plant.imu.rate_hz = {} is out of range: allowed at most 1 / plant.step_s = {tick_hz} Hz",
-                self.imu.rate_hz
-            ));
-        }
+        allowed: &[Allowed::Closed(n(6.0), n(30.0))],
+        meaning: "pack voltage the emulated driver reads back",
+        get: Get::Num(|p| p.battery_v),
+    },
+    Param {
+        key: "driver_temperature_c",
+        unit: "°C",
+        allowed: &[Allowed::Closed(n(-40.0), n(125.0))],
+        meaning: "driver temperature it reads back",
+        get: Get::Num(|p| p.driver_temperature_c),
+    },
+    Param {
+        key: "imu.rate_hz",
+        unit: "Hz",
+        allowed: &[Allowed::Closed(n(1.0), n(1000.0)), PER_TICK],
+        meaning: "IMU sample rate",
+        get: Get::Num(|p| p.imu.rate_hz),
+    },
+    Param {
+        key: "imu.heading_noise_deg",
+        unit: "deg",
+        allowed: &[Allowed::Closed(n(0.0), n(20.0))],
+        meaning: "heading white noise, 1σ",
+        get: Get::Num(|p| p.imu.heading_noise_deg),
+    },
+    Param {
+        key: "imu.heading_bias_deg",
+        unit: "deg",
+        allowed: &[Allowed::Closed(n(-30.0), n(30.0))],
+        meaning: "constant heading bias",
+        get: Get::Num(|p| p.imu.heading_bias_deg),
+    },
+    Param {
+        key: "imu.yaw_rate_noise_deg_s",
+        unit: "deg/s",
+        allowed: &[Allowed::Closed(n(0.0), n(50.0))],
+        meaning: "yaw-rate white noise, 1σ",
+        get: Get::Num(|p| p.imu.yaw_rate_noise_deg_s),
+    },
+    Param {
+        key: "imu.yaw_rate_bias_deg_s",
+        unit: "deg/s",
+        allowed: &[Allowed::Closed(n(-10.0), n(10.0))],
+        meaning: "constant yaw-rate bias",
+        get: Get::Num(|p| p.imu.yaw_rate_bias_deg_s),
+    },
+    Param {
+        key: "imu.seed",
+        unit: "",
+        allowed: &[Allowed::Rule("an unsigned 64-bit integer")],
+        meaning: "seed of the noise (`sim --seed` overrides it)",
+        get: Get::Other,
+    },
+];
+
+impl PlantTable {
+    /// Checks every value against [`PARAMS`]; the message names `plant.<key>`, the value and
+    /// the allowed range.
+    pub fn validate(&self) -> Result<(), String> {
         if self.vehicle.as_os_str().is_empty() {
             return Err("plant.vehicle = \"\" is not allowed: a file name".to_string());
         }
-        Ok(())
+        check(PARAMS, self).map_err(|v| v.message("plant."))
     }
 }
 

@@ -1,8 +1,12 @@
-//! Validation of [`NgcConfig`]: every value against its allowed range, and the cross-field
-//! constraints (hysteresis below engagement, maps covering the fin range, counter modulus
-//! above a few crank revolutions). Errors name the key, the value and the allowed range.
+//! Validation of [`NgcConfig`]: every value against its entry of [`PARAMS`] (the one table of
+//! the `[ngc.*]` keys, from which the README's reference is generated too), then the rules a
+//! range cannot say (map shapes, the manoeuvring map covering the fin range, the counter
+//! modulus above a few crank revolutions). Errors name the key, the value and the allowed range.
+
+use std::f64::consts::TAU;
 
 use super::config::{ConfigError, NgcConfig};
+use crate::params::{Allowed, Bound, Get, Param, check};
 
 fn range_err(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> ConfigError {
     ConfigError::OutOfRange {
@@ -10,37 +14,6 @@ fn range_err(key: &str, value: impl std::fmt::Display, allowed: impl Into<String
         value: value.to_string(),
         allowed: allowed.into(),
     }
-}
-
-/// `lo <= v <= hi` and finite.
-fn check(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(range_err(key, v, format!("[{lo}, {hi}]")))
-    }
-}
-
-/// Strictly increasing finite values within [lo, hi], at least two.
-fn check_increasing(key: &str, xs: &[f64], lo: f64, hi: f64) -> Result<(), ConfigError> {
-    if xs.len() < 2 {
-        return Err(range_err(
-            key,
-            format!("{xs:?}"),
-            "at least 2 strictly increasing values",
-        ));
-    }
-    for (i, x) in xs.iter().enumerate() {
-        check(&format!("{key}[{i}]"), *x, lo, hi)?;
-        if i > 0 && *x <= xs[i - 1] {
-            return Err(range_err(
-                &format!("{key}[{i}]"),
-                x,
-                format!("> {} (strictly increasing)", xs[i - 1]),
-            ));
-        }
-    }
-    Ok(())
 }
 
 fn check_same_len(key: &str, a: usize, b: usize) -> Result<(), ConfigError> {
@@ -55,156 +28,552 @@ fn check_same_len(key: &str, a: usize, b: usize) -> Result<(), ConfigError> {
     }
 }
 
+const fn n(v: f64) -> Bound {
+    Bound::Num(v)
+}
+
+/// Every key of `[ngc.*]` (keys relative to `ngc.`): unit, allowed values, meaning.
+pub const PARAMS: &[Param<NgcConfig>] = &[
+    Param {
+        key: "rates.control_hz",
+        unit: "Hz",
+        allowed: &[Allowed::Closed(n(100.0), n(10_000.0))],
+        meaning: "control and speed-loop rate",
+        get: Get::Num(|c| c.rates.control_hz),
+    },
+    Param {
+        key: "rates.imu_max_hz",
+        unit: "Hz",
+        allowed: &[Allowed::Closed(n(1.0), n(10_000.0))],
+        meaning: "highest IMU rate expected (sizes a buffer)",
+        get: Get::Num(|c| c.rates.imu_max_hz),
+    },
+    Param {
+        key: "rates.max_step_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(1e-4), n(1.0))],
+        meaning: "longest `dt` integrated in one step (a stalled loop is clamped)",
+        get: Get::Num(|c| c.rates.max_step_s),
+    },
+    Param {
+        key: "navigation.imu_stale_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(1e-3), n(10.0))],
+        meaning: "no IMU sample for this long ⇒ IMU-stale fault",
+        get: Get::Num(|c| c.navigation.imu_stale_s),
+    },
+    Param {
+        key: "navigation.heading_filter",
+        unit: "",
+        allowed: &[Allowed::Rule("`kalman` or `fit`")],
+        meaning: "`kalman` (ripple oscillator at the tail frequency, gyro-aided) or `fit` (least squares over one tail period)",
+        get: Get::Other,
+    },
+    Param {
+        key: "navigation.heading_noise_deg",
+        unit: "deg",
+        allowed: &[Allowed::Closed(n(1e-3), n(30.0))],
+        meaning: "Kalman: heading measurement noise, 1σ",
+        get: Get::Num(|c| c.navigation.heading_noise_deg),
+    },
+    Param {
+        key: "navigation.gyro_noise_deg_s",
+        unit: "deg/s",
+        allowed: &[Allowed::Closed(n(1e-3), n(100.0))],
+        meaning: "Kalman: gyro noise, 1σ",
+        get: Get::Num(|c| c.navigation.gyro_noise_deg_s),
+    },
+    Param {
+        key: "navigation.accel_psd",
+        unit: "(rad/s²)² s",
+        allowed: &[Allowed::Closed(n(1e-9), n(1e3))],
+        meaning: "Kalman: yaw-acceleration process noise",
+        get: Get::Num(|c| c.navigation.accel_psd),
+    },
+    Param {
+        key: "navigation.ripple_psd",
+        unit: "rad²/s",
+        allowed: &[Allowed::Closed(n(1e-12), n(1.0))],
+        meaning: "Kalman: tail-ripple process noise",
+        get: Get::Num(|c| c.navigation.ripple_psd),
+    },
+    Param {
+        key: "navigation.filter_min_window_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(0.0), n(10.0))],
+        meaning: "`fit` filter: shortest window",
+        get: Get::Num(|c| c.navigation.filter_min_window_s),
+    },
+    Param {
+        key: "navigation.filter_max_window_s",
+        unit: "s",
+        allowed: &[
+            Allowed::Closed(n(1e-3), n(10.0)),
+            Allowed::Closed(Bound::Key("navigation.filter_min_window_s"), n(10.0)),
+        ],
+        meaning: "`fit` filter: longest window (one tail period)",
+        get: Get::Num(|c| c.navigation.filter_max_window_s),
+    },
+    Param {
+        key: "navigation.speed_lag_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(0.0), n(60.0))],
+        meaning: "speed-estimate lag behind the tail frequency",
+        get: Get::Num(|c| c.navigation.speed_lag_s),
+    },
+    Param {
+        key: "navigation.cruise_map.tail_hz",
+        unit: "Hz",
+        allowed: &[Allowed::Increasing(n(0.0), n(50.0))],
+        meaning: "cruise map: tail-beat frequency …",
+        get: Get::List(|c| c.navigation.cruise_map.tail_hz.as_slice()),
+    },
+    Param {
+        key: "navigation.cruise_map.speed_m_s",
+        unit: "m/s",
+        allowed: &[
+            Allowed::Increasing(n(0.0), n(10.0)),
+            Allowed::Rule("as many as `navigation.cruise_map.tail_hz`"),
+        ],
+        meaning: "… and the steady speed it gives (dead reckoning)",
+        get: Get::List(|c| c.navigation.cruise_map.speed_m_s.as_slice()),
+    },
+    Param {
+        key: "guidance.lookahead_m",
+        unit: "m",
+        allowed: &[Allowed::Closed(n(0.05), n(1000.0))],
+        meaning: "line-of-sight lookahead distance",
+        get: Get::Num(|c| c.guidance.lookahead_m),
+    },
+    Param {
+        key: "guidance.acceptance_radius_m",
+        unit: "m",
+        allowed: &[Allowed::Closed(n(0.01), n(1000.0))],
+        meaning: "waypoint acceptance radius",
+        get: Get::Num(|c| c.guidance.acceptance_radius_m),
+    },
+    Param {
+        key: "guidance.end_of_mission",
+        unit: "",
+        allowed: &[Allowed::Rule("`idle` or `hold_heading`")],
+        meaning: "after the last waypoint: stop (mode idle) or keep the last leg's heading",
+        get: Get::Other,
+    },
+    Param {
+        key: "guidance.max_waypoints",
+        unit: "",
+        allowed: &[Allowed::Int(n(1.0), n(100_000.0))],
+        meaning: "most waypoints a mission may have",
+        get: Get::Num(|c| c.guidance.max_waypoints as f64),
+    },
+    Param {
+        key: "guidance.max_abs_coord_m",
+        unit: "m",
+        allowed: &[Allowed::Closed(n(1.0), n(1e7))],
+        meaning: "largest waypoint coordinate accepted",
+        get: Get::Num(|c| c.guidance.max_abs_coord_m),
+    },
+    Param {
+        key: "heading_control.engage_deg",
+        unit: "deg",
+        allowed: &[Allowed::Closed(n(0.1), n(90.0))],
+        meaning: "heading error that engages the fin drive",
+        get: Get::Num(|c| c.heading_control.engage_deg),
+    },
+    Param {
+        key: "heading_control.release_deg",
+        unit: "deg",
+        allowed: &[Allowed::Closed(
+            n(0.0),
+            Bound::Key("heading_control.engage_deg"),
+        )],
+        meaning: "error below which it may release (hysteresis)",
+        get: Get::Num(|c| c.heading_control.release_deg),
+    },
+    Param {
+        key: "heading_control.release_rate_deg_s",
+        unit: "deg/s",
+        allowed: &[Allowed::Closed(n(0.0), n(90.0))],
+        meaning: "… if the yaw rate is also below this",
+        get: Get::Num(|c| c.heading_control.release_rate_deg_s),
+    },
+    Param {
+        key: "heading_control.min_dwell_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(0.0), n(60.0))],
+        meaning: "least time between engage and release (no chatter)",
+        get: Get::Num(|c| c.heading_control.min_dwell_s),
+    },
+    Param {
+        key: "heading_control.rate_gain_hz_per_rad_s",
+        unit: "Hz/(rad/s)",
+        allowed: &[Allowed::Closed(n(0.0), n(1000.0))],
+        meaning: "yaw-rate feedback gain",
+        get: Get::Num(|c| c.heading_control.rate_gain_hz_per_rad_s),
+    },
+    Param {
+        key: "heading_control.yaw_accel_max_rad_s2",
+        unit: "rad/s²",
+        allowed: &[Allowed::Closed(n(1e-3), n(100.0))],
+        meaning: "yaw acceleration at full fin frequency (braking plan)",
+        get: Get::Num(|c| c.heading_control.yaw_accel_max_rad_s2),
+    },
+    Param {
+        key: "heading_control.brake_accel_fraction",
+        unit: "",
+        allowed: &[Allowed::Closed(n(0.05), n(1.0))],
+        meaning: "fraction of it the braking plan counts on",
+        get: Get::Num(|c| c.heading_control.brake_accel_fraction),
+    },
+    Param {
+        key: "heading_control.brake_lead_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(0.0), n(10.0))],
+        meaning: "motor-reversal lead added to the braking point",
+        get: Get::Num(|c| c.heading_control.brake_lead_s),
+    },
+    Param {
+        key: "heading_control.turn_rate_fraction",
+        unit: "",
+        allowed: &[Allowed::Closed(n(0.05), n(1.0))],
+        meaning: "fraction of the map's top turn rate to aim for",
+        get: Get::Num(|c| c.heading_control.turn_rate_fraction),
+    },
+    Param {
+        key: "heading_control.approach_time_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(1e-3), n(60.0))],
+        meaning: "time constant of the final approach",
+        get: Get::Num(|c| c.heading_control.approach_time_s),
+    },
+    Param {
+        key: "heading_control.manoeuvring_map.motor_hz",
+        unit: "Hz",
+        allowed: &[
+            Allowed::Increasing(n(0.01), n(50.0)),
+            Allowed::Rule("covering `fin_drive.min_hz`..=`fin_drive.max_hz`"),
+        ],
+        meaning: "manoeuvring map columns: fin motor frequency",
+        get: Get::List(|c| c.heading_control.manoeuvring_map.motor_hz.as_slice()),
+    },
+    Param {
+        key: "heading_control.manoeuvring_map.speed_m_s",
+        unit: "m/s",
+        allowed: &[Allowed::Increasing(n(0.0), n(10.0))],
+        meaning: "rows: swimming speed",
+        get: Get::List(|c| c.heading_control.manoeuvring_map.speed_m_s.as_slice()),
+    },
+    Param {
+        key: "heading_control.manoeuvring_map.turn_rate_rad_s",
+        unit: "rad/s",
+        allowed: &[
+            Allowed::Increasing(n(1e-6), n(20.0)),
+            Allowed::Rule("one row per `speed_m_s`, one column per `motor_hz`"),
+        ],
+        meaning: "steady turn rate per row and column (feed-forward)",
+        get: Get::Rows(|c| c.heading_control.manoeuvring_map.turn_rate_rad_s.as_slice()),
+    },
+    Param {
+        key: "heading_control.manoeuvring_map.turn_speed_factor",
+        unit: "",
+        allowed: &[
+            Allowed::Closed(n(0.01), n(1.0)),
+            Allowed::Rule("one row per `speed_m_s`, one column per `motor_hz`"),
+        ],
+        meaning: "surge speed in that turn over the cruise speed (dead reckoning)",
+        get: Get::Rows(|c| {
+            c.heading_control
+                .manoeuvring_map
+                .turn_speed_factor
+                .as_slice()
+        }),
+    },
+    Param {
+        key: "fin_drive.min_hz",
+        unit: "Hz",
+        allowed: &[Allowed::Closed(n(0.05), n(20.0))],
+        meaning: "lowest fin motor frequency used (mechanism range)",
+        get: Get::Num(|c| c.fin_drive.min_hz),
+    },
+    Param {
+        key: "fin_drive.max_hz",
+        unit: "Hz",
+        allowed: &[Allowed::Closed(Bound::Key("fin_drive.min_hz"), n(20.0))],
+        meaning: "highest fin motor frequency used",
+        get: Get::Num(|c| c.fin_drive.max_hz),
+    },
+    Param {
+        key: "fin_drive.park_crank_rad",
+        unit: "rad",
+        allowed: &[Allowed::Closed(n(0.0), n(TAU))],
+        meaning: "crank angle where the fins rest feathered (encoder frame)",
+        get: Get::Num(|c| c.fin_drive.park_crank_rad),
+    },
+    Param {
+        key: "fin_drive.park_tolerance_rad",
+        unit: "rad",
+        allowed: &[Allowed::Closed(n(1e-3), n(1.0))],
+        meaning: "parked when within this of it",
+        get: Get::Num(|c| c.fin_drive.park_tolerance_rad),
+    },
+    Param {
+        key: "fin_drive.park_max_hz",
+        unit: "Hz",
+        allowed: &[Allowed::Closed(n(0.01), Bound::Key("fin_drive.max_hz"))],
+        meaning: "crank frequency while parking",
+        get: Get::Num(|c| c.fin_drive.park_max_hz),
+    },
+    Param {
+        key: "fin_drive.park_gain_hz_per_rad",
+        unit: "Hz/rad",
+        allowed: &[Allowed::Closed(n(0.01), n(100.0))],
+        meaning: "parking approach gain",
+        get: Get::Num(|c| c.fin_drive.park_gain_hz_per_rad),
+    },
+    Param {
+        key: "tail.speed_m_s",
+        unit: "m/s",
+        allowed: &[Allowed::Increasing(n(0.0), n(10.0))],
+        meaning: "speed setpoint …",
+        get: Get::List(|c| c.tail.speed_m_s.as_slice()),
+    },
+    Param {
+        key: "tail.tail_hz",
+        unit: "Hz",
+        allowed: &[
+            Allowed::Increasing(n(0.0), Bound::Key("tail.max_hz")),
+            Allowed::Rule("as many as `tail.speed_m_s`"),
+        ],
+        meaning: "… to tail-beat frequency",
+        get: Get::List(|c| c.tail.tail_hz.as_slice()),
+    },
+    Param {
+        key: "tail.max_hz",
+        unit: "Hz",
+        allowed: &[Allowed::Closed(n(0.1), n(50.0))],
+        meaning: "highest tail-beat frequency commanded",
+        get: Get::Num(|c| c.tail.max_hz),
+    },
+    Param {
+        key: "speed_loops.fin.hz_per_duty",
+        unit: "Hz",
+        allowed: &[Allowed::Closed(n(0.1), n(1000.0))],
+        meaning: "fin speed loop: feed-forward, crank Hz per unit duty",
+        get: Get::Num(|c| c.speed_loops.fin.hz_per_duty),
+    },
+    Param {
+        key: "speed_loops.fin.kp_duty_per_hz",
+        unit: "1/Hz",
+        allowed: &[Allowed::Closed(n(0.0), n(100.0))],
+        meaning: "proportional gain, duty per Hz",
+        get: Get::Num(|c| c.speed_loops.fin.kp_duty_per_hz),
+    },
+    Param {
+        key: "speed_loops.fin.ki_duty_per_hz_s",
+        unit: "1/(Hz s)",
+        allowed: &[Allowed::Closed(n(0.0), n(1000.0))],
+        meaning: "integral gain, duty per Hz s",
+        get: Get::Num(|c| c.speed_loops.fin.ki_duty_per_hz_s),
+    },
+    Param {
+        key: "speed_loops.fin.integral_limit_duty",
+        unit: "",
+        allowed: &[Allowed::Closed(n(0.0), n(1.0))],
+        meaning: "anti-windup clamp of the integral, duty",
+        get: Get::Num(|c| c.speed_loops.fin.integral_limit_duty),
+    },
+    Param {
+        key: "speed_loops.fin.setpoint_rate_hz_s",
+        unit: "Hz/s",
+        allowed: &[Allowed::Closed(n(0.01), n(1e4))],
+        meaning: "setpoint slew limit",
+        get: Get::Num(|c| c.speed_loops.fin.setpoint_rate_hz_s),
+    },
+    Param {
+        key: "speed_loops.tail.hz_per_duty",
+        unit: "Hz",
+        allowed: &[Allowed::Closed(n(0.1), n(1000.0))],
+        meaning: "tail speed loop: feed-forward, crank Hz per unit duty",
+        get: Get::Num(|c| c.speed_loops.tail.hz_per_duty),
+    },
+    Param {
+        key: "speed_loops.tail.kp_duty_per_hz",
+        unit: "1/Hz",
+        allowed: &[Allowed::Closed(n(0.0), n(100.0))],
+        meaning: "proportional gain, duty per Hz",
+        get: Get::Num(|c| c.speed_loops.tail.kp_duty_per_hz),
+    },
+    Param {
+        key: "speed_loops.tail.ki_duty_per_hz_s",
+        unit: "1/(Hz s)",
+        allowed: &[Allowed::Closed(n(0.0), n(1000.0))],
+        meaning: "integral gain, duty per Hz s",
+        get: Get::Num(|c| c.speed_loops.tail.ki_duty_per_hz_s),
+    },
+    Param {
+        key: "speed_loops.tail.integral_limit_duty",
+        unit: "",
+        allowed: &[Allowed::Closed(n(0.0), n(1.0))],
+        meaning: "anti-windup clamp of the integral, duty",
+        get: Get::Num(|c| c.speed_loops.tail.integral_limit_duty),
+    },
+    Param {
+        key: "speed_loops.tail.setpoint_rate_hz_s",
+        unit: "Hz/s",
+        allowed: &[Allowed::Closed(n(0.01), n(1e4))],
+        meaning: "setpoint slew limit",
+        get: Get::Num(|c| c.speed_loops.tail.setpoint_rate_hz_s),
+    },
+    Param {
+        key: "encoders.fin.counts_per_rev",
+        unit: "",
+        allowed: &[Allowed::Int(n(1.0), n(1_000_000.0))],
+        meaning: "fin encoder counts per motor revolution (before the gearbox)",
+        get: Get::Num(|c| f64::from(c.encoders.fin.counts_per_rev)),
+    },
+    Param {
+        key: "encoders.fin.gear_ratio",
+        unit: "",
+        allowed: &[Allowed::Closed(n(0.01), n(10_000.0))],
+        meaning: "gearbox ratio, motor revs per crank rev",
+        get: Get::Num(|c| c.encoders.fin.gear_ratio),
+    },
+    Param {
+        key: "encoders.fin.counter_modulus",
+        unit: "",
+        allowed: &[Allowed::Rule(
+            "0 (no wrap) or ≥ 4 crank revolutions of counts",
+        )],
+        meaning: "counter wraps at this value",
+        get: Get::Other,
+    },
+    Param {
+        key: "encoders.fin.speed_filter_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(0.0), n(5.0))],
+        meaning: "speed-estimate filter time",
+        get: Get::Num(|c| c.encoders.fin.speed_filter_s),
+    },
+    Param {
+        key: "encoders.fin.frozen_duty",
+        unit: "",
+        allowed: &[Allowed::Closed(n(0.0), n(1.0))],
+        meaning: "duty above which the encoder must move …",
+        get: Get::Num(|c| c.encoders.fin.frozen_duty),
+    },
+    Param {
+        key: "encoders.fin.frozen_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(0.01), n(60.0))],
+        meaning: "… within this, else encoder-frozen fault",
+        get: Get::Num(|c| c.encoders.fin.frozen_s),
+    },
+    Param {
+        key: "encoders.tail.counts_per_rev",
+        unit: "",
+        allowed: &[Allowed::Int(n(1.0), n(1_000_000.0))],
+        meaning: "tail encoder counts per motor revolution (before the gearbox)",
+        get: Get::Num(|c| f64::from(c.encoders.tail.counts_per_rev)),
+    },
+    Param {
+        key: "encoders.tail.gear_ratio",
+        unit: "",
+        allowed: &[Allowed::Closed(n(0.01), n(10_000.0))],
+        meaning: "gearbox ratio, motor revs per crank rev",
+        get: Get::Num(|c| c.encoders.tail.gear_ratio),
+    },
+    Param {
+        key: "encoders.tail.counter_modulus",
+        unit: "",
+        allowed: &[Allowed::Rule(
+            "0 (no wrap) or ≥ 4 crank revolutions of counts",
+        )],
+        meaning: "counter wraps at this value",
+        get: Get::Other,
+    },
+    Param {
+        key: "encoders.tail.speed_filter_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(0.0), n(5.0))],
+        meaning: "speed-estimate filter time",
+        get: Get::Num(|c| c.encoders.tail.speed_filter_s),
+    },
+    Param {
+        key: "encoders.tail.frozen_duty",
+        unit: "",
+        allowed: &[Allowed::Closed(n(0.0), n(1.0))],
+        meaning: "duty above which the encoder must move …",
+        get: Get::Num(|c| c.encoders.tail.frozen_duty),
+    },
+    Param {
+        key: "encoders.tail.frozen_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(0.01), n(60.0))],
+        meaning: "… within this, else encoder-frozen fault",
+        get: Get::Num(|c| c.encoders.tail.frozen_s),
+    },
+    Param {
+        key: "failsafe.imu",
+        unit: "",
+        allowed: &[Allowed::Rule("`failsafe` or `warn`")],
+        meaning: "reaction to IMU stale/invalid: `failsafe` (fins parked, tail stopped) or `warn`",
+        get: Get::Other,
+    },
+    Param {
+        key: "failsafe.encoder",
+        unit: "",
+        allowed: &[Allowed::Rule("`stop_motor` or `failsafe`")],
+        meaning: "reaction to a frozen or unreadable encoder: stop that motor, or failsafe",
+        get: Get::Other,
+    },
+    Param {
+        key: "failsafe.link_down",
+        unit: "",
+        allowed: &[Allowed::Rule("`warn` or `failsafe`")],
+        meaning: "reaction to the serial link down: `warn` (the link retries) or `failsafe`",
+        get: Get::Other,
+    },
+    Param {
+        key: "failsafe.battery_low_v",
+        unit: "V",
+        allowed: &[Allowed::Closed(n(0.0), n(100.0))],
+        meaning: "battery-low threshold",
+        get: Get::Num(|c| c.failsafe.battery_low_v),
+    },
+    Param {
+        key: "failsafe.battery_hysteresis_v",
+        unit: "V",
+        allowed: &[Allowed::Closed(n(0.0), n(10.0))],
+        meaning: "it clears this much above",
+        get: Get::Num(|c| c.failsafe.battery_hysteresis_v),
+    },
+    Param {
+        key: "failsafe.battery_low",
+        unit: "",
+        allowed: &[Allowed::Rule("`warn` or `failsafe`")],
+        meaning: "reaction to a low battery",
+        get: Get::Other,
+    },
+];
+
 impl NgcConfig {
-    /// Check every value against its allowed range and the cross-field constraints.
+    /// Check every value against [`PARAMS`], then the cross-field constraints.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        use std::f64::consts::TAU;
-        let r = &self.rates;
-        check("rates.control_hz", r.control_hz, 100.0, 10_000.0)?;
-        check("rates.imu_max_hz", r.imu_max_hz, 1.0, 10_000.0)?;
-        check("rates.max_step_s", r.max_step_s, 1e-4, 1.0)?;
+        check(PARAMS, self).map_err(|v| ConfigError::OutOfRange {
+            key: v.key,
+            value: v.value,
+            allowed: v.allowed,
+        })?;
 
         let n = &self.navigation;
-        check("navigation.imu_stale_s", n.imu_stale_s, 1e-3, 10.0)?;
-        check(
-            "navigation.filter_min_window_s",
-            n.filter_min_window_s,
-            0.0,
-            10.0,
-        )?;
-        check(
-            "navigation.filter_max_window_s",
-            n.filter_max_window_s,
-            n.filter_min_window_s.max(1e-3),
-            10.0,
-        )?;
-        check("navigation.speed_lag_s", n.speed_lag_s, 0.0, 60.0)?;
-        check(
-            "navigation.heading_noise_deg",
-            n.heading_noise_deg,
-            1e-3,
-            30.0,
-        )?;
-        check(
-            "navigation.gyro_noise_deg_s",
-            n.gyro_noise_deg_s,
-            1e-3,
-            100.0,
-        )?;
-        check("navigation.accel_psd", n.accel_psd, 1e-9, 1e3)?;
-        check("navigation.ripple_psd", n.ripple_psd, 1e-12, 1.0)?;
-        check_increasing(
-            "navigation.cruise_map.tail_hz",
-            &n.cruise_map.tail_hz,
-            0.0,
-            50.0,
-        )?;
-        check_increasing(
-            "navigation.cruise_map.speed_m_s",
-            &n.cruise_map.speed_m_s,
-            0.0,
-            10.0,
-        )?;
         check_same_len(
             "navigation.cruise_map.speed_m_s",
             n.cruise_map.tail_hz.len(),
             n.cruise_map.speed_m_s.len(),
         )?;
 
-        let g = &self.guidance;
-        check("guidance.lookahead_m", g.lookahead_m, 0.05, 1000.0)?;
-        check(
-            "guidance.acceptance_radius_m",
-            g.acceptance_radius_m,
-            0.01,
-            1000.0,
-        )?;
-        if g.max_waypoints == 0 || g.max_waypoints > 100_000 {
-            return Err(range_err(
-                "guidance.max_waypoints",
-                g.max_waypoints,
-                "[1, 100000]",
-            ));
-        }
-        check("guidance.max_abs_coord_m", g.max_abs_coord_m, 1.0, 1e7)?;
-
         let f = &self.fin_drive;
-        check("fin_drive.min_hz", f.min_hz, 0.05, 20.0)?;
-        check("fin_drive.max_hz", f.max_hz, f.min_hz, 20.0)?;
-        check("fin_drive.park_crank_rad", f.park_crank_rad, 0.0, TAU)?;
-        check(
-            "fin_drive.park_tolerance_rad",
-            f.park_tolerance_rad,
-            1e-3,
-            1.0,
-        )?;
-        check("fin_drive.park_max_hz", f.park_max_hz, 0.01, f.max_hz)?;
-        check(
-            "fin_drive.park_gain_hz_per_rad",
-            f.park_gain_hz_per_rad,
-            0.01,
-            100.0,
-        )?;
-
-        let h = &self.heading_control;
-        check("heading_control.engage_deg", h.engage_deg, 0.1, 90.0)?;
-        check(
-            "heading_control.release_deg",
-            h.release_deg,
-            0.0,
-            h.engage_deg,
-        )?;
-        check(
-            "heading_control.release_rate_deg_s",
-            h.release_rate_deg_s,
-            0.0,
-            90.0,
-        )?;
-        check("heading_control.min_dwell_s", h.min_dwell_s, 0.0, 60.0)?;
-        check(
-            "heading_control.rate_gain_hz_per_rad_s",
-            h.rate_gain_hz_per_rad_s,
-            0.0,
-            1000.0,
-        )?;
-        check(
-            "heading_control.yaw_accel_max_rad_s2",
-            h.yaw_accel_max_rad_s2,
-            1e-3,
-            100.0,
-        )?;
-        check(
-            "heading_control.brake_accel_fraction",
-            h.brake_accel_fraction,
-            0.05,
-            1.0,
-        )?;
-        check("heading_control.brake_lead_s", h.brake_lead_s, 0.0, 10.0)?;
-        check(
-            "heading_control.turn_rate_fraction",
-            h.turn_rate_fraction,
-            0.05,
-            1.0,
-        )?;
-        check(
-            "heading_control.approach_time_s",
-            h.approach_time_s,
-            1e-3,
-            60.0,
-        )?;
-        let m = &h.manoeuvring_map;
-        check_increasing(
-            "heading_control.manoeuvring_map.motor_hz",
-            &m.motor_hz,
-            0.01,
-            50.0,
-        )?;
-        check_increasing(
-            "heading_control.manoeuvring_map.speed_m_s",
-            &m.speed_m_s,
-            0.0,
-            10.0,
-        )?;
+        let m = &self.heading_control.manoeuvring_map;
         if m.motor_hz[0] > f.min_hz || m.motor_hz[m.motor_hz.len() - 1] < f.max_hz {
             return Err(range_err(
                 "heading_control.manoeuvring_map.motor_hz",
@@ -212,63 +581,27 @@ impl NgcConfig {
                 format!("covering fin_drive [{}, {}] Hz", f.min_hz, f.max_hz),
             ));
         }
-        check_same_len(
-            "heading_control.manoeuvring_map.turn_rate_rad_s",
-            m.speed_m_s.len(),
-            m.turn_rate_rad_s.len(),
-        )?;
-        for (i, row) in m.turn_rate_rad_s.iter().enumerate() {
-            let key = format!("heading_control.manoeuvring_map.turn_rate_rad_s[{i}]");
-            check_same_len(&key, m.motor_hz.len(), row.len())?;
-            check_increasing(&key, row, 1e-6, 20.0)?;
-        }
-        check_same_len(
-            "heading_control.manoeuvring_map.turn_speed_factor",
-            m.speed_m_s.len(),
-            m.turn_speed_factor.len(),
-        )?;
-        for (i, row) in m.turn_speed_factor.iter().enumerate() {
-            let key = format!("heading_control.manoeuvring_map.turn_speed_factor[{i}]");
-            check_same_len(&key, m.motor_hz.len(), row.len())?;
-            for (j, v) in row.iter().enumerate() {
-                check(&format!("{key}[{j}]"), *v, 0.01, 1.0)?;
+        for (name, rows) in [
+            ("turn_rate_rad_s", &m.turn_rate_rad_s),
+            ("turn_speed_factor", &m.turn_speed_factor),
+        ] {
+            let key = format!("heading_control.manoeuvring_map.{name}");
+            check_same_len(&key, m.speed_m_s.len(), rows.len())?;
+            for (i, row) in rows.iter().enumerate() {
+                check_same_len(&format!("{key}[{i}]"), m.motor_hz.len(), row.len())?;
             }
         }
 
         let t = &self.tail;
-        check("tail.max_hz", t.max_hz, 0.1, 50.0)?;
-        check_increasing("tail.speed_m_s", &t.speed_m_s, 0.0, 10.0)?;
-        check_increasing("tail.tail_hz", &t.tail_hz, 0.0, t.max_hz)?;
         check_same_len("tail.tail_hz", t.speed_m_s.len(), t.tail_hz.len())?;
 
-        for (name, l) in [
-            ("fin", &self.speed_loops.fin),
-            ("tail", &self.speed_loops.tail),
-        ] {
-            let k = |s: &str| format!("speed_loops.{name}.{s}");
-            check(&k("hz_per_duty"), l.hz_per_duty, 0.1, 1000.0)?;
-            check(&k("kp_duty_per_hz"), l.kp_duty_per_hz, 0.0, 100.0)?;
-            check(&k("ki_duty_per_hz_s"), l.ki_duty_per_hz_s, 0.0, 1000.0)?;
-            check(&k("integral_limit_duty"), l.integral_limit_duty, 0.0, 1.0)?;
-            check(&k("setpoint_rate_hz_s"), l.setpoint_rate_hz_s, 0.01, 1e4)?;
-        }
-
         for (name, e) in [("fin", &self.encoders.fin), ("tail", &self.encoders.tail)] {
-            let k = |s: &str| format!("encoders.{name}.{s}");
-            if e.counts_per_rev == 0 || e.counts_per_rev > 1_000_000 {
-                return Err(range_err(
-                    &k("counts_per_rev"),
-                    e.counts_per_rev,
-                    "[1, 1000000]",
-                ));
-            }
-            check(&k("gear_ratio"), e.gear_ratio, 0.01, 10_000.0)?;
             let per_crank = f64::from(e.counts_per_rev) * e.gear_ratio;
             if e.counter_modulus < 0
                 || (e.counter_modulus > 0 && (e.counter_modulus as f64) < 4.0 * per_crank)
             {
                 return Err(range_err(
-                    &k("counter_modulus"),
+                    &format!("encoders.{name}.counter_modulus"),
                     e.counter_modulus,
                     format!(
                         "0 (no wrap) or >= 4 crank revolutions = {}",
@@ -276,19 +609,7 @@ impl NgcConfig {
                     ),
                 ));
             }
-            check(&k("speed_filter_s"), e.speed_filter_s, 0.0, 5.0)?;
-            check(&k("frozen_duty"), e.frozen_duty, 0.0, 1.0)?;
-            check(&k("frozen_s"), e.frozen_s, 0.01, 60.0)?;
         }
-
-        let s = &self.failsafe;
-        check("failsafe.battery_low_v", s.battery_low_v, 0.0, 100.0)?;
-        check(
-            "failsafe.battery_hysteresis_v",
-            s.battery_hysteresis_v,
-            0.0,
-            10.0,
-        )?;
         Ok(())
     }
 }

@@ -1,7 +1,8 @@
 //! Navigation, guidance and control core: plain structs stepped with
 //! measurements and `dt`; no clocks, no I/O.
 //!
-//! - [`config`]: typed, validated configuration ([`NgcConfig`]).
+//! - [`config`]: typed, validated configuration ([`NgcConfig`]); [`config_validate`]: its
+//!   parameter table ([`config_validate::PARAMS`]: key, unit, range, meaning) and checks.
 //! - [`navigation`]: heading filter tuned to the tail-beat frequency ([`heading_kf`]: Kalman
 //!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning.
 //! - [`guidance`]: line-of-sight waypoint following; [`mission`]: waypoint lists.
@@ -23,7 +24,7 @@
 //! [`FinDirection::Port`]: crate::vocabulary::FinDirection::Port
 
 pub mod config;
-mod config_validate;
+pub mod config_validate;
 pub mod core;
 pub mod encoder;
 pub mod failsafe;

@@ -21,7 +21,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use crate::bus::ServiceNames;
 use crate::ngc::config::NgcConfig;
+use crate::params::{Allowed, Bound, Get, Param, check};
 use crate::sabertooth::Channel;
 use crate::sabertooth::link::LinkConfig;
 use crate::service::realtime::RealtimeConfig;
@@ -69,6 +71,83 @@ pub struct EncoderFilesConfig {
     pub tail_count_path: PathBuf,
 }
 
+/// Longest accepted node name, bytes (the node's own name; iceoryx2's limit is higher).
+pub const MAX_NODE_NAME_LEN: usize = 64;
+
+/// Every key of `[bus]` (validation and the README's reference).
+pub const BUS_PARAMS: &[Param<BusConfig>] = &[
+    Param {
+        key: "prefix",
+        unit: "",
+        allowed: &[Allowed::Rule(
+            "1..=200 characters of `A-Z a-z 0-9 _ - . /`, not starting or ending with `/`, no `//`",
+        )],
+        meaning: "iceoryx2 service prefix: services `<prefix>/imu`, `/state`, `/events`, `/command`",
+        get: Get::Other,
+    },
+    Param {
+        key: "node_name",
+        unit: "",
+        allowed: &[Allowed::Rule("1..=64 characters of `A-Z a-z 0-9 _ - .`")],
+        meaning: "iceoryx2 node name of the daemon",
+        get: Get::Other,
+    },
+    Param {
+        key: "state_rate_hz",
+        unit: "Hz",
+        allowed: &[
+            Allowed::Closed(Bound::Num(1.0), Bound::Num(10_000.0)),
+            Allowed::Rule("at most `ngc.rates.control_hz`"),
+        ],
+        meaning: "vehicle-state publish rate",
+        get: Get::Num(|c| c.state_rate_hz),
+    },
+];
+
+/// Every key of `[motors]`: channel numbers, `Channel::All` (no motor's channel) refused.
+pub const MOTORS_PARAMS: &[Param<MotorsConfig>] = &[
+    Param {
+        key: "fin_channel",
+        unit: "",
+        allowed: &[Allowed::Int(Bound::Num(1.0), Bound::Num(2.0))],
+        meaning: "Sabertooth channel of the fin-mechanism gearmotor",
+        get: Get::Num(|c| channel_number(c.fin_channel)),
+    },
+    Param {
+        key: "tail_channel",
+        unit: "",
+        allowed: &[
+            Allowed::Int(Bound::Num(1.0), Bound::Num(2.0)),
+            Allowed::Rule("not `motors.fin_channel`"),
+        ],
+        meaning: "Sabertooth channel of the tail gearmotor (the other one)",
+        get: Get::Num(|c| channel_number(c.tail_channel)),
+    },
+];
+
+/// 1 or 2; NaN for `All`, which no range holds.
+fn channel_number(channel: Channel) -> f64 {
+    channel.index().map_or(f64::NAN, |i| (i + 1) as f64)
+}
+
+/// Every key of `[encoder_files]`.
+pub const ENCODER_FILES_PARAMS: &[Param<EncoderFilesConfig>] = &[
+    Param {
+        key: "fin_count_path",
+        unit: "",
+        allowed: &[Allowed::Rule("an absolute path")],
+        meaning: "Linux counter `count` file of the fin encoder",
+        get: Get::Other,
+    },
+    Param {
+        key: "tail_count_path",
+        unit: "",
+        allowed: &[Allowed::Rule("an absolute path")],
+        meaning: "Linux counter `count` file of the tail encoder",
+        get: Get::Other,
+    },
+];
+
 /// The whole file.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -111,41 +190,41 @@ impl DaemonConfig {
         Ok(cfg)
     }
 
-    /// Checks every section; the message names the key, the value and the allowed range.
+    /// Checks every section against its parameter table, then the rules a range cannot say;
+    /// the message names the key, the value and the allowed range. Opens nothing, and refuses
+    /// everything the start would refuse: `--check` is exactly as strict as the start.
     pub fn validate(&self) -> Result<(), String> {
         let control_hz = self.ngc.rates.control_hz;
-        if self.bus.prefix.is_empty()
-            || !self
-                .bus
-                .prefix
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || "-_/".contains(c))
-        {
+        // The bus's own rule, so a prefix passes here exactly when the daemon can open it.
+        if let Err(e) = ServiceNames::new(&self.bus.prefix) {
+            let reason = match e {
+                crate::bus::BusError::InvalidName { reason, .. } => reason,
+                other => other.to_string(),
+            };
             return Err(format!(
-                "bus.prefix = {:?} is not allowed: non-empty, ASCII letters, digits, '-', '_', '/'",
+                "bus.prefix = {:?} is not allowed: {reason}",
                 self.bus.prefix
             ));
         }
-        if self.bus.node_name.is_empty() || self.bus.node_name.len() > 64 {
+        let name = &self.bus.node_name;
+        if name.is_empty()
+            || name.len() > MAX_NODE_NAME_LEN
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
+        {
             return Err(format!(
-                "bus.node_name = {:?} is not allowed: 1 to 64 characters",
-                self.bus.node_name
+                "bus.node_name = {name:?} is not allowed: 1..=64 characters of A-Z a-z 0-9 _ - ."
             ));
         }
+        check(BUS_PARAMS, &self.bus).map_err(|v| v.message("bus."))?;
         let rate = self.bus.state_rate_hz;
-        if !(rate.is_finite() && rate >= 1.0 && rate <= control_hz) {
+        if rate > control_hz {
             return Err(format!(
                 "bus.state_rate_hz = {rate} is out of range: allowed [1, ngc.rates.control_hz = {control_hz}]"
             ));
         }
-        for (key, ch) in [
-            ("motors.fin_channel", self.motors.fin_channel),
-            ("motors.tail_channel", self.motors.tail_channel),
-        ] {
-            if ch.index().is_none() {
-                return Err(format!("{key} = {ch} is out of range: allowed 1 or 2"));
-            }
-        }
+        check(MOTORS_PARAMS, &self.motors).map_err(|v| v.message("motors."))?;
         if self.motors.fin_channel == self.motors.tail_channel {
             return Err(format!(
                 "motors.tail_channel = {} is not allowed: must differ from motors.fin_channel",
@@ -309,6 +388,65 @@ mod tests {
         }
         let err = DaemonConfig::load(Path::new("/nonexistent/scomber.toml")).unwrap_err();
         assert!(err.to_string().contains("/nonexistent/scomber.toml"));
+    }
+
+    /// What the start would refuse or abort on, `--check` (which is `DaemonConfig::parse`)
+    /// refuses too, naming the key.
+    #[test]
+    fn check_refuses_what_the_start_cannot_use() {
+        let (text, path) = shipped("sim.toml");
+        let long = format!("prefix = \"{}\"", "p".repeat(201));
+        let cases = [
+            // CPU_SET aborts past CPU_SETSIZE.
+            (
+                "lock_memory = false",
+                "lock_memory = false\ncpu = 1024",
+                "realtime.cpu = 1024",
+            ),
+            (
+                "prefix = \"scomber-sim\"",
+                "prefix = \"/x\"",
+                "bus.prefix = \"/x\"",
+            ),
+            (
+                "prefix = \"scomber-sim\"",
+                "prefix = \"x/\"",
+                "bus.prefix = \"x/\"",
+            ),
+            (
+                "prefix = \"scomber-sim\"",
+                "prefix = \"a//b\"",
+                "bus.prefix",
+            ),
+            (
+                "prefix = \"scomber-sim\"",
+                long.as_str(),
+                "1..=200 characters",
+            ),
+            (
+                "node_name = \"scomberd\"",
+                "node_name = \"scomber d\"",
+                "bus.node_name",
+            ),
+            (
+                "node_name = \"scomberd\"",
+                "node_name = \"a/b\"",
+                "bus.node_name",
+            ),
+            (
+                "node_name = \"scomberd\"",
+                "node_name = \"\"",
+                "bus.node_name",
+            ),
+        ];
+        for (from, to, needle) in cases {
+            assert!(text.contains(from), "sim.toml lacks {from:?}");
+            let bad = text.replacen(from, to, 1);
+            let err = DaemonConfig::parse(&bad, &path).unwrap_err().to_string();
+            assert!(err.contains(needle), "{err:?} should contain {needle:?}");
+        }
+        let fine = text.replacen("lock_memory = false", "lock_memory = false\ncpu = 1023", 1);
+        assert!(DaemonConfig::parse(&fine, &path).is_ok());
     }
 
     #[test]

@@ -7,6 +7,8 @@
 //! None of these is required for correctness: without them the loop runs under the normal
 //! scheduler and its jitter is published on the bus, so an operator can see the difference.
 
+use crate::params::{Allowed, Bound, Get, Param};
+
 /// Real-time requests for the calling thread.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -30,15 +32,39 @@ pub struct RealtimeOutcome {
     pub memory_locked: bool,
 }
 
+/// Every key of `[realtime]` (validation and the README's reference).
+pub const PARAMS: &[Param<RealtimeConfig>] = &[
+    Param {
+        key: "fifo_priority",
+        unit: "",
+        allowed: &[Allowed::Int(Bound::Num(0.0), Bound::Num(99.0))],
+        meaning: "SCHED_FIFO priority of the control thread, 0 = normal scheduler",
+        get: Get::Num(|c| f64::from(c.fifo_priority)),
+    },
+    Param {
+        key: "cpu",
+        unit: "",
+        // CPU_SET indexes a fixed set of CPU_SETSIZE bits and aborts past it.
+        allowed: &[Allowed::Int(
+            Bound::Num(0.0),
+            Bound::Num((libc::CPU_SETSIZE - 1) as f64),
+        )],
+        meaning: "CPU to pin the control thread to (optional: absent = no pinning)",
+        get: Get::OptNum(|c| c.cpu.map(|cpu| cpu as f64)),
+    },
+    Param {
+        key: "lock_memory",
+        unit: "",
+        allowed: &[Allowed::Rule("`true` or `false`")],
+        meaning: "`mlockall` at start",
+        get: Get::Other,
+    },
+];
+
 impl RealtimeConfig {
+    /// Checks every value against [`PARAMS`].
     pub fn validate(&self) -> Result<(), String> {
-        if !(0..=99).contains(&self.fifo_priority) {
-            return Err(format!(
-                "realtime.fifo_priority = {} is outside 0..=99",
-                self.fifo_priority
-            ));
-        }
-        Ok(())
+        crate::params::check(PARAMS, self).map_err(|v| v.message("realtime."))
     }
 
     /// Applies the requests to the calling thread; failures are logged, never fatal.

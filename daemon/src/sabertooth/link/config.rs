@@ -9,7 +9,6 @@ use std::time::Duration;
 use serde::Deserialize;
 use thiserror::Error;
 
-use crate::sabertooth::legacy::BaudRate;
 use crate::sabertooth::types::{Address, Framing};
 
 /// Which protocol the link speaks.
@@ -102,17 +101,115 @@ impl Default for LinkConfig {
     }
 }
 
-fn in_range(key: &'static str, value: u32, min: u32, max: u32) -> Result<(), ConfigError> {
-    if (min..=max).contains(&value) {
-        Ok(())
-    } else {
-        Err(ConfigError {
-            key,
-            value: value.to_string(),
-            allowed: format!("{min}..={max}"),
-        })
-    }
+use crate::params::{Allowed, Bound, Get, Param};
+
+const fn n(v: f64) -> Bound {
+    Bound::Num(v)
 }
+
+/// Every key of `[link]`: unit, allowed values, meaning. [`LinkConfig::validate`] checks these
+/// and the README's reference is generated from them.
+pub const PARAMS: &[Param<LinkConfig>] = &[
+    Param {
+        key: "device_path",
+        unit: "",
+        allowed: &[Allowed::Rule("a serial device path (required)")],
+        meaning: "serial device of the Sabertooth (sim: the plant's pty symlink)",
+        get: Get::Other,
+    },
+    Param {
+        key: "baud",
+        unit: "bit/s",
+        allowed: &[Allowed::OneOf(&[
+            2400.0, 9600.0, 19200.0, 38400.0, 115200.0,
+        ])],
+        meaning: "line rate, 8N1 (driver default 9600)",
+        get: Get::Num(|c| f64::from(c.baud)),
+    },
+    Param {
+        key: "protocol",
+        unit: "",
+        allowed: &[Allowed::Rule("`legacy`, `packet` or `packet-crc`")],
+        meaning: "legacy 4-byte packetized serial, or 2x32 packet serial with checksum or CRC framing",
+        get: Get::Other,
+    },
+    Param {
+        key: "address",
+        unit: "",
+        allowed: &[Allowed::Int(n(128.0), n(135.0))],
+        meaning: "driver address (DIP switches)",
+        get: Get::Num(|c| f64::from(c.address)),
+    },
+    Param {
+        key: "serial_timeout_ms",
+        unit: "ms",
+        allowed: &[Allowed::Int(n(100.0), n(12_700.0))],
+        meaning: "driver serial timeout set on every connect (legacy: 100 ms units, rounded up)",
+        get: Get::Num(|c| f64::from(c.serial_timeout_ms)),
+    },
+    Param {
+        key: "ramp",
+        unit: "",
+        allowed: &[Allowed::Int(n(1.0), n(80.0))],
+        meaning: "Sabertooth ramping setting (legacy command 16 scale; 1 = 0.256 s full forward to full reverse)",
+        get: Get::Num(|c| f64::from(c.ramp)),
+    },
+    Param {
+        key: "keepalive_interval_ms",
+        unit: "ms",
+        allowed: &[
+            Allowed::Int(n(10.0), n(60_000.0)),
+            Allowed::Below(Bound::Key("serial_timeout_ms")),
+        ],
+        meaning: "keep-alive (legacy: the motor command again) when nothing else was sent",
+        get: Get::Num(|c| f64::from(c.keepalive_interval_ms)),
+    },
+    Param {
+        key: "telemetry_interval_ms",
+        unit: "ms",
+        allowed: &[Allowed::Int(n(20.0), n(60_000.0))],
+        meaning: "battery/current/temperature poll period (packet protocols)",
+        get: Get::Num(|c| f64::from(c.telemetry_interval_ms)),
+    },
+    Param {
+        key: "reply_timeout_ms",
+        unit: "ms",
+        allowed: &[Allowed::Int(n(10.0), n(10_000.0))],
+        meaning: "an unanswered Get within this means the line is lost",
+        get: Get::Num(|c| f64::from(c.reply_timeout_ms)),
+    },
+    Param {
+        key: "command_staleness_ms",
+        unit: "ms",
+        allowed: &[Allowed::Int(n(10.0), n(60_000.0))],
+        meaning: "a motor command older than this is never sent; stop is sent",
+        get: Get::Num(|c| f64::from(c.command_staleness_ms)),
+    },
+    Param {
+        key: "reconnect_backoff_min_ms",
+        unit: "ms",
+        allowed: &[Allowed::Int(n(10.0), n(60_000.0))],
+        meaning: "first reconnect delay (doubles)",
+        get: Get::Num(|c| f64::from(c.reconnect_backoff_min_ms)),
+    },
+    Param {
+        key: "reconnect_backoff_max_ms",
+        unit: "ms",
+        allowed: &[Allowed::Int(
+            Bound::Key("reconnect_backoff_min_ms"),
+            n(600_000.0),
+        )],
+        meaning: "longest reconnect delay",
+        get: Get::Num(|c| f64::from(c.reconnect_backoff_max_ms)),
+    },
+    Param {
+        key: "current_scale_a_per_unit",
+        unit: "A",
+        allowed: &[Allowed::AboveUpTo(n(0.0), n(10.0))],
+        meaning: "A per unit of a Get-current reply (sources disagree: 0.1 or 1)",
+        get: Get::Num(|c| c.current_scale_a_per_unit),
+    },
+];
 
 impl LinkConfig {
     /// Parse and validate a `[link]`-style TOML table.
@@ -123,7 +220,7 @@ impl LinkConfig {
         Ok(cfg)
     }
 
-    /// Check every value; the first bad one is named.
+    /// Check every value against [`PARAMS`]; the first bad one is named.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.device_path.as_os_str().is_empty() {
             return Err(ConfigError {
@@ -132,63 +229,11 @@ impl LinkConfig {
                 allowed: "a serial device path".into(),
             });
         }
-        if BaudRate::from_bits_per_s(self.baud).is_none() {
-            return Err(ConfigError {
-                key: "baud",
-                value: self.baud.to_string(),
-                allowed: "2400, 9600, 19200, 38400, 115200".into(),
-            });
-        }
-        in_range("address", self.address.into(), 128, 135)?;
-        in_range("serial_timeout_ms", self.serial_timeout_ms, 100, 12_700)?;
-        in_range("ramp", self.ramp.into(), 1, 80)?;
-        in_range(
-            "keepalive_interval_ms",
-            self.keepalive_interval_ms,
-            10,
-            60_000,
-        )?;
-        if self.keepalive_interval_ms >= self.serial_timeout_ms {
-            return Err(ConfigError {
-                key: "keepalive_interval_ms",
-                value: self.keepalive_interval_ms.to_string(),
-                allowed: format!("below serial_timeout_ms = {}", self.serial_timeout_ms),
-            });
-        }
-        in_range(
-            "telemetry_interval_ms",
-            self.telemetry_interval_ms,
-            20,
-            60_000,
-        )?;
-        in_range("reply_timeout_ms", self.reply_timeout_ms, 10, 10_000)?;
-        in_range(
-            "command_staleness_ms",
-            self.command_staleness_ms,
-            10,
-            60_000,
-        )?;
-        in_range(
-            "reconnect_backoff_min_ms",
-            self.reconnect_backoff_min_ms,
-            10,
-            60_000,
-        )?;
-        in_range(
-            "reconnect_backoff_max_ms",
-            self.reconnect_backoff_max_ms,
-            self.reconnect_backoff_min_ms,
-            600_000,
-        )?;
-        let s = self.current_scale_a_per_unit;
-        if !(s.is_finite() && s > 0.0 && s <= 10.0) {
-            return Err(ConfigError {
-                key: "current_scale_a_per_unit",
-                value: s.to_string(),
-                allowed: "(0, 10]".into(),
-            });
-        }
-        Ok(())
+        crate::params::check(PARAMS, self).map_err(|v| ConfigError {
+            key: v.param,
+            value: v.value,
+            allowed: v.allowed,
+        })
     }
 
     /// The validated address (falls back to 128 if `validate` was skipped).
@@ -238,6 +283,22 @@ mod tests {
         };
         assert_eq!(cfg.protocol, Protocol::PacketCrc);
         assert_eq!(cfg.baud, 9600);
+    }
+
+    #[test]
+    fn the_baud_rates_allowed_are_the_drivers() {
+        let Some(Allowed::OneOf(bauds)) = PARAMS
+            .iter()
+            .find(|p| p.key == "baud")
+            .and_then(|p| p.allowed.first())
+        else {
+            panic!("baud is not a list of rates");
+        };
+        let driver: Vec<f64> = crate::sabertooth::legacy::BaudRate::ALL
+            .iter()
+            .map(|b| f64::from(b.bits_per_s()))
+            .collect();
+        assert_eq!(bauds.to_vec(), driver);
     }
 
     #[test]
