@@ -1,4 +1,4 @@
-//! Issue 5's lockstep suite: the daemon's core against the full plant, in virtual time.
+//! The lockstep suite: the daemon's core against the full plant, in virtual time.
 
 mod common;
 

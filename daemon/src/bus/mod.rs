@@ -1,5 +1,6 @@
 //! The vehicle bus contract (iceoryx2 0.10): the message types every process shares, their
-//! service names and QoS, and typed endpoints for the daemon, the IMU publisher and monitors.
+//! service names and QoS, the one generic topic endpoint ([`endpoint`]), and the daemon's, the
+//! IMU publisher's and the monitors' sides built from it.
 //! See `README.md` in this directory for the contract as third-party tools see it.
 //!
 //! Endpoints are generic over the iceoryx2 service variant: `ipc::Service` between processes,

@@ -8,7 +8,7 @@
 //! - [`cruise_tail_hz`]: tail Hz that trims straight cruise at each speed (cruise map and its
 //!   inverse, the tail map).
 //! - [`steady_turn_rate_rad_s`]: the steady yaw rate with the fins at `motor_hz` and the tail
-//!   held at the cruise trim (manoeuvring map). Unlike the Table 3 sweep (plant/src/sweep.rs)
+//!   held at the cruise trim (manoeuvring map). Unlike the Table 3 sweep (plant/src/studies/sweep.rs)
 //!   the tail is not re-trimmed to hold the speed in the turn: the daemon holds the tail
 //!   frequency, and indexes the map by the speed of that tail frequency.
 //! - [`yaw_accel_rad_s2`]: the mean yaw acceleration over the first `window_s` of a turn from

@@ -268,7 +268,7 @@ mod tests {
         assert_eq!(never, None);
     }
 
-    /// Issue 5's grid on the shipped configuration: every step of ±30°, ±90°, ±170° at
+    /// The acceptance grid on the shipped configuration: every step of ±30°, ±90°, ±170° at
     /// 0.125-1 BL/s settles within 3x the plant's own limit with at most 5° overshoot (measured
     /// with `cargo run -p scomber-plant --example step_grid`: ratios 1.16-1.57, overshoot
     /// <= 4.5°).
