@@ -33,7 +33,7 @@ fn reference() -> String {
     ]
     .concat();
     format!(
-        "\n`configs/onboard.toml`, `configs/sim.toml` (scomberd)\n\n{MARKDOWN_HEADER}{daemon}\n\
+        "\n\n`configs/onboard.toml`, `configs/sim.toml` (scomberd)\n\n{MARKDOWN_HEADER}{daemon}\n\
          `[plant]` of `configs/sim.toml` (scomber-plant `hil`, `sim`, `step`; ignored by scomberd)\n\n\
          {MARKDOWN_HEADER}{}\n\
          `configs/ngc.toml` (the controller, `[ngc.*]`, included by both)\n\n{MARKDOWN_HEADER}{}",

@@ -119,7 +119,7 @@ pub fn check<C>(params: &[Param<C>], section: &C) -> Result<(), Violation> {
                     return Err(refuse(
                         key,
                         v.to_string(),
-                        describe(params, Some(section), a),
+                        describe(params, Some(section), "", a),
                     ));
                 }
             }
@@ -133,7 +133,7 @@ pub fn check<C>(params: &[Param<C>], section: &C) -> Result<(), Violation> {
                             return Err(refuse(
                                 format!("{key}[{i}]"),
                                 x.to_string(),
-                                describe(params, Some(section), a),
+                                describe(params, Some(section), "", a),
                             ));
                         }
                     }
@@ -143,7 +143,7 @@ pub fn check<C>(params: &[Param<C>], section: &C) -> Result<(), Violation> {
                     return Err(refuse(
                         key.to_string(),
                         format!("{xs:?}"),
-                        describe(params, Some(section), a),
+                        describe(params, Some(section), "", a),
                     ));
                 }
                 let (lo, hi) = (resolve(params, section, lo), resolve(params, section, hi));
@@ -215,30 +215,51 @@ fn holds<C>(params: &[Param<C>], section: &C, allowed: &Allowed, v: f64) -> bool
     }
 }
 
-/// A bound for the reference (`key`), or resolved for an error: its value, or `key = value`
-/// where the bound stands alone (`named`).
-fn show<C>(params: &[Param<C>], section: Option<&C>, bound: Bound, named: bool) -> String {
+/// A number as a bound is written: plainly, or with an exponent when tiny (`1e-9`).
+fn number(v: f64) -> String {
+    if v != 0.0 && v.abs() < 1e-4 {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
+/// A bound for the reference (`` `<prefix>key` ``), or resolved for an error: its value, or
+/// `key = value` where the bound stands alone (`named`).
+fn show<C>(
+    params: &[Param<C>],
+    section: Option<&C>,
+    prefix: &str,
+    bound: Bound,
+    named: bool,
+) -> String {
     match (bound, section) {
-        (Bound::Num(v), _) => v.to_string(),
-        (Bound::Key(k), None) => format!("`{k}`"),
-        (Bound::InverseOf(k), None) => format!("1 / `{k}`"),
+        (Bound::Num(v), _) => number(v),
+        (Bound::Key(k), None) => format!("`{prefix}{k}`"),
+        (Bound::InverseOf(k), None) => format!("1 / `{prefix}{k}`"),
         (_, Some(s)) if !named => resolve(params, s, bound).to_string(),
         (Bound::Key(k), Some(s)) => format!("{k} = {}", value_of(params, s, k)),
         (Bound::InverseOf(k), Some(s)) => format!("1 / {k} = {}", 1.0 / value_of(params, s, k)),
     }
 }
 
-/// One condition in words; bounds that name keys are resolved when `section` is given.
-pub fn describe<C>(params: &[Param<C>], section: Option<&C>, allowed: &Allowed) -> String {
-    let b = |bound| show(params, section, bound, false);
+/// One condition in words: for an error, bounds that name keys resolved against `section`;
+/// for the reference (`section` `None`), keys written with `prefix`.
+pub fn describe<C>(
+    params: &[Param<C>],
+    section: Option<&C>,
+    prefix: &str,
+    allowed: &Allowed,
+) -> String {
+    let b = |bound| show(params, section, prefix, bound, false);
     match *allowed {
         Allowed::Closed(lo, hi) => format!("[{}, {}]", b(lo), b(hi)),
         Allowed::AboveUpTo(lo, hi) => format!("({}, {}]", b(lo), b(hi)),
         Allowed::Int(lo, hi) => format!("{}..={}", b(lo), b(hi)),
-        Allowed::Below(hi) => format!("below {}", show(params, section, hi, true)),
+        Allowed::Below(hi) => format!("below {}", show(params, section, prefix, hi, true)),
         Allowed::OneOf(list) => list
             .iter()
-            .map(f64::to_string)
+            .map(|v| number(*v))
             .collect::<Vec<_>>()
             .join(", "),
         Allowed::Increasing(lo, hi) => {
@@ -256,7 +277,7 @@ pub fn markdown_rows<C>(prefix: &str, params: &[Param<C>]) -> String {
         let allowed = p
             .allowed
             .iter()
-            .map(|a| describe(params, None, a))
+            .map(|a| describe(params, None, prefix, a))
             .collect::<Vec<_>>()
             .join("; ");
         let _ = writeln!(
@@ -421,9 +442,9 @@ mod tests {
         assert_eq!(rows.lines().count(), P.len());
         assert!(rows.contains("| `t.a` | s | (0, 1] | a period |"), "{rows}");
         assert!(
-            rows.contains("| `t.b` | Hz | 1..=1 / `a`; below 8 | a rate |"),
+            rows.contains("| `t.b` | Hz | 1..=1 / `t.a`; below 8 | a rate |"),
             "{rows}"
         );
-        assert!(rows.contains("[0, `a`]"), "{rows}");
+        assert!(rows.contains("[0, `t.a`]"), "{rows}");
     }
 }
