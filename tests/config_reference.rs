@@ -5,6 +5,9 @@
 //! After changing a table, write the README's reference with
 //! `SCOMBER_WRITE_README=1 cargo test --test config_reference`.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 mod common;
 
 use std::collections::BTreeSet;

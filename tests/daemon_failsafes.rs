@@ -9,6 +9,9 @@
 //! telemetry/reply/backoff times) plus [`SLACK`] for a loaded 2-core machine; the only time
 //! asserted is the "exit within one second" after SIGTERM (plus [`SIGNAL_SLACK`]).
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 mod hil_support;
 
 use std::time::{Duration, Instant};

@@ -1,6 +1,9 @@
 //! Deployment artefacts: the systemd units verify, the plant and the daemon agree on the fin's
 //! feathered crank angle.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 mod common;
 
 #[test]

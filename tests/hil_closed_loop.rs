@@ -6,6 +6,9 @@
 //! tick, plus [`SCHEDULING_SLACK`] for a loaded machine (the plant and this test are ordinary
 //! processes on a shared 2-core box).
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 mod hil_support;
 
 use std::f64::consts::FRAC_PI_2;

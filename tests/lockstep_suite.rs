@@ -1,5 +1,8 @@
 //! The lockstep suite: the daemon's core against the full plant, in virtual time.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 mod common;
 
 use scomber_daemon::mission_file::Mission;

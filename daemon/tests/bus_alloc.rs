@@ -5,6 +5,9 @@
 //! an `Rc` of 48 bytes, freed when the sample is sent). Anything beyond that is ours and fails
 //! this test.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use scomber_daemon::bus::daemon_side::DaemonBus;
 use scomber_daemon::bus::messages::{Event, VehicleState};
 use scomber_daemon::vocabulary::Mode;

@@ -1,5 +1,8 @@
 //! The bus contract end to end on `local::Service` (in-process) and once on `ipc::Service`.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;

@@ -5,6 +5,9 @@
 //! (full queues lose their *oldest* sample instead of holding the publisher back), and the
 //! counts of attached ports exact. Counts and sequence numbers only, no timings.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use scomber_daemon::bus::services::{EVENTS_QOS, STATE_QOS};

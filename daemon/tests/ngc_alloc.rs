@@ -1,5 +1,8 @@
 //! `Core::step` allocates nothing in steady state (counting global allocator).
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use scomber_daemon::ngc::sim_test::{Harness, SimPlant, SimPlantParams};
 use scomber_daemon::ngc::{Command, Core, NgcConfig, Waypoint};
 use scomber_daemon::vocabulary::Mode;

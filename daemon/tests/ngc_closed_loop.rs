@@ -1,6 +1,9 @@
 //! Closed-loop tests of the NGC core against the simple test plant (`ngc::sim_test`):
 //! heading steps over a grid of speeds, heading hold under the tail-beat ripple, waypoints.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use scomber_daemon::ngc::sim_test::{Harness, SimPlant, SimPlantParams};
 use scomber_daemon::ngc::table::wrap_pi;
 use scomber_daemon::ngc::{BODY_LENGTH_M, Command, Core, NgcConfig, Waypoint};

@@ -1,5 +1,8 @@
 //! NGC configuration: the example file parses and validates; bad values name key and range.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use scomber_daemon::ngc::{ConfigError, Core, NgcConfig};
 
 #[derive(serde::Deserialize)]

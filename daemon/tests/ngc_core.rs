@@ -1,5 +1,8 @@
 //! NGC core: command validation, failsafes, encoder faults, manual drive, parking, bad `dt`.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use scomber_daemon::ngc::sim_test::{Harness, SimPlant, SimPlantParams};
 use scomber_daemon::ngc::table::wrap_pi;
 use scomber_daemon::ngc::{Command, Core, CoreInput, EncoderReading, NgcConfig, Waypoint};

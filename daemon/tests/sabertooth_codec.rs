@@ -2,6 +2,9 @@
 //! sheet's vectors hold, garbage and corruption never panic and lose at most the corrupted
 //! frame.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use proptest::prelude::*;
 use scomber_daemon::sabertooth::frame::{CheckField, MAX_FRAME_LEN, Parsed, parse};
 use scomber_daemon::sabertooth::packet::{GetKind, SetKind, VALUE_MAX};

@@ -1,5 +1,8 @@
 //! Behaviour of the emulated Sabertooth 2x32 (the plant's side of the line).
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use scomber_daemon::sabertooth::packet::{GetKind, SetKind};
 use scomber_daemon::sabertooth::{
     Address, Channel, Decoder, DriverConfig, EmulatedDriver, Frame, Framing, GetRequest,

@@ -4,6 +4,9 @@
 //! re-point to a new pty to make the line vanish and come back. Waits are bounded polls with
 //! generous limits; nothing here asserts on how long something took.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};

@@ -1,6 +1,9 @@
 //! scomberctl run as a process against a fake daemon in this test process (shared memory,
 //! a unique bus prefix per test).
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Output, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

@@ -1,5 +1,8 @@
 //! The `scomber-plant` binary: output formats and bad arguments.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use std::process::Command;
 
 fn bin() -> Command {

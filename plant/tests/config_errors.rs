@@ -1,6 +1,9 @@
 //! Vehicle-config errors name the key, the value and the allowed range; a missing file and a
 //! value of the wrong type are clear errors too.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use scomber_plant::physics::params::{ConfigError, DEFAULT_VEHICLE_TOML, VehicleParams};
 
 fn with_line(key: &str, replacement: &str) -> String {

@@ -1,6 +1,9 @@
 //! Integrator convergence with step size on the full plant (turning, tail beating): the error
 //! against a fine reference falls at RK4's order, and the configured step is well converged.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use scomber_plant::physics::params::VehicleParams;
 use scomber_plant::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
 

@@ -1,6 +1,9 @@
 //! Straight cruise: the simulated speed matches the analytic thrust–drag balance, and the
 //! trim reaches the commanded speed with the full undulating tail.
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use scomber_plant::physics::params::VehicleParams;
 use scomber_plant::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
 

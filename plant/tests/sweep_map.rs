@@ -1,6 +1,9 @@
 //! The 20-cell manoeuvring map: the calibration cell, and the trends of the paper (radius falls
 //! with motor frequency, rises with speed).
 
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
 use scomber_plant::physics::params::VehicleParams;
 use scomber_plant::studies::sweep::{self, PAPER_MOTOR_HZ, PAPER_SPEED_BL_S, SweepSettings};
 
