@@ -10,6 +10,7 @@
 //! - [`ngc`]: navigation, guidance, control and fin/tail-drive scheduling as plain structs
 //!   stepped with measurements and `dt`; no clocks, no I/O.
 //! - [`service`]: the imperative shell: clocks, control thread, encoder files, systemd.
+//! - [`time`]: `CLOCK_MONOTONIC` and [`time::Mono`], the instant type simulated time can drive.
 //! - [`ctl`]: scomberctl, the operator tool (command line, mission files, views).
 //! - [`vocabulary`]: modes, faults, rejection reasons shared by the core and the bus.
 
@@ -19,4 +20,5 @@ pub mod mission_file;
 pub mod ngc;
 pub mod sabertooth;
 pub mod service;
+pub mod time;
 pub mod vocabulary;

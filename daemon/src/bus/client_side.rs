@@ -15,7 +15,7 @@ use super::error::BusError;
 use super::messages::{CommandReply, CommandRequest, Event, VehicleState};
 use super::node::{self, CommandClient, CommandService, PubSubService};
 use super::services::{EVENTS_QOS, STATE_QOS, ServiceNames};
-use crate::service::clock::monotonic_ns;
+use crate::time::monotonic_ns;
 
 type CommandPending<S> =
     iceoryx2::pending_response::PendingResponse<S, CommandRequest, (), CommandReply, ()>;

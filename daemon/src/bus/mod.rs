@@ -15,7 +15,7 @@ pub mod plant_side;
 pub mod services;
 
 /// The bus time base (CLOCK_MONOTONIC, ns), the shell's clock.
-pub use crate::service::clock::monotonic_ns;
+pub use crate::time::monotonic_ns;
 pub use client_side::MonitorBus;
 pub use daemon_side::{DaemonBus, DaemonBusStats, Published};
 pub use error::BusError;

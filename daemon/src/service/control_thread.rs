@@ -22,7 +22,7 @@ use crate::bus::daemon_side::DaemonInputs;
 use crate::bus::messages::CommandRequest;
 use crate::ngc::{Command, Core, CoreInput, EncoderReading, ImuMeasurement, Telemetry};
 use crate::sabertooth::link::{DutySender, LinkStatus, MotorDuties};
-use crate::service::clock::{monotonic_ns, sleep_until_ns};
+use crate::time::{monotonic_ns, sleep_until_ns};
 use crate::service::config::DaemonConfig;
 use crate::service::encoder_file::EncoderFile;
 use crate::service::loop_stats::LoopStats;

@@ -12,7 +12,7 @@ use iceoryx2::service::ipc;
 use tokio::signal::unix::{SignalKind, signal};
 
 use crate::sabertooth::link::LinkHandle;
-use crate::service::clock::monotonic_ns;
+use crate::time::monotonic_ns;
 use crate::service::config::DaemonConfig;
 use crate::service::control_thread::{self, Shared};
 use crate::service::notify::Notifier;

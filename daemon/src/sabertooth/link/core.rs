@@ -1,6 +1,7 @@
 //! The host side of the link as a sans-IO state machine (after quinn-proto): the caller
 //! hands it `now`, received bytes and new motor duties, and asks what to transmit and when
-//! its next deadline is. No clock, no port.
+//! its next deadline is. No clock, no port: time is a [`Mono`] the caller reads from
+//! `CLOCK_MONOTONIC` (scomberd) or from a simulation (the lockstep).
 //!
 //! Behaviour (issue 3): on every connect it sets the driver's serial timeout and ramp and
 //! sends the current motor command; a new motor command is sent as soon as it is handed over
@@ -14,7 +15,7 @@
 //! Timers are a small table indexed by [`Timer`]; the next deadline is their minimum.
 
 use std::collections::VecDeque;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use thiserror::Error;
 
@@ -25,6 +26,7 @@ use crate::sabertooth::legacy::LegacyCommand;
 use crate::sabertooth::packet::{GetKind, GetRequest, Reply, SetCommand, SetKind};
 use crate::sabertooth::scaling;
 use crate::sabertooth::types::{Address, Channel, Framing, Target};
+use crate::time::Mono;
 
 /// Motor duties for the two driver channels, each in [-1, 1] (sign = direction).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -125,7 +127,7 @@ pub struct Telemetry {
 #[derive(Debug, Clone, Copy)]
 struct TimedDuties {
     duties: MotorDuties,
-    at: Instant,
+    at: Mono,
 }
 
 /// The sans-IO link state machine.
@@ -149,8 +151,8 @@ pub struct LinkCore {
     command: Option<TimedDuties>,
     /// `true` once stop was queued for a stale command (so it is not re-queued each tick).
     stale_stop_sent: bool,
-    timers: [Option<Instant>; 4],
-    outstanding: VecDeque<(GetRequest, Instant)>,
+    timers: [Option<Mono>; 4],
+    outstanding: VecDeque<(GetRequest, Mono)>,
     telemetry: Telemetry,
     unexpected_frames: u64,
 }
@@ -182,10 +184,10 @@ impl LinkCore {
         }
     }
 
-    fn timer(&self, t: Timer) -> Option<Instant> {
+    fn timer(&self, t: Timer) -> Option<Mono> {
         self.timers[t as usize]
     }
-    fn set_timer(&mut self, t: Timer, at: Option<Instant>) {
+    fn set_timer(&mut self, t: Timer, at: Option<Mono>) {
         self.timers[t as usize] = at;
     }
 
@@ -219,7 +221,7 @@ impl LinkCore {
     }
 
     /// Queue motor frames for `duties` (replacing any unsent motor frames: latest wins).
-    fn queue_motor(&mut self, duties: MotorDuties, now: Instant) {
+    fn queue_motor(&mut self, duties: MotorDuties, now: Mono) {
         self.queue.retain(|t| t.kind != TxKind::Motor);
         for (channel, duty) in [
             (Channel::One, duties.channel_1),
@@ -256,12 +258,12 @@ impl LinkCore {
         self.set_timer(Timer::KeepAlive, Some(now + self.keepalive_interval));
     }
 
-    fn is_stale(&self, cmd: &TimedDuties, now: Instant) -> bool {
+    fn is_stale(&self, cmd: &TimedDuties, now: Mono) -> bool {
         now.saturating_duration_since(cmd.at) > self.command_staleness
     }
 
     /// The duties that may be sent now: the latest command, or stop if none or stale.
-    fn duties_to_send(&mut self, now: Instant) -> MotorDuties {
+    fn duties_to_send(&mut self, now: Mono) -> MotorDuties {
         match self.command {
             Some(cmd) if !self.is_stale(&cmd, now) => cmd.duties,
             _ => {
@@ -272,7 +274,7 @@ impl LinkCore {
     }
 
     /// The port was opened: configure the driver and send the current (or stop) command.
-    pub fn on_connect(&mut self, now: Instant) {
+    pub fn on_connect(&mut self, now: Mono) {
         self.connected = true;
         self.decoder.reset();
         self.queue.clear();
@@ -346,8 +348,8 @@ impl LinkCore {
     pub fn set_duties(
         &mut self,
         duties: MotorDuties,
-        at: Instant,
-        now: Instant,
+        at: Mono,
+        now: Mono,
     ) -> Result<(), DutyError> {
         let (duties, err) = sanitize(duties);
         if self.shut_down {
@@ -364,7 +366,7 @@ impl LinkCore {
     }
 
     /// Bytes received from the driver.
-    pub fn handle_input(&mut self, bytes: &[u8], now: Instant) {
+    pub fn handle_input(&mut self, bytes: &[u8], now: Mono) {
         self.decoder.push(bytes);
         while let Some(item) = self.decoder.next() {
             match item {
@@ -377,7 +379,7 @@ impl LinkCore {
         }
     }
 
-    fn on_reply(&mut self, reply: Reply, _now: Instant) {
+    fn on_reply(&mut self, reply: Reply, _now: Mono) {
         let request = reply.request();
         let Some(pos) = self.outstanding.iter().position(|(r, _)| *r == request) else {
             self.unexpected_frames += 1;
@@ -410,7 +412,7 @@ impl LinkCore {
     }
 
     /// Act on every deadline that has passed by `now`.
-    pub fn handle_timeout(&mut self, now: Instant) {
+    pub fn handle_timeout(&mut self, now: Mono) {
         if !self.connected || self.shut_down {
             return;
         }
@@ -422,7 +424,7 @@ impl LinkCore {
         }
     }
 
-    fn on_timer(&mut self, t: Timer, now: Instant) {
+    fn on_timer(&mut self, t: Timer, now: Mono) {
         match t {
             Timer::Staleness => {
                 if let Some(cmd) = self.command {
@@ -486,7 +488,7 @@ impl LinkCore {
         }
     }
 
-    fn queue_telemetry(&mut self, framing: Framing, now: Instant) {
+    fn queue_telemetry(&mut self, framing: Framing, now: Mono) {
         let mut requests = vec![(GetKind::Battery, Channel::One)];
         for ch in [Channel::One, Channel::Two] {
             requests.push((GetKind::Current, ch));
@@ -522,7 +524,7 @@ impl LinkCore {
     }
 
     /// Shut down: drop everything unsent and queue stop for both channels.
-    pub fn shutdown(&mut self, now: Instant) {
+    pub fn shutdown(&mut self, now: Mono) {
         self.queue.clear();
         self.outstanding.clear();
         self.command = None;
@@ -538,7 +540,7 @@ impl LinkCore {
     }
 
     /// The earliest deadline, if any.
-    pub fn poll_timeout(&self) -> Option<Instant> {
+    pub fn poll_timeout(&self) -> Option<Mono> {
         self.timers.iter().flatten().min().copied()
     }
 

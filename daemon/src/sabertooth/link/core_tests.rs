@@ -1,7 +1,9 @@
-//! Tests of the sans-IO link core in virtual time (plain `Instant` offsets; no clock), some
+//! Tests of the sans-IO link core in virtual time (plain `Mono` offsets; no clock), some
 //! against the emulated driver.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+use crate::time::Mono;
 
 use super::config::{LinkConfig, Protocol};
 use super::core::{DutyError, LinkCore, LinkEvent, MotorDuties, TxKind};
@@ -63,7 +65,7 @@ fn motor_values(frames: &[(TxKind, Frame)]) -> Vec<(Channel, i16)> {
 
 #[test]
 fn packet_connect_sets_timeout_ramp_and_stop() {
-    let t0 = Instant::now();
+    let t0 = Mono::from_ns(1_000_000_000);
     let mut core = LinkCore::new(&cfg(Protocol::Packet));
     core.on_connect(t0);
     let frames = drain(&mut core);
@@ -86,7 +88,7 @@ fn packet_connect_sets_timeout_ramp_and_stop() {
 
 #[test]
 fn legacy_connect_sets_timeout_in_100ms_units_and_ramp() {
-    let t0 = Instant::now();
+    let t0 = Mono::from_ns(1_000_000_000);
     let mut c = cfg(Protocol::Legacy);
     c.serial_timeout_ms = 450;
     let mut core = LinkCore::new(&c);
@@ -120,7 +122,7 @@ fn legacy_connect_sets_timeout_in_100ms_units_and_ramp() {
 
 #[test]
 fn new_duties_go_out_at_once_and_latest_wins() {
-    let t0 = Instant::now();
+    let t0 = Mono::from_ns(1_000_000_000);
     let mut core = LinkCore::new(&cfg(Protocol::Packet));
     core.on_connect(t0);
     drain(&mut core);
@@ -156,7 +158,7 @@ fn new_duties_go_out_at_once_and_latest_wins() {
 
 #[test]
 fn keepalive_when_nothing_was_sent() {
-    let t0 = Instant::now();
+    let t0 = Mono::from_ns(1_000_000_000);
     let mut core = LinkCore::new(&cfg(Protocol::Packet));
     core.on_connect(t0);
     core.handle_timeout(t0); // telemetry
@@ -196,7 +198,7 @@ fn keepalive_when_nothing_was_sent() {
 
 #[test]
 fn stale_command_is_replaced_by_stop_when_it_goes_stale() {
-    let t0 = Instant::now();
+    let t0 = Mono::from_ns(1_000_000_000);
     let mut core = LinkCore::new(&cfg(Protocol::Packet));
     core.on_connect(t0);
     drain(&mut core);
@@ -233,7 +235,7 @@ fn stale_command_is_replaced_by_stop_when_it_goes_stale() {
 
 #[test]
 fn a_command_stale_on_arrival_is_never_sent() {
-    let t0 = Instant::now();
+    let t0 = Mono::from_ns(1_000_000_000);
     for protocol in [Protocol::Legacy, Protocol::Packet, Protocol::PacketCrc] {
         let mut core = LinkCore::new(&cfg(protocol));
         core.on_connect(t0);
@@ -263,7 +265,7 @@ fn a_command_stale_on_arrival_is_never_sent() {
 
 #[test]
 fn nan_stops_and_reports_out_of_range_clamps() {
-    let t0 = Instant::now();
+    let t0 = Mono::from_ns(1_000_000_000);
     let mut core = LinkCore::new(&cfg(Protocol::Packet));
     core.on_connect(t0);
     drain(&mut core);
@@ -306,7 +308,7 @@ fn nan_stops_and_reports_out_of_range_clamps() {
 
 #[test]
 fn shutdown_sends_only_stop() {
-    let t0 = Instant::now();
+    let t0 = Mono::from_ns(1_000_000_000);
     let mut core = LinkCore::new(&cfg(Protocol::PacketCrc));
     core.on_connect(t0);
     core.set_duties(
@@ -342,7 +344,7 @@ fn shutdown_sends_only_stop() {
 
 #[test]
 fn unanswered_get_is_a_reply_timeout() {
-    let t0 = Instant::now();
+    let t0 = Mono::from_ns(1_000_000_000);
     let mut core = LinkCore::new(&cfg(Protocol::Packet));
     core.on_connect(t0);
     core.handle_timeout(t0);
@@ -361,7 +363,7 @@ fn unanswered_get_is_a_reply_timeout() {
 fn run_pair(
     core: &mut LinkCore,
     driver: &mut EmulatedDriver,
-    t0: Instant,
+    t0: Mono,
     from_ms: u64,
     to_ms: u64,
 ) {
@@ -380,7 +382,7 @@ fn run_pair(
 #[test]
 fn closed_loop_with_emulated_driver_reads_telemetry_and_drives_motors() {
     for protocol in [Protocol::Packet, Protocol::PacketCrc] {
-        let t0 = Instant::now();
+        let t0 = Mono::from_ns(1_000_000_000);
         let mut core = LinkCore::new(&cfg(protocol));
         let mut driver = EmulatedDriver::new(DriverConfig::default());
         driver.set_telemetry(24.3, [1.5, -0.7], [31.0, 35.0]);
@@ -428,7 +430,7 @@ fn closed_loop_with_emulated_driver_reads_telemetry_and_drives_motors() {
 
 #[test]
 fn reply_from_other_address_is_ignored() {
-    let t0 = Instant::now();
+    let t0 = Mono::from_ns(1_000_000_000);
     let mut core = LinkCore::new(&cfg(Protocol::Packet));
     let mut driver = EmulatedDriver::new(DriverConfig {
         address: crate::sabertooth::Address::new(129).unwrap_or_default(),

@@ -21,13 +21,14 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use serialport::SerialPort;
 use tokio::sync::{oneshot, watch};
 
 use super::core::{LinkCore, LinkEvent, MotorDuties};
 use super::{LinkConfig, LinkError, LinkStatus};
+use crate::time::Mono;
 use crate::vocabulary::LinkState;
 
 /// Read timeout of the reader thread; bounds how long it takes to notice a session end.
@@ -51,7 +52,7 @@ enum Msg {
 
 #[derive(Default)]
 struct Slot {
-    latest: Mutex<Option<(MotorDuties, Instant)>>,
+    latest: Mutex<Option<(MotorDuties, Mono)>>,
 }
 
 /// Hands motor duties to the link from any thread (clone it into the control loop).
@@ -64,7 +65,7 @@ pub struct DutySender {
 impl DutySender {
     /// Non-blocking; the latest duties win; timestamped here.
     pub fn set_duties(&self, duties: MotorDuties) {
-        let at = Instant::now();
+        let at = Mono::now();
         let previous = {
             let mut latest = self.slot.latest.lock().unwrap_or_else(|p| p.into_inner());
             latest.replace((duties, at))
@@ -268,7 +269,7 @@ impl Runner {
         self.publish();
     }
 
-    fn take_duties(&mut self, now: Instant) {
+    fn take_duties(&mut self, now: Mono) {
         let latest = self
             .slot
             .latest
@@ -345,15 +346,15 @@ impl Runner {
 
     /// Wait out a backoff while keeping the latest duties; `Some` if shutdown was asked.
     fn wait_backoff(&mut self, backoff: Duration) -> Option<Option<ShutdownReply>> {
-        let until = Instant::now() + backoff;
+        let until = Mono::now() + backoff;
         loop {
-            let left = until.saturating_duration_since(Instant::now());
+            let left = until.saturating_duration_since(Mono::now());
             if left.is_zero() {
                 return None;
             }
             let msg = self.rx.recv_timeout(left);
             // Whatever woke us, take the latest duties (a dropped wake-up loses nothing).
-            self.take_duties(Instant::now());
+            self.take_duties(Mono::now());
             match msg {
                 Ok(Msg::Duties) => {}
                 Ok(Msg::Shutdown(reply)) => return Some(reply),
@@ -367,7 +368,7 @@ impl Runner {
     /// Shutdown asked while the line is down: one attempt to open it and write stop.
     fn stop_while_down(&mut self) -> Result<(), LinkError> {
         let mut port = open(&self.cfg).map_err(LinkError::StopNotWritten)?;
-        let now = Instant::now();
+        let now = Mono::now();
         self.core.on_connect(now);
         self.core.shutdown(now);
         self.write_pending(port.as_mut())
@@ -394,7 +395,7 @@ impl Runner {
             },
             Err(e) => return SessionEnd::Lost(format!("clone port: {e}")),
         };
-        self.core.on_connect(Instant::now());
+        self.core.on_connect(Mono::now());
         self.set_state(LinkState::Up);
         let end = loop {
             if let Err(e) = self.write_pending(port.as_mut()) {
@@ -418,25 +419,25 @@ impl Runner {
             if let Some(e) = lost {
                 break SessionEnd::Lost(e);
             }
-            let now = Instant::now();
+            let now = Mono::now();
             let wait = self
                 .core
                 .poll_timeout()
                 .map_or(IDLE_WAIT, |t| t.saturating_duration_since(now));
             let msg = self.rx.recv_timeout(wait);
             // Whatever woke us, take the latest duties (a dropped wake-up loses nothing).
-            self.take_duties(Instant::now());
+            self.take_duties(Mono::now());
             match msg {
                 Ok(Msg::Duties) => {}
                 Ok(Msg::Bytes { session: s, bytes }) if s == session => {
-                    self.core.handle_input(&bytes, Instant::now())
+                    self.core.handle_input(&bytes, Mono::now())
                 }
                 Ok(Msg::ReadFailed { session: s, error }) if s == session => {
                     break SessionEnd::Lost(error);
                 }
                 Ok(Msg::Bytes { .. } | Msg::ReadFailed { .. }) => {}
                 Ok(Msg::Shutdown(reply)) => {
-                    let now = Instant::now();
+                    let now = Mono::now();
                     self.core.shutdown(now);
                     let result = self
                         .write_pending(port.as_mut())
@@ -448,14 +449,14 @@ impl Runner {
                 Err(RecvTimeoutError::Timeout) => {}
                 // Cannot happen (the runner holds a sender); end as a shutdown would.
                 Err(RecvTimeoutError::Disconnected) => {
-                    self.core.shutdown(Instant::now());
+                    self.core.shutdown(Mono::now());
                     let result = self
                         .write_pending(port.as_mut())
                         .map_err(LinkError::StopNotWritten);
                     break SessionEnd::Shutdown(None, result);
                 }
             }
-            self.core.handle_timeout(Instant::now());
+            self.core.handle_timeout(Mono::now());
         };
         reader.stop();
         drop(port);
