@@ -387,3 +387,95 @@ fn mission_end_hold_heading_keeps_swimming_on_the_last_leg() {
     assert!((tel.heading_setpoint_rad - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
     assert!(h.last.tail_duty.abs() > 0.01);
 }
+
+/// A 300 ms stall of the loop with the fin motor running at +1 Hz: the motors keep turning
+/// (the driver holds its last duty), the next step sees the whole stall's count change. The
+/// speed must come from the time that really elapsed, so the fin demand never reverses; the
+/// stall is a loop-overrun fault.
+#[test]
+fn a_stall_of_the_loop_does_not_reverse_the_fin_motor_and_raises_loop_overrun() {
+    let cfg = config();
+    assert!(0.3 > cfg.rates.max_step_s, "the stall must exceed max_step_s");
+    let mut h = harness_with(&cfg, SimPlantParams::default());
+    h.core
+        .command(Command::Manual {
+            fin_hz_signed: 1.0,
+            tail_hz: 1.0,
+        })
+        .unwrap();
+    h.run_for(3.0, |_, _| {});
+    let before = h.last;
+    assert!(before.fin_duty > 0.0 && before.tail_duty > 0.0);
+    assert!(!before.telemetry.faults.contains(Fault::LoopOverrun));
+    // The stall: the plant runs on with the last duties; the core is not stepped.
+    for _ in 0..30 {
+        h.plant.step(before.fin_duty, before.tail_duty, DT);
+    }
+    let input = h.plant.input();
+    let out = h.core.step(&input, 0.3 + DT);
+    assert!(out.telemetry.faults.contains(Fault::LoopOverrun));
+    assert!((out.telemetry.loop_overrun_s - (0.3 + DT)).abs() < 1e-12);
+    assert!(
+        out.telemetry.fin_hz_measured > 0.5 && out.telemetry.fin_hz_measured < 1.5,
+        "fin speed over the stall: {} Hz",
+        out.telemetry.fin_hz_measured
+    );
+    h.plant.step(out.fin_duty, out.tail_duty, DT);
+    let mut min_fin = out.fin_duty;
+    let mut min_tail = out.tail_duty;
+    h.run_for(0.5, |_, o| {
+        min_fin = min_fin.min(o.fin_duty);
+        min_tail = min_tail.min(o.tail_duty);
+    });
+    assert!(
+        min_fin > 0.0,
+        "fin duty reversed after the stall: min {min_fin} (before {})",
+        before.fin_duty
+    );
+    assert!(
+        min_tail > 0.5 * before.tail_duty,
+        "tail duty collapsed after the stall: min {min_tail} (before {})",
+        before.tail_duty
+    );
+    // Held, then cleared; the warn reaction keeps the mode.
+    assert!(h.last.telemetry.faults.contains(Fault::LoopOverrun));
+    assert_eq!(h.core.mode(), Mode::Manual);
+    h.run_for(cfg.failsafe.loop_overrun_hold_s + 0.1, |_, _| {});
+    assert!(!h.last.telemetry.faults.contains(Fault::LoopOverrun));
+}
+
+#[test]
+fn loop_overrun_with_the_failsafe_reaction_stops_the_vehicle() {
+    let mut cfg = config();
+    cfg.failsafe.loop_overrun = scomber_daemon::ngc::config::Reaction::Failsafe;
+    let mut h = harness_with(&cfg, SimPlantParams::default());
+    h.core
+        .command(Command::Manual {
+            fin_hz_signed: 1.0,
+            tail_hz: 1.0,
+        })
+        .unwrap();
+    h.run_for(2.0, |_, _| {});
+    let input = h.plant.input();
+    let out = h.core.step(&input, 0.5);
+    assert_eq!(out.telemetry.mode, Mode::Failsafe);
+    assert_eq!(out.tail_duty, 0.0, "tail stopped");
+    assert!(!out.telemetry.fin_engaged, "fin drive released (it parks the fins)");
+}
+
+#[test]
+fn driver_over_temperature_is_raised_from_the_read_back() {
+    let cfg = config();
+    let mut h = harness_with(&cfg, SimPlantParams::default());
+    h.core
+        .command(Command::Manual {
+            fin_hz_signed: 1.0,
+            tail_hz: 1.0,
+        })
+        .unwrap();
+    h.run_for(1.0, |_, _| {});
+    let hot = cfg.failsafe.driver_temperature_max_c + 10.0;
+    let out = step_with(&mut h, |i| i.driver_temperature_c = Some(hot));
+    assert!(out.telemetry.faults.contains(Fault::DriverOverTemperature));
+    assert_eq!(out.telemetry.mode, Mode::Failsafe, "configs/ngc.toml: failsafe");
+}

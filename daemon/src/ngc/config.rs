@@ -279,6 +279,20 @@ pub struct FailsafeConfig {
     pub battery_hysteresis_v: f64,
     /// Reaction to a low battery.
     pub battery_low: Reaction,
+    /// Reaction to a control step longer than `rates.max_step_s` (the loop stalled): `warn`
+    /// flags it and restarts the speed loops from the measured speeds; `failsafe` also enters
+    /// mode Failsafe.
+    pub loop_overrun: Reaction,
+    /// The loop-overrun fault stays raised this long after the stall, s (so a state sampled at
+    /// the state rate shows it).
+    pub loop_overrun_hold_s: f64,
+    /// Driver temperature (hottest channel, read back by the link) above this is over
+    /// temperature, degrees C.
+    pub driver_temperature_max_c: f64,
+    /// Over temperature clears below `driver_temperature_max_c - this`, degrees C.
+    pub driver_temperature_hysteresis_c: f64,
+    /// Reaction to an over-temperature driver.
+    pub driver_over_temperature: Reaction,
 }
 
 impl NgcConfig {

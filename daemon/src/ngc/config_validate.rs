@@ -289,6 +289,24 @@ impl NgcConfig {
             0.0,
             10.0,
         )?;
+        check(
+            "failsafe.loop_overrun_hold_s",
+            s.loop_overrun_hold_s,
+            0.0,
+            60.0,
+        )?;
+        check(
+            "failsafe.driver_temperature_max_c",
+            s.driver_temperature_max_c,
+            0.0,
+            150.0,
+        )?;
+        check(
+            "failsafe.driver_temperature_hysteresis_c",
+            s.driver_temperature_hysteresis_c,
+            0.0,
+            50.0,
+        )?;
         Ok(())
     }
 }

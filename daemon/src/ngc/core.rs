@@ -10,7 +10,7 @@
 
 use super::config::{ConfigError, EndOfMission, NgcConfig};
 use super::encoder::Encoder;
-use super::failsafe::{self, BatteryMonitor, Observations, Reactions};
+use super::failsafe::{self, Monitors, Observations, Reactions};
 use super::fin_scheduler::{FinCommand, FinScheduler};
 use super::guidance::LosGuidance;
 use super::heading_control::turn_demand;
@@ -37,7 +37,9 @@ pub struct Core {
     fin_loop: SpeedLoop,
     tail_loop: SpeedLoop,
     fin: FinScheduler,
-    battery: BatteryMonitor,
+    monitors: Monitors,
+    /// The loop-overrun fault is held until this time, s.
+    overrun_until_s: f64,
     heading_sp_rad: f64,
     /// Take the heading setpoint from the first estimate (HeadingHold before any IMU sample).
     hold_pending: bool,
@@ -67,7 +69,8 @@ impl Core {
             fin_loop: SpeedLoop::new(),
             tail_loop: SpeedLoop::new(),
             fin: FinScheduler::new(),
-            battery: BatteryMonitor::default(),
+            monitors: Monitors::default(),
+            overrun_until_s: f64::NEG_INFINITY,
             heading_sp_rad: 0.0,
             hold_pending: true,
             speed_sp_m_s: 0.0,
@@ -287,14 +290,22 @@ impl Core {
         self.mission_complete = false;
     }
 
-    /// One control step of `dt_s` seconds. A `dt_s` that is not a positive finite number
-    /// changes nothing and repeats the last output; a `dt_s` longer than
-    /// `rates.max_step_s` is clamped to it.
+    /// One control step, `dt_s` seconds after the previous one (the time that really
+    /// elapsed). A `dt_s` that is not a positive finite number changes nothing and repeats the
+    /// last output. A `dt_s` longer than `rates.max_step_s` is a loop overrun: the encoders
+    /// still measure over the whole `dt_s` (a stall's count change over the stall's length,
+    /// so the speed keeps its sign), the fault is raised for `failsafe.loop_overrun_hold_s`
+    /// with its configured reaction, the speed loops restart from the measured speeds, and
+    /// everything else integrates `rates.max_step_s`.
     pub fn step(&mut self, input: &CoreInput, dt_s: f64) -> CoreOutput {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return self.out;
         }
+        let overran = dt_s > self.cfg.rates.max_step_s;
         let dt = dt_s.min(self.cfg.rates.max_step_s);
+        if overran {
+            self.overrun_until_s = input.now_s + self.cfg.failsafe.loop_overrun_hold_s;
+        }
         let cfg = &self.cfg;
 
         // Encoders: the duty applied since the last step (none while the link is down).
@@ -303,8 +314,8 @@ impl Core {
         } else {
             (0.0, 0.0)
         };
-        self.fin_enc.update(input.fin_encoder, applied_fin, dt);
-        self.tail_enc.update(input.tail_encoder, applied_tail, dt);
+        self.fin_enc.update(input.fin_encoder, applied_fin, dt_s);
+        self.tail_enc.update(input.tail_encoder, applied_tail, dt_s);
         let fin_hz_meas = if self.fin_enc.valid() {
             self.fin_enc.speed_hz()
         } else {
@@ -351,8 +362,16 @@ impl Core {
             fin_read_error: self.fin_enc.read_error(),
             tail_read_error: self.tail_enc.read_error(),
             battery_v: input.battery_v,
+            loop_overrun: input.now_s < self.overrun_until_s,
+            driver_temperature_c: input.driver_temperature_c,
         };
-        let (faults, reactions) = failsafe::evaluate(&cfg.failsafe, &mut self.battery, &obs);
+        let (faults, reactions) = failsafe::evaluate(&cfg.failsafe, &mut self.monitors, &obs);
+        if overran {
+            // The demand the loops held before the stall is stale: start again from where the
+            // motors are, never from an integral or a slewed setpoint of another time.
+            self.fin_loop.reset(fin_hz_meas);
+            self.tail_loop.reset(tail_hz_meas);
+        }
         self.reactions = reactions;
         let heading_mode = matches!(self.mode, Mode::HeadingHold | Mode::Mission);
         let moving = heading_mode || self.mode == Mode::Manual;
@@ -510,6 +529,7 @@ impl Core {
                 waypoints_total: self.mission.len().min(u32::MAX as usize) as u32,
                 mission_complete: self.mission_complete,
                 cross_track_m: self.cross_track_m,
+                loop_overrun_s: if overran { dt_s } else { 0.0 },
             },
         };
         self.out

@@ -8,6 +8,10 @@
 //! - Serial link down: flagged (the shell retries); speed loops are reset so they do not wind
 //!   up against a motor that is not being driven; `failsafe` enters mode Failsafe.
 //! - Battery below `battery_low_v` (clears above it plus the hysteresis): the configured action.
+//! - Loop overrun (a step longer than `rates.max_step_s`; held for `loop_overrun_hold_s`): the
+//!   core restarts its speed loops from the measured speeds; `failsafe` enters mode Failsafe.
+//! - Driver over temperature (hottest channel above `driver_temperature_max_c`, clears below it
+//!   minus the hysteresis): the configured action.
 
 use super::config::{EncoderReaction, FailsafeConfig, Reaction};
 use crate::vocabulary::{Fault, FaultSet};
@@ -23,6 +27,10 @@ pub struct Observations {
     pub fin_read_error: bool,
     pub tail_read_error: bool,
     pub battery_v: Option<f64>,
+    /// A step overran (or the fault is still held).
+    pub loop_overrun: bool,
+    /// Hottest driver channel read back, degrees C.
+    pub driver_temperature_c: Option<f64>,
 }
 
 /// What the active faults require.
@@ -56,10 +64,37 @@ impl BatteryMonitor {
     }
 }
 
+/// Driver over-temperature state with hysteresis.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct TemperatureMonitor {
+    hot: bool,
+}
+
+impl TemperatureMonitor {
+    /// Update with a reading; a missing or non-finite reading keeps the previous state.
+    pub fn update(&mut self, cfg: &FailsafeConfig, temperature_c: Option<f64>) -> bool {
+        if let Some(t) = temperature_c.filter(|t| t.is_finite()) {
+            if t > cfg.driver_temperature_max_c {
+                self.hot = true;
+            } else if t < cfg.driver_temperature_max_c - cfg.driver_temperature_hysteresis_c {
+                self.hot = false;
+            }
+        }
+        self.hot
+    }
+}
+
+/// The monitors with state (hysteresis).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Monitors {
+    pub battery: BatteryMonitor,
+    pub temperature: TemperatureMonitor,
+}
+
 /// Fault set and reactions for these observations.
 pub fn evaluate(
     cfg: &FailsafeConfig,
-    battery: &mut BatteryMonitor,
+    monitors: &mut Monitors,
     obs: &Observations,
 ) -> (FaultSet, Reactions) {
     let mut f = FaultSet::EMPTY;
@@ -70,8 +105,11 @@ pub fn evaluate(
     f.set(Fault::TailEncoderFrozen, obs.tail_frozen);
     f.set(Fault::FinEncoderRead, obs.fin_read_error);
     f.set(Fault::TailEncoderRead, obs.tail_read_error);
-    let battery_low = battery.update(cfg, obs.battery_v);
+    let battery_low = monitors.battery.update(cfg, obs.battery_v);
     f.set(Fault::BatteryLow, battery_low);
+    f.set(Fault::LoopOverrun, obs.loop_overrun);
+    let hot = monitors.temperature.update(cfg, obs.driver_temperature_c);
+    f.set(Fault::DriverOverTemperature, hot);
 
     let fin_bad = obs.fin_frozen || obs.fin_read_error;
     let tail_bad = obs.tail_frozen || obs.tail_read_error;
@@ -92,6 +130,12 @@ pub fn evaluate(
     if cfg.battery_low == Reaction::Failsafe && battery_low {
         r.enter_failsafe = true;
     }
+    if cfg.loop_overrun == Reaction::Failsafe && obs.loop_overrun {
+        r.enter_failsafe = true;
+    }
+    if cfg.driver_over_temperature == Reaction::Failsafe && hot {
+        r.enter_failsafe = true;
+    }
     (f, r)
 }
 
@@ -107,13 +151,18 @@ mod tests {
             battery_low_v: 10.5,
             battery_hysteresis_v: 0.3,
             battery_low: Reaction::Failsafe,
+            loop_overrun: Reaction::Warn,
+            loop_overrun_hold_s: 1.0,
+            driver_temperature_max_c: 85.0,
+            driver_temperature_hysteresis_c: 5.0,
+            driver_over_temperature: Reaction::Failsafe,
         }
     }
 
     #[test]
     fn faults_map_to_reactions() {
         let c = cfg();
-        let mut b = BatteryMonitor::default();
+        let mut b = Monitors::default();
         let (f, r) = evaluate(
             &c,
             &mut b,
@@ -148,7 +197,7 @@ mod tests {
     #[test]
     fn battery_low_with_hysteresis() {
         let c = cfg();
-        let mut b = BatteryMonitor::default();
+        let mut b = Monitors::default();
         let obs = |v| Observations {
             battery_v: Some(v),
             ..Default::default()
@@ -175,5 +224,68 @@ mod tests {
                 .0
                 .contains(Fault::BatteryLow)
         );
+    }
+}
+
+#[cfg(test)]
+mod new_fault_tests {
+    use super::*;
+    use crate::ngc::config::EncoderReaction;
+
+    fn cfg(overrun: Reaction) -> FailsafeConfig {
+        FailsafeConfig {
+            imu: Reaction::Failsafe,
+            encoder: EncoderReaction::StopMotor,
+            link_down: Reaction::Warn,
+            battery_low_v: 10.5,
+            battery_hysteresis_v: 0.3,
+            battery_low: Reaction::Failsafe,
+            loop_overrun: overrun,
+            loop_overrun_hold_s: 1.0,
+            driver_temperature_max_c: 85.0,
+            driver_temperature_hysteresis_c: 5.0,
+            driver_over_temperature: Reaction::Failsafe,
+        }
+    }
+
+    #[test]
+    fn loop_overrun_is_a_fault_with_its_configured_reaction() {
+        let mut m = Monitors::default();
+        let obs = Observations {
+            loop_overrun: true,
+            ..Default::default()
+        };
+        let (f, r) = evaluate(&cfg(Reaction::Warn), &mut m, &obs);
+        assert!(f.contains(Fault::LoopOverrun) && !r.enter_failsafe);
+        let (f, r) = evaluate(&cfg(Reaction::Failsafe), &mut m, &obs);
+        assert!(f.contains(Fault::LoopOverrun) && r.enter_failsafe);
+        let (f, _) = evaluate(&cfg(Reaction::Failsafe), &mut m, &Observations::default());
+        assert!(!f.contains(Fault::LoopOverrun));
+    }
+
+    #[test]
+    fn driver_over_temperature_with_hysteresis() {
+        let c = cfg(Reaction::Warn);
+        let mut m = Monitors::default();
+        let obs = |t| Observations {
+            driver_temperature_c: Some(t),
+            ..Default::default()
+        };
+        let hot = |m: &mut Monitors, t| {
+            evaluate(&c, m, &obs(t))
+                .0
+                .contains(Fault::DriverOverTemperature)
+        };
+        assert!(!hot(&mut m, 30.0));
+        let (f, r) = evaluate(&c, &mut m, &obs(124.0));
+        assert!(f.contains(Fault::DriverOverTemperature) && r.enter_failsafe);
+        assert!(hot(&mut m, 82.0), "clears only below max - hysteresis");
+        assert!(
+            evaluate(&c, &mut m, &Observations::default())
+                .0
+                .contains(Fault::DriverOverTemperature),
+            "no reading keeps the state"
+        );
+        assert!(!hot(&mut m, 79.0));
     }
 }

@@ -25,6 +25,8 @@ pub struct CoreInput {
     pub link_up: bool,
     /// Battery voltage read back from the driver, V.
     pub battery_v: Option<f64>,
+    /// Hottest driver channel's temperature read back from the driver, degrees C.
+    pub driver_temperature_c: Option<f64>,
 }
 
 /// Operator commands.
@@ -104,6 +106,9 @@ pub struct Telemetry {
     pub mission_complete: bool,
     /// Cross-track error of the active leg, m (0 outside missions).
     pub cross_track_m: f64,
+    /// Length of this step when it overran `rates.max_step_s`, s (0 otherwise): the core
+    /// restarted its speed loops from the measured speeds, and the shell logs that decision.
+    pub loop_overrun_s: f64,
 }
 
 /// Duties for the motor driver plus telemetry.

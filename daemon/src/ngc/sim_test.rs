@@ -236,6 +236,7 @@ impl SimPlant {
             ),
             link_up: true,
             battery_v: Some(12.0),
+            driver_temperature_c: Some(30.0),
         }
     }
 

@@ -203,6 +203,7 @@ impl<S: Service + 'static> ControlLoop<S> {
             tail_encoder: tail,
             link_up: link.state == LinkState::Up,
             battery_v: link.battery_v,
+            driver_temperature_c: link.hottest_temperature_c(),
         };
         let out = self.core.step(&input, dt_s);
         self.duties

@@ -37,6 +37,14 @@ impl LinkSnapshot {
             tail_temperature_c: pick(&status.temperature_c, tail_channel),
         }
     }
+
+    /// The hotter channel's temperature read back, degrees C (`None` until one was read).
+    pub fn hottest_temperature_c(&self) -> Option<f64> {
+        match (self.fin_temperature_c, self.tail_temperature_c) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        }
+    }
 }
 
 /// The bus's vehicle state from one step's telemetry.

@@ -123,6 +123,7 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
             tail_encoder: EncoderReading::Count(tail.round() as i64),
             link_up: true,
             battery_v: Some(12.0),
+            driver_temperature_c: Some(30.0),
         };
         if k < warm {
             control.tick(now);
