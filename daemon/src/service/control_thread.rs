@@ -1,16 +1,14 @@
-//! The real-time control thread: every `1 / ngc.rates.control_hz` seconds, on an absolute
-//! `CLOCK_MONOTONIC` deadline, it reads the encoders and the newest IMU sample, answers pending
-//! operator commands, steps the [`Core`], hands the duties to the serial link and, at the state
-//! rate, publishes the vehicle state and any events.
+//! The control loop, generic over its [world](crate::service::world::ControlWorld), and
+//! scomberd's real-time thread that drives it.
 //!
-//! The IMU subscriber and the command server live on this thread (iceoryx2 ports are not
-//! `Send`); states and events go to the [publisher thread](crate::service::publisher_thread),
-//! because iceoryx2 0.10 allocates for every sample it publishes (`daemon/tests/bus_alloc.rs`).
-//! So the steady-state tick allocates nothing: the link status is copied field by field, events
-//! go through a fixed buffer, the encoder reader reuses its buffer, the duty and bus hand-overs
-//! are bounded channels (only a mission upload allocates, in the core). Reclaiming the ports of
-//! dead monitors (which allocates a lot) is the shell's housekeeping task, not this thread's.
-//! On the way out, always: duties zero, one final state published.
+//! [`ControlLoop::tick`] is one control period at a given `now`: read the encoders and the
+//! newest IMU sample, answer pending operator commands, step the [`Core`], hand the duties to
+//! the serial link and, at the state rate, publish the vehicle state and any events. It reads no
+//! clock: [`run`] hands it `CLOCK_MONOTONIC` on absolute deadlines (scomberd, against the
+//! vehicle or `scomber-plant hil`); the plant's lockstep hands it simulated time. The tick
+//! allocates nothing in steady state (only a mission upload does, in the core); what the world
+//! must guarantee for that is in [`crate::service::bus_world`]. On the way out, always: duties
+//! zero, one final state published.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -18,16 +16,16 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use iceoryx2::service::Service;
 use tokio::sync::watch;
 
-use crate::bus::daemon_side::DaemonInputs;
 use crate::bus::messages::CommandRequest;
-use crate::ngc::{Command, Core, CoreInput, EncoderReading, ImuMeasurement, Telemetry};
+use crate::ngc::config::Reaction;
+use crate::ngc::{Command, Core, CoreInput, ImuMeasurement, Telemetry};
 use crate::sabertooth::link::{DutySender, LinkStatus, MotorDuties};
-use crate::time::{monotonic_ns, sleep_until_ns};
+use crate::service::bus_world::BusWorld;
 use crate::service::config::DaemonConfig;
-use crate::service::encoder_file::EncoderFile;
 use crate::service::loop_stats::LoopStats;
-use crate::service::publisher_thread::{Outgoing, PublisherThread};
 use crate::service::state::{self, LinkSnapshot};
+use crate::service::world::ControlWorld;
+use crate::time::{monotonic_ns, sleep_until_ns};
 use crate::vocabulary::LinkState;
 
 /// What the control thread and the service's async side share.
@@ -58,7 +56,7 @@ pub fn run<S: Service + 'static>(
     ready: impl FnOnce(),
 ) -> Result<(), ControlError> {
     cfg.realtime.apply_to_current_thread();
-    let mut control = ControlLoop::<S>::open(cfg, duties, link_status)?;
+    let mut control = ControlLoop::<BusWorld<S>>::open(cfg, duties, link_status)?;
     ready();
     let period_ns = control.period_ns;
     let mut deadline_ns = monotonic_ns();
@@ -66,9 +64,7 @@ pub fn run<S: Service + 'static>(
         deadline_ns += period_ns;
         sleep_until_ns(deadline_ns);
         let woke_ns = monotonic_ns();
-        control
-            .stats
-            .record(woke_ns.saturating_sub(deadline_ns), period_ns);
+        control.record_lateness(woke_ns.saturating_sub(deadline_ns));
         if woke_ns > deadline_ns + 10 * period_ns {
             // Far behind (suspended, debugger): skip missed ticks instead of bursting.
             deadline_ns = woke_ns;
@@ -80,67 +76,54 @@ pub fn run<S: Service + 'static>(
     Ok(())
 }
 
-/// One daemon's control loop state (the imperative part around the core).
-pub struct ControlLoop<S: Service> {
+/// One daemon's control loop: the core plus command serving, encoder reading and state
+/// translation, over the world `W`.
+pub struct ControlLoop<W: ControlWorld> {
     cfg: DaemonConfig,
-    bus: DaemonInputs<S>,
-    publisher: PublisherThread,
+    world: W,
     core: Core,
-    duties: DutySender,
-    link_status: watch::Receiver<LinkStatus>,
-    fin_encoder: EncoderFile,
-    tail_encoder: EncoderFile,
     period_ns: u64,
     state_every_ticks: u64,
     ticks: u64,
     stats: LoopStats,
     last_imu: Option<ImuMeasurement>,
-    last_tick_s: Option<f64>,
+    last_tick_ns: Option<u64>,
     previous: Telemetry,
     previous_link: LinkState,
-    fin_read_ok: bool,
-    tail_read_ok: bool,
 }
 
-impl<S: Service + 'static> ControlLoop<S> {
+impl<S: Service + 'static> ControlLoop<BusWorld<S>> {
+    /// scomberd's loop: the bus, the counter files and the serial link's thread.
     pub fn open(
         cfg: &DaemonConfig,
         duties: DutySender,
         link_status: watch::Receiver<LinkStatus>,
-    ) -> Result<ControlLoop<S>, ControlError> {
-        match crate::bus::node::cleanup_stale_resources::<S>() {
-            Ok(report) if report.cleaned > 0 || report.failed > 0 => {
-                tracing::info!(?report, "cleaned shared memory left by dead processes")
-            }
-            Ok(_) => {}
-            Err(e) => tracing::warn!("stale shared-memory cleanup failed: {e}"),
-        }
-        let bus = DaemonInputs::<S>::open(&cfg.bus.prefix, &cfg.bus.node_name)?;
-        let publisher = PublisherThread::start::<S>(&cfg.bus.prefix, &cfg.bus.node_name)?;
+    ) -> Result<ControlLoop<BusWorld<S>>, ControlError> {
+        let world = BusWorld::<S>::open(cfg, duties, link_status)?;
+        Ok(ControlLoop::new(cfg, world)?)
+    }
+}
+
+impl<W: ControlWorld> ControlLoop<W> {
+    /// A loop for a validated configuration over `world`.
+    pub fn new(cfg: &DaemonConfig, world: W) -> Result<ControlLoop<W>, crate::ngc::ConfigError> {
         let core = Core::new(&cfg.ngc)?;
         let control_hz = cfg.ngc.rates.control_hz;
         let period_ns = (1e9 / control_hz).round() as u64;
         let state_every_ticks = (control_hz / cfg.bus.state_rate_hz).round().max(1.0) as u64;
         let previous = core.last_output().telemetry;
         Ok(ControlLoop {
-            fin_encoder: EncoderFile::new(&cfg.encoder_files.fin_count_path),
-            tail_encoder: EncoderFile::new(&cfg.encoder_files.tail_count_path),
             cfg: cfg.clone(),
-            bus,
-            publisher,
+            world,
             core,
-            duties,
-            link_status,
             period_ns,
             state_every_ticks,
             ticks: 0,
             stats: LoopStats::default(),
             last_imu: None,
-            last_tick_s: None,
+            last_tick_ns: None,
             previous,
             previous_link: LinkState::Connecting,
-            fin_read_ok: true,
-            tail_read_ok: true,
         })
     }
 
@@ -149,52 +132,57 @@ impl<S: Service + 'static> ControlLoop<S> {
         &self.stats
     }
 
-    /// The link's state and read-backs, copied out without allocating.
-    fn link_snapshot(&self) -> LinkSnapshot {
-        let status = self.link_status.borrow();
-        LinkSnapshot::from_status(
-            &status,
-            self.cfg.motors.fin_channel,
-            self.cfg.motors.tail_channel,
-        )
+    /// Records how late a tick woke after its deadline, ns.
+    pub fn record_lateness(&mut self, late_ns: u64) {
+        self.stats.record(late_ns, self.period_ns);
     }
 
-    /// One control period at `now_ns`.
-    pub fn tick(&mut self, now_ns: u64) {
-        let now_s = now_ns as f64 * 1e-9;
-        let dt_s = self
-            .last_tick_s
-            .map_or(1.0 / self.cfg.ngc.rates.control_hz, |t| now_s - t);
-        self.last_tick_s = Some(now_s);
+    /// The control period, ns.
+    pub fn period_ns(&self) -> u64 {
+        self.period_ns
+    }
 
-        match self.bus.latest_imu() {
-            Ok(Some(sample)) => {
-                self.last_imu = Some(ImuMeasurement {
-                    stamp_s: sample.stamp_ns as f64 * 1e-9,
-                    heading_rad: sample.heading_rad,
-                    yaw_rate_rad_s: sample.yaw_rate_rad_s,
-                    valid: sample.is_usable(),
-                })
-            }
-            Ok(None) => {}
-            // The core sees no new sample and raises IMU stale after its timeout.
-            Err(e) => tracing::warn!("IMU receive failed: {e}"),
-        }
-        let fin = read_encoder(&mut self.fin_encoder, &mut self.fin_read_ok);
-        let tail = read_encoder(&mut self.tail_encoder, &mut self.tail_read_ok);
-        let link = self.link_snapshot();
+    /// The core (read-only: commands go through [`ControlLoop::serve_commands`]).
+    pub fn core(&self) -> &Core {
+        &self.core
+    }
 
+    pub fn world(&self) -> &W {
+        &self.world
+    }
+
+    pub fn world_mut(&mut self) -> &mut W {
+        &mut self.world
+    }
+
+    /// Answers the world's pending operator requests at `now_ns` (each tick does this; a
+    /// harness may call it between ticks to get its replies at once).
+    pub fn serve_commands(&mut self, now_ns: u64) {
         let core = &mut self.core;
-        if let Err(e) = self.bus.serve_commands(|request: &CommandRequest| {
+        self.world.serve_commands(&mut |request: &CommandRequest| {
             let outcome = state::core_command(request).and_then(|command| core.command(command));
             match &outcome {
                 Ok(()) => tracing::info!(kind = ?request.kind(), "command accepted"),
                 Err(r) => tracing::warn!(kind = ?request.kind(), reason = r.reason.name(), "command rejected: {}", r.message),
             }
             state::reply(now_ns, outcome, request)
-        }) {
-            tracing::warn!("command service failed: {e}");
+        });
+    }
+
+    /// One control period at `now_ns` (monotonic, the clock of the IMU stamps).
+    pub fn tick(&mut self, now_ns: u64) {
+        let now_s = now_ns as f64 * 1e-9;
+        let dt_s = self.last_tick_ns.map_or(1.0 / self.cfg.ngc.rates.control_hz, |t| {
+            now_ns.saturating_sub(t) as f64 * 1e-9
+        });
+        self.last_tick_ns = Some(now_ns);
+
+        if let Some(sample) = self.world.latest_imu() {
+            self.last_imu = Some(sample);
         }
+        let (fin, tail) = self.world.read_encoders();
+        let link = self.world.link();
+        self.serve_commands(now_ns);
 
         let input = CoreInput {
             now_s,
@@ -206,10 +194,33 @@ impl<S: Service + 'static> ControlLoop<S> {
             driver_temperature_c: link.hottest_temperature_c(),
         };
         let out = self.core.step(&input, dt_s);
-        self.duties
+        if out.telemetry.loop_overrun_s > 0.0 {
+            self.log_overrun(&out.telemetry);
+        }
+        self.world
             .set_duties(self.cfg.channel_duties(out.fin_duty, out.tail_duty));
         self.ticks += 1;
         self.publish(now_ns, &out.telemetry, &link);
+    }
+
+    /// The core's decision after a stall, said once, at warn.
+    fn log_overrun(&self, tel: &Telemetry) {
+        let stall_ms = tel.loop_overrun_s * 1e3;
+        let limit_ms = self.cfg.ngc.rates.max_step_s * 1e3;
+        match self.cfg.ngc.failsafe.loop_overrun {
+            Reaction::Warn => tracing::warn!(
+                stall_ms,
+                limit_ms,
+                fin_hz = tel.fin_hz_measured,
+                tail_hz = tel.tail_hz_measured,
+                "loop overrun: speed loops restarted from the measured speeds"
+            ),
+            Reaction::Failsafe => tracing::warn!(
+                stall_ms,
+                limit_ms,
+                "loop overrun: entering failsafe (an operator command restarts the vehicle)"
+            ),
+        }
     }
 
     fn publish(&mut self, now_ns: u64, tel: &Telemetry, link: &LinkSnapshot) {
@@ -217,21 +228,21 @@ impl<S: Service + 'static> ControlLoop<S> {
             state::events_between(now_ns, &self.previous, tel, self.previous_link, link.state);
         for event in events.as_slice() {
             log_event(event);
-            self.publisher.send(Outgoing::Event(*event));
+            self.world.publish_event(event);
         }
         self.previous = *tel;
         self.previous_link = link.state;
         if self.ticks.is_multiple_of(self.state_every_ticks) {
             let vehicle = state::vehicle_state(now_ns, tel, link, &self.stats, self.period_ns);
-            self.publisher.send(Outgoing::State(vehicle));
+            self.world.publish_state(&vehicle);
         }
     }
 
     /// The way out: stop commanded, motors zero, a final state published.
     pub fn finish(&mut self, now_ns: u64) {
         let _ = self.core.command(Command::Stop);
-        self.duties.set_duties(MotorDuties::STOP);
-        let link = self.link_snapshot();
+        self.world.set_duties(MotorDuties::STOP);
+        let link = self.world.link();
         let mut tel = self.core.last_output().telemetry;
         tel.mode = self.core.mode();
         tel.fin_duty = 0.0;
@@ -239,31 +250,12 @@ impl<S: Service + 'static> ControlLoop<S> {
         self.ticks = 0; // force the state out
         self.publish(now_ns, &tel, &link);
         // Publish everything queued before the daemon exits.
-        self.publisher.finish();
+        self.world.flush();
         tracing::info!(
             ticks = self.stats.ticks,
             overruns = self.stats.overruns,
             "control loop stopped"
         );
-    }
-}
-
-fn read_encoder(file: &mut EncoderFile, was_ok: &mut bool) -> EncoderReading {
-    match file.read_count() {
-        Ok(count) => {
-            if !*was_ok {
-                tracing::info!(path = %file.path().display(), "encoder readable again");
-            }
-            *was_ok = true;
-            EncoderReading::Count(count)
-        }
-        Err(e) => {
-            if *was_ok {
-                tracing::error!("{e}");
-            }
-            *was_ok = false;
-            EncoderReading::ReadError
-        }
     }
 }
 

@@ -2,6 +2,7 @@
 //! serial link, the bus, systemd and signals. Everything here is thin; decisions are made in
 //! [`crate::ngc`].
 
+pub mod bus_world;
 pub mod clock;
 pub mod config;
 pub mod control_thread;
@@ -13,3 +14,4 @@ pub mod publisher_thread;
 pub mod realtime;
 pub mod run;
 pub mod state;
+pub mod world;

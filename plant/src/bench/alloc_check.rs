@@ -17,6 +17,7 @@ use scomber_daemon::ngc::{Core, CoreInput, EncoderReading, ImuMeasurement};
 use scomber_daemon::sabertooth::LinkHandle;
 use scomber_daemon::sabertooth::MotorDuties;
 use scomber_daemon::service::config::DaemonConfig;
+use scomber_daemon::service::bus_world::BusWorld;
 use scomber_daemon::service::control_thread::ControlLoop;
 use scomber_daemon::service::encoder_file::{EncoderFile, write_count_atomically};
 use scomber_daemon::vocabulary::Mode;
@@ -78,7 +79,7 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
     let paths = super::daemon::write_config(dir.path(), "alloc", |_| {})?;
     let cfg = DaemonConfig::load(&paths.config).map_err(|e| e.to_string())?;
     let link = LinkHandle::spawn(cfg.link.clone()).map_err(|e| e.to_string())?;
-    let mut control = ControlLoop::<Ipc>::open(&cfg, link.duty_sender(), link.status())
+    let mut control = ControlLoop::<BusWorld<Ipc>>::open(&cfg, link.duty_sender(), link.status())
         .map_err(|e| e.to_string())?;
     let mut imu =
         ImuPublisherBus::<Ipc>::open(&paths.prefix, "alloc-imu").map_err(|e| e.to_string())?;

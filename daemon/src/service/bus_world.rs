@@ -1,0 +1,142 @@
+//! scomberd's world: IMU samples and operator commands from the iceoryx2 bus, encoder counts
+//! from the counter files, duties to the serial link's thread and its status back, states and
+//! events to the [publisher thread](crate::service::publisher_thread).
+//!
+//! The IMU subscriber and the command server live on the control thread (iceoryx2 ports are not
+//! `Send`); states and events go to the publisher thread, because iceoryx2 0.10 allocates for
+//! every sample it publishes (`daemon/tests/bus_alloc.rs`). So a steady-state tick allocates
+//! nothing: the link status is copied field by field, events go through a bounded channel, the
+//! encoder reader reuses its buffer, the duty hand-over is a mutex slot plus a bounded channel.
+//! Reclaiming the ports of dead monitors (which allocates a lot) is the shell's housekeeping
+//! task, not this thread's.
+
+use iceoryx2::service::Service;
+use tokio::sync::watch;
+
+use crate::bus::daemon_side::DaemonInputs;
+use crate::bus::error::BusError;
+use crate::bus::messages::{CommandReply, CommandRequest, Event, VehicleState};
+use crate::ngc::{EncoderReading, ImuMeasurement};
+use crate::sabertooth::link::{DutySender, LinkStatus, MotorDuties};
+use crate::service::config::DaemonConfig;
+use crate::service::encoder_file::EncoderFile;
+use crate::service::publisher_thread::{Outgoing, PublisherThread};
+use crate::service::state::LinkSnapshot;
+use crate::service::world::ControlWorld;
+
+/// The vehicle's (or `scomber-plant hil`'s) hardware as scomberd reaches it.
+pub struct BusWorld<S: Service> {
+    bus: DaemonInputs<S>,
+    publisher: PublisherThread,
+    duties: DutySender,
+    link_status: watch::Receiver<LinkStatus>,
+    fin_encoder: EncoderFile,
+    tail_encoder: EncoderFile,
+    fin_read_ok: bool,
+    tail_read_ok: bool,
+    fin_channel: u8,
+    tail_channel: u8,
+}
+
+impl<S: Service + 'static> BusWorld<S> {
+    /// Cleans up shared memory of dead processes, opens the daemon's bus inputs on this thread
+    /// and its outputs on the publisher thread.
+    pub fn open(
+        cfg: &DaemonConfig,
+        duties: DutySender,
+        link_status: watch::Receiver<LinkStatus>,
+    ) -> Result<BusWorld<S>, BusError> {
+        match crate::bus::node::cleanup_stale_resources::<S>() {
+            Ok(report) if report.cleaned > 0 || report.failed > 0 => {
+                tracing::info!(?report, "cleaned shared memory left by dead processes")
+            }
+            Ok(_) => {}
+            Err(e) => tracing::warn!("stale shared-memory cleanup failed: {e}"),
+        }
+        let bus = DaemonInputs::<S>::open(&cfg.bus.prefix, &cfg.bus.node_name)?;
+        let publisher = PublisherThread::start::<S>(&cfg.bus.prefix, &cfg.bus.node_name)?;
+        Ok(BusWorld {
+            bus,
+            publisher,
+            duties,
+            link_status,
+            fin_encoder: EncoderFile::new(&cfg.encoder_files.fin_count_path),
+            tail_encoder: EncoderFile::new(&cfg.encoder_files.tail_count_path),
+            fin_read_ok: true,
+            tail_read_ok: true,
+            fin_channel: cfg.motors.fin_channel,
+            tail_channel: cfg.motors.tail_channel,
+        })
+    }
+}
+
+impl<S: Service> ControlWorld for BusWorld<S> {
+    fn latest_imu(&mut self) -> Option<ImuMeasurement> {
+        match self.bus.latest_imu() {
+            Ok(sample) => sample.map(|s| ImuMeasurement {
+                stamp_s: s.stamp_ns as f64 * 1e-9,
+                heading_rad: s.heading_rad,
+                yaw_rate_rad_s: s.yaw_rate_rad_s,
+                valid: s.is_usable(),
+            }),
+            // The core sees no new sample and raises IMU stale after its timeout.
+            Err(e) => {
+                tracing::warn!("IMU receive failed: {e}");
+                None
+            }
+        }
+    }
+
+    fn read_encoders(&mut self) -> (EncoderReading, EncoderReading) {
+        (
+            read_encoder(&mut self.fin_encoder, &mut self.fin_read_ok),
+            read_encoder(&mut self.tail_encoder, &mut self.tail_read_ok),
+        )
+    }
+
+    fn link(&self) -> LinkSnapshot {
+        let status = self.link_status.borrow();
+        LinkSnapshot::from_status(&status, self.fin_channel, self.tail_channel)
+    }
+
+    fn serve_commands(&mut self, serve: &mut dyn FnMut(&CommandRequest) -> CommandReply) {
+        if let Err(e) = self.bus.serve_commands(serve) {
+            tracing::warn!("command service failed: {e}");
+        }
+    }
+
+    fn set_duties(&mut self, duties: MotorDuties) {
+        self.duties.set_duties(duties);
+    }
+
+    fn publish_state(&mut self, state: &VehicleState) {
+        self.publisher.send(Outgoing::State(*state));
+    }
+
+    fn publish_event(&mut self, event: &Event) {
+        self.publisher.send(Outgoing::Event(*event));
+    }
+
+    fn flush(&mut self) {
+        self.publisher.finish();
+    }
+}
+
+fn read_encoder(file: &mut EncoderFile, was_ok: &mut bool) -> EncoderReading {
+    match file.read_count() {
+        Ok(count) => {
+            if !*was_ok {
+                tracing::info!(path = %file.path().display(), "encoder readable again");
+            }
+            *was_ok = true;
+            EncoderReading::Count(count)
+        }
+        Err(e) => {
+            if *was_ok {
+                tracing::error!("{e}");
+            }
+            *was_ok = false;
+            EncoderReading::ReadError
+        }
+    }
+}
