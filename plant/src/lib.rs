@@ -2,6 +2,8 @@
 //!
 //! - [`physics`]: the vehicle model of Costa et al. 2022 (mechanism, fins, fin drive, gearmotors,
 //!   body and tail multibody, integrator, IMU model, parameters).
+//! - [`emulator`]: the one emulated hardware (Sabertooth 2x32, gearmotors with encoders, IMU)
+//!   behind both `hil` and the lockstep.
 //! - [`lockstep`]: the daemon against the plant in simulated time, deterministic and faster than
 //!   real time.
 //! - [`hil`]: the real-time shell: the plant behind a pty, counter files and the bus, for the
@@ -11,6 +13,7 @@
 //! - [`sim_config`]: `configs/sim.toml` as the plant reads it.
 
 pub mod bench;
+pub mod emulator;
 pub mod hil;
 pub mod lockstep;
 pub mod physics;

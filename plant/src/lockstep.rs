@@ -1,213 +1,486 @@
-//! The daemon's core stepped in lockstep with the plant, as fast as the CPU allows.
+//! scomberd's own control loop and serial link against the emulated hardware, in simulated
+//! time, as fast as the CPU allows.
 //!
-//! One control period (1 / `ngc.rates.control_hz`): the simulated IMU samples the true heading
-//! and yaw rate, the encoders give their counts, the [`Core`] steps, its duties are encoded as
-//! Sabertooth 2x32 packet-serial frames and decoded by the [`EmulatedDriver`] (so quantisation,
-//! ramping and the serial timeout act as on the vehicle), and the plant integrates the period
-//! in its own fixed sub-steps with the driver's (ramping) duty re-read at each sub-step.
-//! Everything is a plain value stepped by a simulated clock: a run is deterministic, bit for
-//! bit, for a given configuration and seed.
+//! The program under test is the daemon's: [`ControlLoop`] (core, command serving, encoder
+//! reading, state and event translation) and [`LinkCore`] (timeout and ramp at connect, motor
+//! commands, keep-alive, staleness, telemetry polls) — only their world is swapped
+//! ([`SimWorld`]): simulated time instead of `CLOCK_MONOTONIC`, the [`Emulator`]'s IMU and
+//! encoders instead of the bus and the counter files, and an in-memory [`Wire`] instead of the
+//! serial port. The link's bytes reach the [`EmulatedDriver`](scomber_daemon::sabertooth::EmulatedDriver)
+//! after their wire time (10 bits per byte at the configured baud rate, 8N1) and its replies
+//! come back the same way. Operator commands are bus requests ([`CommandRequest`]) answered
+//! through the same path the daemon's command server uses.
+//!
+//! One control period (1 / `ngc.rates.control_hz`): the IMU samples the true state, the loop
+//! ticks, then the link and the emulator run the period in the physics' fixed sub-steps (link
+//! timers, wire deliveries and driver replies at sub-step resolution). Everything is a plain
+//! value stepped by an integer nanosecond clock: a run is deterministic, bit for bit, for a
+//! given configuration and seed.
 
+use std::collections::VecDeque;
+
+use scomber_daemon::bus::messages::{CommandReply, CommandRequest, Event, VehicleState};
 use scomber_daemon::ngc::{
-    Command, Core, CoreInput, CoreOutput, EncoderReading, ImuMeasurement, NgcConfig, Rejection,
+    Command, Core, CoreOutput, EncoderReading, ImuMeasurement, NgcConfig, Rejection,
 };
-use scomber_daemon::sabertooth::packet::{SetCommand, SetKind};
-use scomber_daemon::sabertooth::scaling::duty_to_motor_value;
-use scomber_daemon::sabertooth::types::{Address, Channel, Framing, Target};
-use scomber_daemon::sabertooth::{DriverConfig, EmulatedDriver, Frame};
+use scomber_daemon::sabertooth::link::{LinkCore, LinkEvent, MotorDuties};
+use scomber_daemon::service::config::DaemonConfig;
+use scomber_daemon::service::control_thread::ControlLoop;
+use scomber_daemon::service::state::LinkSnapshot;
+use scomber_daemon::service::world::ControlWorld;
+use scomber_daemon::time::Mono;
+use scomber_daemon::vocabulary::{LinkState, RejectReason};
 
-use crate::physics::imu::{Imu, ImuModel};
+use crate::emulator::{Emulator, EmulatorError, HardwareConfig};
 use crate::physics::params::VehicleParams;
-use crate::physics::vehicle::{PlantError, PlantInput, PlantState, Vehicle};
+use crate::physics::vehicle::{PlantError, PlantState, Vehicle};
 
 /// Why a lockstep simulation could not be set up.
 #[derive(Debug, thiserror::Error)]
 pub enum LockstepError {
     #[error("plant: {0}")]
     Plant(#[from] PlantError),
+    #[error("emulated hardware: {0}")]
+    Emulator(#[from] EmulatorError),
     #[error("control core: {0}")]
     Core(#[from] scomber_daemon::ngc::ConfigError),
-    #[error("imu: {0}")]
-    Imu(String),
+    #[error("link: {0}")]
+    Link(#[from] scomber_daemon::sabertooth::link::ConfigError),
 }
 
-/// What the lockstep needs: the plant's parameters, the core's configuration, the IMU's error
-/// model and the driver's channel assignment.
+/// What the lockstep needs: the plant's parameters, the daemon's configuration, and the
+/// emulated hardware.
 #[derive(Debug, Clone)]
 pub struct LockstepSetup {
     pub vehicle: VehicleParams,
+    /// The control core's configuration (takes the place of `daemon.ngc`: studies tune it).
     pub ngc: NgcConfig,
-    pub imu: ImuModel,
-    /// Sabertooth channel (1 or 2) of the fin motor; the tail is on the other.
-    pub fin_channel: u8,
-    pub driver: DriverConfig,
+    /// The daemon's configuration: link, motor channels, state rate.
+    pub daemon: DaemonConfig,
+    pub hardware: HardwareConfig,
+    /// Keep every write of the link (see [`Lockstep::wire_log`]).
+    pub record_wire: bool,
 }
 
-/// The coupled core + driver + plant.
+/// One write of the link to the driver.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WireWrite {
+    /// When the link wrote it, ns of simulated time.
+    pub at_ns: u64,
+    pub bytes: Vec<u8>,
+}
+
+impl WireWrite {
+    /// `{"t_s": <simulated seconds>, "hex": "<lowercase hex>"}`.
+    pub fn to_json_line(&self) -> String {
+        use std::fmt::Write;
+        let mut hex = String::with_capacity(2 * self.bytes.len());
+        for b in &self.bytes {
+            let _ = write!(hex, "{b:02x}");
+        }
+        format!(
+            "{{\"t_s\":{},\"hex\":\"{hex}\"}}",
+            serde_json::to_string(&(self.at_ns as f64 * 1e-9)).unwrap_or_else(|_| "0".into())
+        )
+    }
+}
+
+/// One direction of an 8N1 serial line: a byte takes 10 bits / baud; frames queue behind
+/// each other.
+#[derive(Debug)]
+pub struct Wire {
+    byte_ns: f64,
+    free_at_ns: f64,
+    in_flight: VecDeque<(u64, Vec<u8>)>,
+}
+
+impl Wire {
+    pub fn new(baud: u32) -> Wire {
+        Wire {
+            byte_ns: 10.0e9 / f64::from(baud.max(1)),
+            free_at_ns: 0.0,
+            in_flight: VecDeque::new(),
+        }
+    }
+
+    /// Writes `bytes` at `now_ns`; they arrive once their last bit is on the line.
+    pub fn send(&mut self, now_ns: u64, bytes: Vec<u8>) {
+        let start = self.free_at_ns.max(now_ns as f64);
+        self.free_at_ns = start + self.byte_ns * bytes.len() as f64;
+        self.in_flight
+            .push_back((self.free_at_ns.ceil() as u64, bytes));
+    }
+
+    /// The next write that has fully arrived by `now_ns`.
+    pub fn receive(&mut self, now_ns: u64) -> Option<(u64, Vec<u8>)> {
+        match self.in_flight.front() {
+            Some((at, _)) if *at <= now_ns => self.in_flight.pop_front(),
+            _ => None,
+        }
+    }
+
+    /// Bytes written and not yet arrived.
+    pub fn backlog_bytes(&self) -> usize {
+        self.in_flight.iter().map(|(_, b)| b.len()).sum()
+    }
+}
+
+/// The link as scomberd's link thread runs it, on the in-memory wire: connect at start, a
+/// reply timeout ends the session and the link reconnects after `reconnect_backoff_min_ms`.
+struct SimLink {
+    core: LinkCore,
+    state: LinkState,
+    reconnect_at: Option<Mono>,
+    backoff: std::time::Duration,
+    to_driver: Wire,
+    to_host: Wire,
+    record: bool,
+    log: Vec<WireWrite>,
+    frames_sent: u64,
+    reply_timeouts: u64,
+}
+
+impl SimLink {
+    fn poll(&mut self, now: Mono) {
+        if let Some(at) = self.reconnect_at
+            && at <= now
+        {
+            self.reconnect_at = None;
+            self.core.on_connect(now);
+            self.state = LinkState::Up;
+        }
+        if self.state != LinkState::Up {
+            return;
+        }
+        self.core.handle_timeout(now);
+        while let Some(ev) = self.core.poll_event() {
+            if ev == LinkEvent::ReplyTimeout {
+                self.reply_timeouts += 1;
+                self.core.on_disconnect();
+                self.state = LinkState::Down;
+                self.reconnect_at = Some(now + self.backoff);
+                return;
+            }
+        }
+        while let Some(t) = self.core.poll_transmit() {
+            if self.record {
+                self.log.push(WireWrite {
+                    at_ns: now.as_ns(),
+                    bytes: t.bytes.clone(),
+                });
+            }
+            self.frames_sent += 1;
+            self.to_driver.send(now.as_ns(), t.bytes);
+        }
+    }
+}
+
+/// The control loop's world in the lockstep.
+pub struct SimWorld {
+    now: Mono,
+    imu: Option<ImuMeasurement>,
+    encoders: (EncoderReading, EncoderReading),
+    link: SimLink,
+    fin_channel: u8,
+    tail_channel: u8,
+    requests: VecDeque<CommandRequest>,
+    replies: VecDeque<CommandReply>,
+    last_state: Option<VehicleState>,
+    events: Vec<Event>,
+}
+
+impl ControlWorld for SimWorld {
+    fn latest_imu(&mut self) -> Option<ImuMeasurement> {
+        self.imu.take()
+    }
+
+    fn read_encoders(&mut self) -> (EncoderReading, EncoderReading) {
+        self.encoders
+    }
+
+    fn link(&self) -> LinkSnapshot {
+        let t = self.link.core.telemetry();
+        let status = scomber_daemon::sabertooth::link::LinkStatus {
+            state: self.link.state,
+            battery_v: t.battery_v,
+            current_a: t.current_a,
+            temperature_c: t.temperature_c,
+            ..Default::default()
+        };
+        LinkSnapshot::from_status(&status, self.fin_channel, self.tail_channel)
+    }
+
+    fn serve_commands(&mut self, serve: &mut dyn FnMut(&CommandRequest) -> CommandReply) {
+        while let Some(request) = self.requests.pop_front() {
+            self.replies.push_back(serve(&request));
+        }
+    }
+
+    fn set_duties(&mut self, duties: MotorDuties) {
+        // A bad duty is made safe by the link (and counted by scomberd's link thread).
+        let _ = self.link.core.set_duties(duties, self.now, self.now);
+    }
+
+    fn publish_state(&mut self, state: &VehicleState) {
+        self.last_state = Some(*state);
+    }
+
+    fn publish_event(&mut self, event: &Event) {
+        self.events.push(*event);
+    }
+}
+
+/// The coupled control loop + link + emulated hardware.
 pub struct Lockstep {
-    vehicle: Vehicle,
-    core: Core,
-    imu: Imu,
-    driver: EmulatedDriver,
-    fin_channel: Channel,
-    tail_channel: Channel,
-    address: Address,
-    frame_bytes: Vec<u8>,
+    control: ControlLoop<SimWorld>,
+    emulator: Emulator,
+    period_ns: u64,
+    substeps: u64,
+    now_ns: u64,
     replies: Vec<u8>,
-    control_dt_s: f64,
-    substeps: usize,
-    time_s: f64,
-    last_imu: Option<ImuMeasurement>,
-    last_output: CoreOutput,
 }
 
 impl Lockstep {
     pub fn new(setup: &LockstepSetup) -> Result<Lockstep, LockstepError> {
-        setup.imu.validate().map_err(LockstepError::Imu)?;
-        let vehicle = Vehicle::new(&setup.vehicle)?;
-        let core = Core::new(&setup.ngc)?;
-        let control_dt_s = 1.0 / setup.ngc.rates.control_hz;
-        let substeps = (control_dt_s / vehicle.step_size_s()).ceil().max(1.0) as usize;
-        let (fin_channel, tail_channel) = if setup.fin_channel == 2 {
-            (Channel::Two, Channel::One)
-        } else {
-            (Channel::One, Channel::Two)
-        };
-        let mut driver = EmulatedDriver::new(setup.driver);
-        // The daemon's link sets the serial timeout on connect; do the same once here.
-        let mut bytes = Vec::new();
-        let timeout = Frame::Set {
-            address: setup.driver.address,
-            framing: Framing::Checksum,
-            command: SetCommand {
-                kind: SetKind::Timeout,
-                value: 500,
-                target: Target::Motor,
-                channel: Channel::All,
-            },
-        };
-        if timeout.encode(&mut bytes).is_ok() {
-            driver.receive(&bytes, 0.0);
-        }
-        Ok(Lockstep {
-            vehicle,
+        let emulator = Emulator::new(&setup.vehicle, None, setup.hardware)?;
+        let mut daemon = setup.daemon.clone();
+        daemon.ngc = setup.ngc.clone();
+        daemon.link.validate()?;
+        let link_cfg = &daemon.link;
+        let mut core = LinkCore::new(link_cfg);
+        core.on_connect(Mono::ZERO);
+        let link = SimLink {
             core,
-            imu: Imu::new(setup.imu),
-            driver,
-            fin_channel,
-            tail_channel,
-            address: setup.driver.address,
-            frame_bytes: Vec::with_capacity(32),
-            replies: Vec::with_capacity(32),
-            control_dt_s,
+            state: LinkState::Up,
+            reconnect_at: None,
+            backoff: link_cfg.reconnect_backoff_min(),
+            to_driver: Wire::new(link_cfg.baud),
+            to_host: Wire::new(link_cfg.baud),
+            record: setup.record_wire,
+            log: Vec::new(),
+            frames_sent: 0,
+            reply_timeouts: 0,
+        };
+        let world = SimWorld {
+            now: Mono::ZERO,
+            imu: None,
+            encoders: (EncoderReading::ReadError, EncoderReading::ReadError),
+            link,
+            fin_channel: daemon.motors.fin_channel,
+            tail_channel: daemon.motors.tail_channel,
+            requests: VecDeque::new(),
+            replies: VecDeque::new(),
+            last_state: None,
+            events: Vec::new(),
+        };
+        let control = ControlLoop::new(&daemon, world)?;
+        let period_ns = control.period_ns();
+        let step_ns = (emulator.vehicle().step_size_s() * 1e9).round().max(1.0) as u64;
+        let substeps = period_ns.div_ceil(step_ns).max(1);
+        let mut sim = Lockstep {
+            control,
+            emulator,
+            period_ns,
             substeps,
-            time_s: 0.0,
-            last_imu: None,
-            last_output: CoreOutput::default(),
-        })
+            now_ns: 0,
+            replies: Vec::with_capacity(64),
+        };
+        // The connect frames go out at once.
+        sim.run_link_and_hardware(0, 1, 0);
+        Ok(sim)
     }
 
     pub fn vehicle(&self) -> &Vehicle {
-        &self.vehicle
+        self.emulator.vehicle()
     }
 
     pub fn vehicle_mut(&mut self) -> &mut Vehicle {
-        &mut self.vehicle
+        self.emulator.vehicle_mut()
     }
 
     pub fn plant(&self) -> &PlantState {
-        self.vehicle.state()
+        self.emulator.plant()
+    }
+
+    pub fn emulator(&self) -> &Emulator {
+        &self.emulator
+    }
+
+    pub fn emulator_mut(&mut self) -> &mut Emulator {
+        &mut self.emulator
     }
 
     pub fn core(&self) -> &Core {
-        &self.core
+        self.control.core()
     }
 
     pub fn time_s(&self) -> f64 {
-        self.time_s
+        self.now_ns as f64 * 1e-9
+    }
+
+    pub fn time_ns(&self) -> u64 {
+        self.now_ns
     }
 
     pub fn control_dt_s(&self) -> f64 {
-        self.control_dt_s
+        self.period_ns as f64 * 1e-9
     }
 
     /// The output of the last control step.
-    pub fn output(&self) -> &CoreOutput {
-        &self.last_output
+    pub fn output(&self) -> CoreOutput {
+        self.control.core().last_output()
     }
 
-    /// Hands an operator command to the core, as the daemon's command server would.
+    /// The last vehicle state the loop published.
+    pub fn last_state(&self) -> Option<&VehicleState> {
+        self.control.world().last_state.as_ref()
+    }
+
+    /// Every event the loop published so far.
+    pub fn events(&self) -> &[Event] {
+        &self.control.world().events
+    }
+
+    /// The link's state.
+    pub fn link_state(&self) -> LinkState {
+        self.control.world().link.state
+    }
+
+    /// Frames the link wrote, and Gets that went unanswered.
+    pub fn link_counters(&self) -> (u64, u64) {
+        let l = &self.control.world().link;
+        (l.frames_sent, l.reply_timeouts)
+    }
+
+    /// Every write of the link so far (empty unless `record_wire` was set).
+    pub fn wire_log(&self) -> &[WireWrite] {
+        &self.control.world().link.log
+    }
+
+    /// Sends an operator request as a bus client would and returns the loop's reply (served at
+    /// once, at the current simulated time).
+    pub fn request(&mut self, request: CommandRequest) -> CommandReply {
+        let world = self.control.world_mut();
+        world.now = Mono::from_ns(self.now_ns);
+        world.requests.push_back(request);
+        self.control.serve_commands(self.now_ns);
+        self.control
+            .world_mut()
+            .replies
+            .pop_front()
+            .unwrap_or_else(|| CommandReply::rejected(RejectReason::Malformed, "no reply"))
+    }
+
+    /// An operator command, sent as its bus request.
     pub fn command(&mut self, command: Command) -> Result<(), Rejection> {
-        self.core.command(command)
+        let request = match command {
+            Command::SetMode(m) => CommandRequest::set_mode(m),
+            Command::SetHeading { heading_rad } => CommandRequest::set_heading(heading_rad),
+            Command::SetSpeed { speed_bl_s } => CommandRequest::set_speed(speed_bl_s),
+            Command::UploadMission { waypoints } => {
+                let list: Vec<[f64; 2]> = waypoints.iter().map(|w| [w.x_m, w.y_m]).collect();
+                CommandRequest::upload_mission(&list).map_err(|reason| Rejection {
+                    reason,
+                    message: format!("a mission of {} waypoints", list.len()),
+                })?
+            }
+            Command::Manual {
+                fin_hz_signed,
+                tail_hz,
+            } => CommandRequest::manual(fin_hz_signed, tail_hz),
+            Command::Stop => CommandRequest::stop(),
+        };
+        let reply = self.request(request);
+        if reply.is_accepted() {
+            Ok(())
+        } else {
+            Err(Rejection {
+                reason: reply.reason().unwrap_or(RejectReason::Malformed),
+                message: reply.message(),
+            })
+        }
     }
 
     /// One control period.
-    pub fn step(&mut self) -> &CoreOutput {
-        let now_s = self.time_s;
-        let plant = *self.vehicle.state();
-        if let Some(reading) = self
-            .imu
-            .sample(now_s, plant.heading_rad, plant.yaw_rate_rad_s)
-        {
-            self.last_imu = Some(ImuMeasurement {
+    pub fn step(&mut self) -> CoreOutput {
+        let now_ns = self.now_ns;
+        let now_s = now_ns as f64 * 1e-9;
+        let imu = self.emulator.sample_imu(now_s);
+        let (fin, tail) = self.emulator.encoder_counts();
+        let world = self.control.world_mut();
+        world.now = Mono::from_ns(now_ns);
+        if let Some(r) = imu {
+            world.imu = Some(ImuMeasurement {
                 stamp_s: now_s,
-                heading_rad: reading.heading_rad,
-                yaw_rate_rad_s: reading.yaw_rate_rad_s,
+                heading_rad: r.heading_rad,
+                yaw_rate_rad_s: r.yaw_rate_rad_s,
                 valid: true,
             });
         }
-        let input = CoreInput {
-            now_s,
-            imu: self.last_imu,
-            fin_encoder: EncoderReading::Count(plant.fin_encoder_count),
-            tail_encoder: EncoderReading::Count(plant.tail_encoder_count),
-            link_up: true,
-            battery_v: Some(plant.battery_v),
-        };
-        self.last_output = self.core.step(&input, self.control_dt_s);
-        self.send_duties(now_s);
-
-        let sub_dt = self.control_dt_s / self.substeps as f64;
-        for k in 0..self.substeps {
-            let t = now_s + k as f64 * sub_dt;
-            self.driver.tick(t);
-            let input = PlantInput {
-                fin_duty: self.driver.duty(self.fin_channel, t),
-                tail_duty: self.driver.duty(self.tail_channel, t),
-            };
-            self.vehicle.step(&input, sub_dt);
-        }
-        self.time_s = now_s + self.control_dt_s;
-        let p = self.vehicle.state();
-        self.driver.set_telemetry(
-            p.battery_v,
-            [p.fin_motor_current_a, p.tail_motor_current_a],
-            [25.0, 25.0],
-        );
-        &self.last_output
+        world.encoders = (EncoderReading::Count(fin), EncoderReading::Count(tail));
+        self.control.tick(now_ns);
+        self.run_link_and_hardware(now_ns, self.substeps, self.period_ns);
+        self.now_ns = now_ns + self.period_ns;
+        self.output()
     }
 
-    fn send_duties(&mut self, now_s: f64) {
-        self.frame_bytes.clear();
-        for (channel, duty) in [
-            (self.fin_channel, self.last_output.fin_duty),
-            (self.tail_channel, self.last_output.tail_duty),
-        ] {
-            let frame = Frame::Set {
-                address: self.address,
-                framing: Framing::Checksum,
-                command: SetCommand {
-                    kind: SetKind::Value,
-                    value: duty_to_motor_value(duty),
-                    target: Target::Motor,
-                    channel,
-                },
-            };
-            // Values from duty_to_motor_value are always in range: encoding cannot fail.
-            let _ = frame.encode(&mut self.frame_bytes);
+    /// The whole daemon stops for `duration_ns` (SIGSTOP: neither the loop nor the link runs)
+    /// while the hardware runs on; with `link_runs` only the control loop stalls.
+    pub fn stall(&mut self, duration_ns: u64, link_runs: bool) {
+        let periods = duration_ns / self.period_ns;
+        for _ in 0..periods {
+            if link_runs {
+                self.run_link_and_hardware(self.now_ns, self.substeps, self.period_ns);
+            } else {
+                self.run_hardware(self.now_ns, self.substeps, self.period_ns);
+            }
+            self.now_ns += self.period_ns;
         }
-        self.replies.clear();
-        self.driver
-            .receive_into(&self.frame_bytes, now_s, &mut self.replies);
+    }
+
+    fn run_hardware(&mut self, from_ns: u64, substeps: u64, span_ns: u64) {
+        let sub_ns = span_ns / substeps;
+        let sub_dt = sub_ns as f64 * 1e-9;
+        for k in 0..substeps {
+            let t_ns = from_ns + k * sub_ns;
+            self.deliver_to_driver(t_ns);
+            self.emulator.advance(t_ns as f64 * 1e-9, sub_dt);
+        }
+    }
+
+    /// The link's timers and the wire at each sub-step, the hardware between them.
+    fn run_link_and_hardware(&mut self, from_ns: u64, substeps: u64, span_ns: u64) {
+        let sub_ns = span_ns / substeps;
+        let sub_dt = sub_ns as f64 * 1e-9;
+        for k in 0..substeps {
+            let t_ns = from_ns + k * sub_ns;
+            let t = Mono::from_ns(t_ns);
+            let link = &mut self.control.world_mut().link;
+            while let Some((_, bytes)) = link.to_host.receive(t_ns) {
+                link.core.handle_input(&bytes, t);
+            }
+            link.poll(t);
+            self.deliver_to_driver(t_ns);
+            if sub_ns > 0 {
+                self.emulator.advance(t_ns as f64 * 1e-9, sub_dt);
+            }
+        }
+    }
+
+    /// Hands the driver every write that has arrived by `t_ns`; its replies go on the wire.
+    fn deliver_to_driver(&mut self, t_ns: u64) {
+        loop {
+            let link = &mut self.control.world_mut().link;
+            let Some((at_ns, bytes)) = link.to_driver.receive(t_ns) else {
+                break;
+            };
+            self.replies.clear();
+            self.emulator
+                .receive(&bytes, at_ns as f64 * 1e-9, &mut self.replies);
+            if !self.replies.is_empty() {
+                let link = &mut self.control.world_mut().link;
+                link.to_host.send(t_ns, std::mem::take(&mut self.replies));
+            }
+        }
     }
 }

@@ -121,19 +121,31 @@ impl SimConfig {
         })
     }
 
-    /// Sabertooth channel of the fin motor.
+    /// The emulated hardware this file describes (driver, channels, read-back, IMU).
+    pub fn hardware(&self) -> crate::emulator::HardwareConfig {
+        crate::emulator::HardwareConfig {
+            driver: self.driver_config(),
+            fin_channel: self.fin_channel(),
+            tail_channel: self.tail_channel(),
+            battery_v: self.plant.battery_v,
+            driver_temperature_c: self.plant.driver_temperature_c,
+            imu: self.plant.imu,
+        }
+    }
+
     /// The lockstep set-up this file describes (the daemon's core, the plant, the IMU model and
     /// the emulated driver as the daemon's link would find it).
     pub fn lockstep_setup(&self) -> crate::lockstep::LockstepSetup {
         crate::lockstep::LockstepSetup {
             vehicle: self.vehicle.clone(),
             ngc: self.daemon.ngc.clone(),
-            imu: self.plant.imu,
-            fin_channel: self.daemon.motors.fin_channel,
-            driver: self.driver_config(),
+            daemon: self.daemon.clone(),
+            hardware: self.hardware(),
+            record_wire: false,
         }
     }
 
+    /// Sabertooth channel of the fin motor.
     pub fn fin_channel(&self) -> Channel {
         channel(self.daemon.motors.fin_channel)
     }

@@ -1,20 +1,21 @@
-//! The HIL functional core: the vehicle ([`crate::physics::vehicle::Vehicle`], paper Eq. 1–14), the
-//! emulated Sabertooth 2x32 ([`EmulatedDriver`]) and the IMU ([`Imu`]), stepped together with
-//! the plant clock `now_s` (seconds since the plant started). No clocks and no I/O: the shell
-//! ([`super::run`]) reads the pty, calls [`HilCore::receive`] and [`HilCore::tick`], and writes
-//! what they return to the pty, the counter files and the bus.
+//! The HIL functional core: the one emulated hardware ([`Emulator`]: vehicle, Sabertooth 2x32,
+//! IMU, read-back) stepped with the plant clock `now_s` (seconds since the plant started), plus
+//! what the real-time shell emits when. No clocks and no I/O: the shell ([`super::run`]) reads
+//! the pty, calls [`HilCore::receive`] and [`HilCore::tick`], and writes what they return to the
+//! pty, the counter files and the bus.
 //!
 //! Time: the physics follows `now_s`. A tick integrates the interval since the previous tick
-//! with the driver's output duty at `now_s`, held over the interval (zero-order hold, as a
-//! motor sees a PWM duty). An interval longer than [`MAX_CATCH_UP_S`] (the process was
+//! with the driver's output duty at `now_s`, held over the interval ([`Emulator::advance`]).
+//! An interval longer than [`MAX_CATCH_UP_S`] (the process was
 //! stopped or starved) is not integrated in one burst: the surplus is dropped — the vehicle
 //! freezes for that long — and reported in [`TickOutput::dropped_s`] so the shell logs it.
 
-use scomber_daemon::sabertooth::{Channel, EmulatedDriver};
+use scomber_daemon::sabertooth::EmulatedDriver;
 
 use super::truth::PlantTruth;
-use crate::physics::imu::{Imu, ImuReading, wrap_pi};
-use crate::physics::vehicle::{PlantError, PlantInput, Vehicle};
+use crate::emulator::{Emulator, EmulatorError};
+use crate::physics::imu::{ImuReading, wrap_pi};
+use crate::physics::vehicle::{PlantInput, Vehicle};
 use crate::sim_config::SimConfig;
 
 /// Longest interval one tick integrates, s; beyond it the surplus time is dropped.
@@ -62,56 +63,32 @@ pub struct TickOutput {
     pub input: PlantInput,
 }
 
-/// The plant behind its emulated hardware.
+/// The plant behind its emulated hardware, with the shell's schedules.
 pub struct HilCore {
-    vehicle: Vehicle,
-    driver: EmulatedDriver,
-    imu: Imu,
-    fin_channel: Channel,
-    tail_channel: Channel,
-    battery_v: f64,
-    temperature_c: f64,
+    emulator: Emulator,
     counters: Every,
     truth: Every,
     last_now_s: f64,
-    last_frame_s: Option<f64>,
-    accepted_seen: u64,
     dropped_total_s: f64,
 }
 
 impl HilCore {
     /// Builds the plant at rest at the origin, heading 0, fins parked, driver powered up.
-    pub fn new(cfg: &SimConfig) -> Result<HilCore, PlantError> {
-        let mut vehicle = Vehicle::new(&cfg.vehicle)?;
-        vehicle.set_step_size_s(cfg.plant.step_s.min(cfg.vehicle.sim.step_s));
-        let mut core = HilCore {
-            vehicle,
-            driver: EmulatedDriver::new(cfg.driver_config()),
-            imu: Imu::new(cfg.plant.imu),
-            fin_channel: cfg.fin_channel(),
-            tail_channel: cfg.tail_channel(),
-            battery_v: cfg.plant.battery_v,
-            temperature_c: cfg.plant.driver_temperature_c,
+    pub fn new(cfg: &SimConfig) -> Result<HilCore, EmulatorError> {
+        let step_s = cfg.plant.step_s.min(cfg.vehicle.sim.step_s);
+        Ok(HilCore {
+            emulator: Emulator::new(&cfg.vehicle, Some(step_s), cfg.hardware())?,
             counters: Every::new(cfg.plant.counter_write_hz),
             truth: Every::new(cfg.plant.truth_rate_hz),
             last_now_s: 0.0,
-            last_frame_s: None,
-            accepted_seen: 0,
             dropped_total_s: 0.0,
-        };
-        core.update_telemetry();
-        Ok(core)
+        })
     }
 
     /// Bytes the daemon wrote, arriving at `now_s`; the driver's answers are appended to
     /// `replies`.
     pub fn receive(&mut self, bytes: &[u8], now_s: f64, replies: &mut Vec<u8>) {
-        self.driver.receive_into(bytes, now_s, replies);
-        let accepted = self.driver.stats().accepted;
-        if accepted != self.accepted_seen {
-            self.accepted_seen = accepted;
-            self.last_frame_s = Some(now_s);
-        }
+        self.emulator.receive(bytes, now_s, replies);
     }
 
     /// Advances the driver and the physics to `now_s` (a non-increasing or non-finite
@@ -121,11 +98,6 @@ impl HilCore {
         if !now_s.is_finite() || now_s <= self.last_now_s {
             return out;
         }
-        self.driver.tick(now_s);
-        let input = PlantInput {
-            fin_duty: self.driver.duty(self.fin_channel, now_s),
-            tail_duty: self.driver.duty(self.tail_channel, now_s),
-        };
         let mut dt_s = now_s - self.last_now_s;
         if dt_s > MAX_CATCH_UP_S {
             out.dropped_s = dt_s - MAX_CATCH_UP_S;
@@ -133,14 +105,12 @@ impl HilCore {
             dt_s = MAX_CATCH_UP_S;
         }
         self.last_now_s = now_s;
-        self.vehicle.step(&input, dt_s);
-        self.update_telemetry();
+        let input = self.emulator.advance(now_s, dt_s);
         out.input = input;
 
-        let s = *self.vehicle.state();
-        out.imu = self.imu.sample(now_s, s.heading_rad, s.yaw_rate_rad_s);
+        out.imu = self.emulator.sample_imu(now_s);
         if self.counters.due(now_s) {
-            out.counters = Some((s.fin_encoder_count, s.tail_encoder_count));
+            out.counters = Some(self.emulator.encoder_counts());
         }
         if self.truth.due(now_s) {
             out.truth = Some(self.truth_now(now_s, &input));
@@ -148,28 +118,10 @@ impl HilCore {
         out
     }
 
-    fn update_telemetry(&mut self) {
-        let s = self.vehicle.state();
-        let mut current_a = [0.0; 2];
-        for (channel, amps) in [
-            (self.fin_channel, s.fin_motor_current_a),
-            (self.tail_channel, s.tail_motor_current_a),
-        ] {
-            if let Some(i) = channel.index() {
-                // The 2x32 reports the magnitude of the motor current.
-                current_a[i] = amps.abs();
-            }
-        }
-        self.driver.set_telemetry(
-            self.battery_v,
-            current_a,
-            [self.temperature_c, self.temperature_c],
-        );
-    }
-
     fn truth_now(&self, now_s: f64, input: &PlantInput) -> PlantTruth {
-        let s = self.vehicle.state();
-        let stats = self.driver.stats();
+        let s = self.emulator.plant();
+        let driver = self.emulator.driver();
+        let stats = driver.stats();
         PlantTruth {
             driver_frames_accepted: stats.accepted,
             driver_serial_timeouts: stats.serial_timeouts,
@@ -184,20 +136,20 @@ impl HilCore {
             tail_duty: input.tail_duty,
             fin_crank_rate_rad_s: s.fin_crank_rate_rad_s,
             tail_crank_rate_rad_s: s.tail_crank_rate_rad_s,
-            since_last_frame_s: self.last_frame_s.map_or(f64::NAN, |t| now_s - t),
-            driver_timed_out: u32::from(self.driver.is_timed_out()),
+            since_last_frame_s: self.emulator.last_frame_s().map_or(f64::NAN, |t| now_s - t),
+            driver_timed_out: u32::from(driver.is_timed_out()),
             ..PlantTruth::default()
         }
     }
 
     /// The vehicle (state, parameters).
     pub fn vehicle(&self) -> &Vehicle {
-        &self.vehicle
+        self.emulator.vehicle()
     }
 
     /// The emulated driver (statistics, timeout state).
     pub fn driver(&self) -> &EmulatedDriver {
-        &self.driver
+        self.emulator.driver()
     }
 
     /// Plant time dropped so far because the loop fell behind, s.

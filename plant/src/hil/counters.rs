@@ -15,7 +15,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 use std::thread::JoinHandle;
 
-use scomber_daemon::service::clock::{monotonic_ns, sleep_until_ns};
+use scomber_daemon::time::{monotonic_ns, sleep_until_ns};
 
 use scomber_daemon::service::encoder_file::write_count_atomically;
 

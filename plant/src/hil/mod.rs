@@ -3,7 +3,8 @@
 //! plant's ground truth on `<prefix>/plant/truth`.
 //!
 //! - [`config`]: `[plant]` of sim.toml and the daemon's sections the plant reads.
-//! - [`core`]: vehicle + emulated Sabertooth + IMU stepped with the plant clock (sans-IO).
+//! - [`core`]: the one [emulated hardware](crate::emulator) stepped with the plant clock
+//!   (sans-IO), and what is due when.
 //! - [`truth`]: the ground-truth payload and its publisher/subscriber.
 //! - [`counters`]: the emulated Linux counter `count` files.
 //! - [`pty`]: the driver's serial port (a pty behind a symlink).

@@ -11,7 +11,7 @@
 use std::path::Path;
 
 use scomber_daemon::bus::{BusError, ImuPublisherBus, ImuSample, Ipc, cleanup_stale_resources};
-use scomber_daemon::service::clock::{monotonic_ns, sleep_until_ns};
+use scomber_daemon::time::{monotonic_ns, sleep_until_ns};
 
 use super::core::HilCore;
 use super::counters::CounterWriter;
@@ -36,6 +36,8 @@ pub enum HilError {
     Config(#[from] SimConfigError),
     #[error("plant: {0}")]
     Plant(#[from] PlantError),
+    #[error("emulated hardware: {0}")]
+    Emulator(#[from] crate::emulator::EmulatorError),
     #[error("vehicle bus: {0}")]
     Bus(#[from] BusError),
     #[error(

@@ -102,7 +102,7 @@ pub fn run_mission(
     mut progress: impl FnMut(f64),
 ) -> Result<(MissionReport, Trace), MissionRunError> {
     let mut setup = setup.clone();
-    setup.imu.seed = seed;
+    setup.hardware.imu.seed = seed;
     let start = mission.start;
     let mut sim = start_cruise(
         &setup,
