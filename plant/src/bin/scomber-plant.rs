@@ -63,6 +63,10 @@ struct SimArgs {
     /// Draw the path, heading and fin activity to this PNG file.
     #[arg(long, value_name = "FILE.png")]
     plot: Option<PathBuf>,
+    /// Write every byte the link sent to the driver to this file: JSON Lines, one object per
+    /// write, `{"t_s": <simulated seconds>, "hex": "<lowercase hex>"}`, in order.
+    #[arg(long, value_name = "FILE")]
+    wire_log: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -217,10 +221,19 @@ fn run_sim(args: &SimArgs) -> Result<(), String> {
     check_png(&args.plot)?;
     let cfg = SimConfig::load(&args.config).map_err(|e| e.to_string())?;
     let mission = Mission::load(&args.mission).map_err(|e| e.to_string())?;
+    // Opened before the run, so a bad path fails at once.
+    let mut wire_log = match &args.wire_log {
+        Some(path) => Some(std::io::BufWriter::new(std::fs::File::create(path).map_err(
+            |e| format!("cannot create the wire log {}: {e}", path.display()),
+        )?)),
+        None => None,
+    };
+    let mut setup = cfg.lockstep_setup();
+    setup.record_wire = wire_log.is_some();
     let wall = Instant::now();
     let interactive = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let mut last_percent = -1i64;
-    let (mut report, trace) = run_mission(&cfg.lockstep_setup(), &mission, args.seed, |fraction| {
+    let (mut report, trace) = run_mission(&setup, &mission, args.seed, |fraction| {
         let percent = (fraction * 100.0) as i64;
         if interactive && percent != last_percent {
             eprint!(
@@ -241,6 +254,21 @@ fn run_sim(args: &SimArgs) -> Result<(), String> {
             serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
         ),
         None => print_mission_summary(&report),
+    }
+    if let (Some(out), Some(path)) = (wire_log.as_mut(), &args.wire_log) {
+        use std::io::Write;
+        let write = |out: &mut std::io::BufWriter<std::fs::File>| -> std::io::Result<()> {
+            for w in &trace.wire {
+                writeln!(out, "{}", w.to_json_line())?;
+            }
+            out.flush()
+        };
+        write(out).map_err(|e| format!("cannot write the wire log {}: {e}", path.display()))?;
+        eprintln!(
+            "scomber-plant: wire log ({} writes) written to {}",
+            trace.wire.len(),
+            path.display()
+        );
     }
     if let Some(path) = &args.plot {
         let title = format!("mission {} (seed {})", report.mission, report.seed);

@@ -226,6 +226,7 @@ pub fn run_mission(
         }
     }
     let tel = sim.output().telemetry;
+    trace.wire = sim.wire_log().to_vec();
     let n_f = n.max(1) as f64;
     let (heading_rmse_deg, heading_rmse_raw_deg) = heading_rmse_deg(&trace, sim.control_dt_s());
     let report = MissionReport {

@@ -26,6 +26,8 @@ pub struct Trace {
     pub samples: Vec<TraceSample>,
     /// Waypoints of the mission, if any (for the plot).
     pub waypoints: Vec<(f64, f64)>,
+    /// Every write of the link to the driver (when the set-up asked to record it).
+    pub wire: Vec<crate::lockstep::WireWrite>,
 }
 
 /// Centred moving average of `series` over `window` samples (shrinking at the ends): the
