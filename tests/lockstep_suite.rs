@@ -1,10 +1,43 @@
-//! Issue 5's lockstep suite: the daemon's core against the full plant, in virtual time.
+//! The lockstep suite: scomberd's own control loop (`ControlLoop`) and serial link
+//! (`LinkCore`) against the emulated hardware and the full plant, in simulated time.
 
 mod common;
 
+use scomber_daemon::bus::messages::{CommandRequest, EventKind};
 use scomber_daemon::mission_file::Mission;
-use scomber_plant::studies::mission_run::run_mission;
+use scomber_daemon::ngc::Command;
+use scomber_daemon::sabertooth::{Decoder, Frame, GetKind, SetKind, Target};
+use scomber_daemon::vocabulary::{Fault, Mode, RejectReason};
+use scomber_plant::lockstep::{Lockstep, WireWrite};
+use scomber_plant::studies::mission_run::{run_mission, start_cruise};
 use scomber_plant::studies::step_response::run_step;
+
+/// Every frame of a wire log, decoded, with its write time, s.
+fn frames(log: &[WireWrite]) -> Vec<(f64, Frame)> {
+    let mut out = Vec::new();
+    for w in log {
+        let mut d = Decoder::new();
+        d.push(&w.bytes);
+        while let Some(item) = d.next() {
+            let frame = item.unwrap_or_else(|e| panic!("undecodable write {w:?}: {e}"));
+            out.push((w.at_ns as f64 * 1e-9, frame));
+        }
+    }
+    out
+}
+
+fn set_kind(f: &Frame) -> Option<(SetKind, Target, i16)> {
+    match f {
+        Frame::Set { command, .. } => Some((command.kind, command.target, command.value)),
+        _ => None,
+    }
+}
+
+fn recording_setup() -> scomber_plant::lockstep::LockstepSetup {
+    let mut setup = common::setup();
+    setup.record_wire = true;
+    setup
+}
 
 #[test]
 fn every_shipped_mission_completes() {
@@ -104,4 +137,186 @@ fn the_same_seed_gives_the_same_report_bit_for_bit() {
         c.heading_rmse_deg.to_bits(),
         "another seed must change the noise"
     );
+}
+
+#[test]
+fn the_wire_log_starts_with_timeout_and_ramp_and_carries_motor_frames_and_telemetry_polls() {
+    let setup = recording_setup();
+    let link = setup.daemon.link.clone();
+    let mut sim = start_cruise(&setup, 0.0, 0.0, 0.0, 0.25).unwrap();
+    for _ in 0..200 {
+        sim.step();
+    }
+    let log = frames(sim.wire_log());
+    assert!(log.len() > 100, "only {} frames", log.len());
+    let (t0, first) = &log[0];
+    assert_eq!(*t0, 0.0);
+    assert_eq!(
+        set_kind(first),
+        Some((
+            SetKind::Timeout,
+            Target::Motor,
+            link.serial_timeout_ms as i16
+        )),
+        "first frame: the serial timeout, got {first:?}"
+    );
+    assert_eq!(
+        set_kind(&log[1].1),
+        Some((SetKind::Value, Target::Ramp, i16::from(link.ramp))),
+        "second frame: the ramp, got {:?}",
+        log[1].1
+    );
+    let motor_frames = log
+        .iter()
+        .filter(|(_, f)| matches!(set_kind(f), Some((SetKind::Value, Target::Motor, _))))
+        .count();
+    // Two channels per control period (7 s at 100 Hz).
+    assert!(motor_frames >= 2 * 600, "{motor_frames} motor frames");
+    let gets: Vec<(f64, GetKind)> = log
+        .iter()
+        .filter_map(|(t, f)| match f {
+            Frame::Get { request, .. } => Some((*t, request.kind)),
+            _ => None,
+        })
+        .collect();
+    for kind in [GetKind::Battery, GetKind::Current, GetKind::Temperature] {
+        assert!(gets.iter().any(|(_, k)| *k == kind), "no {kind:?} request");
+    }
+    let battery_at: Vec<f64> = gets
+        .iter()
+        .filter(|(_, k)| *k == GetKind::Battery)
+        .map(|(t, _)| *t)
+        .collect();
+    let interval_s = link.telemetry_interval_ms as f64 * 1e-3;
+    assert!(battery_at.len() >= 12, "{} battery polls in 7 s", battery_at.len());
+    for pair in battery_at.windows(2) {
+        assert!(
+            (pair[1] - pair[0] - interval_s).abs() < 0.002,
+            "battery polls {pair:?} not {interval_s} s apart"
+        );
+    }
+    // The replies made it back through the wire: the core sees the driver's read-back.
+    let state = sim.last_state().expect("a state was published");
+    assert!((state.battery_v - setup.hardware.battery_v).abs() < 0.11);
+    assert!((state.fin_driver_temperature_c - setup.hardware.driver_temperature_c).abs() < 1.0);
+    assert_eq!(sim.link_counters().1, 0, "no reply timeouts");
+    // Writes are in order.
+    assert!(sim.wire_log().windows(2).all(|w| w[0].at_ns <= w[1].at_ns));
+    let line = sim.wire_log()[0].to_json_line();
+    let v: serde_json::Value = serde_json::from_str(&line).unwrap();
+    assert_eq!(v["t_s"], 0.0);
+    let hex = v["hex"].as_str().unwrap();
+    assert!(hex.chars().all(|c| c.is_ascii_digit() || ('a'..='f').contains(&c)));
+    assert_eq!(hex.len(), 2 * sim.wire_log()[0].bytes.len());
+}
+
+#[test]
+fn a_stalled_control_loop_leaves_the_link_sending_keep_alives_then_stop() {
+    let setup = recording_setup();
+    let link = setup.daemon.link.clone();
+    let mut sim = start_cruise(&setup, 0.0, 0.0, 0.0, 0.25).unwrap();
+    let stall_from_ns = sim.time_ns();
+    sim.stall(300_000_000, true);
+    let stall_to_s = sim.time_s();
+    let during: Vec<(f64, Frame)> = frames(sim.wire_log())
+        .into_iter()
+        .filter(|(t, _)| *t >= stall_from_ns as f64 * 1e-9)
+        .collect();
+    let keep_alives = during
+        .iter()
+        .filter(|(_, f)| matches!(set_kind(f), Some((SetKind::KeepAlive, _, _))))
+        .count();
+    assert!(
+        keep_alives >= 2,
+        "{keep_alives} keep-alives in a 300 ms silence of the loop (interval {} ms)",
+        link.keepalive_interval_ms
+    );
+    // After command_staleness the link replaces the stale command by stop, on both channels.
+    let stops: Vec<f64> = during
+        .iter()
+        .filter(|(_, f)| matches!(set_kind(f), Some((SetKind::Value, Target::Motor, 0))))
+        .map(|(t, _)| *t)
+        .collect();
+    assert!(stops.len() >= 2, "no stop after the command went stale");
+    let staleness_s = link.command_staleness_ms as f64 * 1e-3;
+    assert!(stops[0] >= stall_from_ns as f64 * 1e-9 + staleness_s - 0.011);
+    assert!(stops[0] <= stall_to_s);
+}
+
+#[test]
+fn commands_the_control_loop_rejects_are_rejected_in_lockstep_with_the_same_reasons() {
+    let mut sim = Lockstep::new(&common::setup()).unwrap();
+    sim.step();
+    let junk = CommandRequest {
+        kind: 99,
+        ..Default::default()
+    };
+    let reply = sim.request(junk);
+    assert!(!reply.is_accepted());
+    assert_eq!(reply.reason(), Some(RejectReason::Malformed));
+    let reply = sim.request(CommandRequest::set_heading(f64::NAN));
+    assert_eq!(reply.reason(), Some(RejectReason::NotFinite));
+    let e = sim
+        .command(Command::Manual {
+            fin_hz_signed: 50.0,
+            tail_hz: 0.0,
+        })
+        .unwrap_err();
+    assert_eq!(e.reason, RejectReason::OutOfRange);
+    assert!(e.message.contains("fin_hz_signed"), "{}", e.message);
+    let e = sim.command(Command::SetMode(Mode::Mission)).unwrap_err();
+    assert_eq!(e.reason, RejectReason::BadMission);
+    assert_eq!(sim.core().mode(), Mode::Idle, "nothing changed");
+    sim.command(Command::SetSpeed { speed_bl_s: 0.25 }).unwrap();
+    assert!(sim.request(CommandRequest::stop()).is_accepted());
+}
+
+#[test]
+fn a_300_ms_stall_at_fin_plus_one_hz_does_not_reverse_the_fin_motor_and_raises_loop_overrun() {
+    let mut sim = Lockstep::new(&common::setup()).unwrap();
+    sim.command(Command::Manual {
+        fin_hz_signed: 1.0,
+        tail_hz: 1.0,
+    })
+    .unwrap();
+    for _ in 0..300 {
+        sim.step();
+    }
+    let fin = sim.emulator().hardware().fin_channel;
+    let before = sim.emulator().driver().target(fin);
+    assert!(before > 0.0, "fin driven forward before the stall: {before}");
+    // SIGSTOP of the daemon: neither the loop nor the link runs; the driver holds its duty.
+    sim.stall(300_000_000, false);
+    let mut min_target = f64::INFINITY;
+    let mut min_duty = f64::INFINITY;
+    for _ in 0..100 {
+        let out = sim.step();
+        min_duty = min_duty.min(out.fin_duty);
+        min_target = min_target.min(sim.emulator().driver().target(fin));
+    }
+    assert!(
+        min_duty > 0.0 && min_target > 0.0,
+        "fin reversed after the stall: min duty {min_duty}, min driver target {min_target} (before {before})"
+    );
+    let raised = sim.events().iter().any(|e| {
+        e.kind() == Some(EventKind::FaultRaised) && e.fault_bit == Fault::LoopOverrun as u32
+    });
+    assert!(raised, "no loop-overrun event");
+    assert_eq!(sim.core().mode(), Mode::Manual, "configured reaction: warn");
+}
+
+#[test]
+fn a_hot_driver_raises_driver_over_temperature_from_the_links_read_back() {
+    let setup = common::setup();
+    let limit = setup.ngc.failsafe.driver_temperature_max_c;
+    let mut sim = start_cruise(&setup, 0.0, 0.0, 0.0, 0.25).unwrap();
+    assert!(!sim.output().telemetry.faults.contains(Fault::DriverOverTemperature));
+    sim.emulator_mut().set_driver_temperature_c(124.0);
+    assert!(124.0 > limit);
+    for _ in 0..100 {
+        sim.step();
+    }
+    let tel = sim.output().telemetry;
+    assert!(tel.faults.contains(Fault::DriverOverTemperature), "{:?}", tel.faults);
+    assert_eq!(tel.mode, Mode::Failsafe, "configs/ngc.toml: failsafe");
 }
