@@ -19,7 +19,7 @@ fn main() {
     })
     .unwrap();
     for k in 0..3000 {
-        let o = *sim.step();
+        let o = sim.step();
         let p = *sim.plant();
         if k % 25 == 0 {
             let t = o.telemetry;

@@ -4,6 +4,8 @@
 //!   body and tail multibody, integrator, IMU model, parameters).
 //! - [`emulator`]: the one emulated hardware (Sabertooth 2x32, gearmotors with encoders, IMU)
 //!   behind both `hil` and the lockstep.
+//! - [`ideal_hardware`]: the ideal-motor player's core (driver + ideal motors) for harnesses
+//!   that play the vehicle without the physics.
 //! - [`lockstep`]: the daemon against the plant in simulated time, deterministic and faster than
 //!   real time.
 //! - [`hil`]: the real-time shell: the plant behind a pty, counter files and the bus, for the
@@ -15,6 +17,7 @@
 pub mod bench;
 pub mod emulator;
 pub mod hil;
+pub mod ideal_hardware;
 pub mod lockstep;
 pub mod physics;
 pub mod rng;

@@ -1,6 +1,6 @@
 //! The vehicle's hardware played by the test itself, for a real `scomberd` (no plant process):
 //! the emulated Sabertooth 2x32 behind a pty at the daemon's device path
-//! ([`EmulatedPort`] + [`EmulatedDriver`], answering the link's Gets with a battery voltage the
+//! ([`EmulatedPort`] + the plant's [`IdealHardware`], answering the link's Gets with a battery voltage the
 //! test chooses), both counter files, and IMU samples at 100 Hz with a heading the test chooses.
 //!
 //! The motors are ideal (crank Hz = duty x `hz_per_duty` from the daemon's own config, counts
@@ -17,14 +17,14 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use scomber_daemon::bus::{ImuPublisherBus, ImuSample, Ipc};
+use scomber_daemon::sabertooth::DriverConfig;
 use scomber_daemon::sabertooth::frame::Frame;
 use scomber_daemon::sabertooth::packet::{SetCommand, SetKind};
 use scomber_daemon::sabertooth::types::{Channel, Target};
-use scomber_daemon::sabertooth::{Decoder, DriverConfig, EmulatedDriver};
-use scomber_daemon::service::clock::monotonic_ns;
 use scomber_daemon::service::encoder_file::write_count_atomically;
-use scomber_plant::bench::sensor_actuator::IdealMotors;
+use scomber_daemon::time::monotonic_ns;
 use scomber_plant::hil::pty::EmulatedPort;
+use scomber_plant::ideal_hardware::{IdealHardware, IdealMotors};
 
 use super::Rig;
 
@@ -207,9 +207,9 @@ fn motor_value(frame: &Frame) -> Option<(u8, i16)> {
     }
 }
 
-fn write_file(path: &std::path::Path, what: CounterFile, count: f64) -> Result<(), String> {
+fn write_file(path: &std::path::Path, what: CounterFile, count: i64) -> Result<(), String> {
     let r = match what {
-        CounterFile::Count => write_count_atomically(path, count.round() as i64),
+        CounterFile::Count => write_count_atomically(path, count),
         CounterFile::Missing => match std::fs::remove_file(path) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
             _ => Ok(()),
@@ -229,17 +229,11 @@ fn play(
     let mut port = Some(EmulatedPort::create(&paths.device).map_err(|e| format!("pty: {e}"))?);
     let mut imu =
         ImuPublisherBus::<Ipc>::open(&paths.prefix, "test-imu").map_err(|e| e.to_string())?;
-    let mut driver = EmulatedDriver::new(DriverConfig::default());
-    let mut decoder = Decoder::new();
+    let mut hw = IdealHardware::new(motors, DriverConfig::default());
     let mut buf = [0u8; 512];
     let mut replies = Vec::with_capacity(64);
     let t0 = monotonic_ns();
-    let hz_counts = [
-        motors.fin_hz_per_duty * motors.fin_counts_per_rev,
-        motors.tail_hz_per_duty * motors.tail_counts_per_rev,
-    ];
-    let mut counts = [0.0f64; 2];
-    for (path, c) in paths.counts.iter().zip(counts) {
+    for (path, c) in paths.counts.iter().zip(hw.counts()) {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         }
@@ -252,13 +246,13 @@ fn play(
         let now = monotonic_ns();
         let now_s = (now - t0) as f64 * 1e-9;
         let c = lock(controls).clone_knobs();
-        driver.set_telemetry(c.battery_v, [0.5; 2], [30.0; 2]);
+        hw.set_telemetry(c.battery_v, [0.5; 2], [30.0; 2]);
 
         // The line: plug / unplug, then answer what the daemon wrote.
         match (&port, c.port_present) {
             (Some(_), false) => {
                 port = None;
-                decoder = Decoder::new();
+                hw.line_reset();
             }
             (None, true) => {
                 port = Some(EmulatedPort::create(&paths.device).map_err(|e| format!("pty: {e}"))?);
@@ -272,37 +266,27 @@ fn play(
                 .map_err(|e| format!("pty read: {e}"))?;
             if n > 0 {
                 replies.clear();
-                driver.receive_into(&buf[..n], now_s, &mut replies);
-                // The daemon may be gone (SIGTERM test): a failed answer is not our error.
-                let _ = p.write_all(&replies);
-                decoder.push(&buf[..n]);
-                while let Some(item) = decoder.next() {
-                    if let Some((channel, value)) = item.ok().as_ref().and_then(motor_value) {
+                hw.receive(&buf[..n], now_s, &mut replies, |frame| {
+                    if let Some((channel, value)) = motor_value(frame) {
                         frames.push(WireDuty {
                             stamp_ns: now,
                             channel,
                             duty: f64::from(value) / 2047.0,
                         });
                     }
-                }
-            } else {
-                driver.tick(now_s);
+                });
+                // The daemon may be gone (SIGTERM test): a failed answer is not our error.
+                let _ = p.write_all(&replies);
             }
-        } else {
-            driver.tick(now_s);
         }
 
         // Ideal motors.
         let dt_s = (now - last) as f64 * 1e-9;
         last = now;
-        for (i, ch) in [Channel::One, Channel::Two].into_iter().enumerate() {
-            if !c.freeze[i] {
-                counts[i] += driver.duty(ch, now_s) * hz_counts[i] * dt_s;
-            }
-        }
+        hw.advance(now_s, dt_s, c.freeze);
         if now >= next_counts {
             next_counts = now + COUNTS_NS;
-            for ((path, file), count) in paths.counts.iter().zip(c.files).zip(counts) {
+            for ((path, file), count) in paths.counts.iter().zip(c.files).zip(hw.counts()) {
                 write_file(path, file, count)?;
             }
         }

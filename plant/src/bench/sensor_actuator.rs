@@ -1,7 +1,7 @@
 //! Scenario 3: sensor to actuator. The bench plays the plant for a running scomberd in heading
 //! hold (setpoint 0 rad): the emulated Sabertooth 2x32 behind a pty at the daemon's device path
-//! ([`EmulatedPort`] + [`EmulatedDriver`], answering the link's Gets), both counter files, and the
-//! IMU publisher at 100 Hz. The motors are ideal (crank Hz = duty x `hz_per_duty` of
+//! ([`EmulatedPort`] + the plant's [`IdealHardware`], answering the link's Gets), both counter
+//! files, and the IMU publisher at 100 Hz. The motors are ideal (crank Hz = duty x `hz_per_duty` of
 //! the daemon's config, counts integrated every 100 µs): enough for the daemon's encoder checks, not
 //! physics. With the measured heading at ∓0.5 rad the fin runs port (+) or starboard (−); once a
 //! direction has held for 300 ms plus a random 0-10 ms (so flips fall at random phases of the
@@ -22,9 +22,9 @@ use std::time::Duration;
 use scomber_daemon::bus::{CommandRequest, ImuPublisherBus, Ipc, MonitorBus, monotonic_ns};
 use scomber_daemon::sabertooth::packet::{SetCommand, SetKind};
 use scomber_daemon::sabertooth::types::{Channel, Target};
-use scomber_daemon::sabertooth::{Decoder, DriverConfig, EmulatedDriver, Frame};
-use scomber_daemon::service::clock::sleep_until_ns;
+use scomber_daemon::sabertooth::{DriverConfig, Frame};
 use scomber_daemon::service::encoder_file::write_count_atomically;
+use scomber_daemon::time::sleep_until_ns;
 use scomber_daemon::vocabulary::{Fault, LinkState, Mode};
 
 use super::Sizes;
@@ -33,33 +33,13 @@ use super::footprint::Footprint;
 use super::stats::{Summary, summarize};
 use super::table::{Row, Value};
 use crate::hil::pty::EmulatedPort;
+pub use crate::ideal_hardware::IdealMotors;
+use crate::ideal_hardware::IdealHardware;
 
 /// Player loop period, ns (the time resolution of the last-byte stamp).
 const POLL_NS: u64 = 100_000;
 /// IMU period, ns (configs/sim.toml plant.imu.rate_hz = 100).
 const IMU_NS: u64 = 10_000_000;
-/// The ideal motors' constants, from the daemon's own loaded config (so the encoders agree
-/// with its speed loops): crank Hz per unit duty and counts per crank revolution.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct IdealMotors {
-    pub fin_hz_per_duty: f64,
-    pub fin_counts_per_rev: f64,
-    pub tail_hz_per_duty: f64,
-    pub tail_counts_per_rev: f64,
-}
-
-impl IdealMotors {
-    pub fn from_config(cfg: &scomber_daemon::service::config::DaemonConfig) -> IdealMotors {
-        let (l, e) = (&cfg.ngc.speed_loops, &cfg.ngc.encoders);
-        IdealMotors {
-            fin_hz_per_duty: l.fin.hz_per_duty,
-            fin_counts_per_rev: f64::from(e.fin.counts_per_rev) * e.fin.gear_ratio,
-            tail_hz_per_duty: l.tail.hz_per_duty,
-            tail_counts_per_rev: f64::from(e.tail.counts_per_rev) * e.tail.gear_ratio,
-        }
-    }
-}
-
 /// Measured heading either side of the setpoint, rad.
 const HEADING_OFFSET_RAD: f64 = 0.5;
 /// A direction must hold this long before the next flip, ns.
@@ -116,13 +96,12 @@ fn play(
     let mut port = EmulatedPort::create(&paths.device).map_err(|e| format!("pty: {e}"))?;
     let mut imu =
         ImuPublisherBus::<Ipc>::open(&paths.prefix, "bench-imu").map_err(|e| e.to_string())?;
-    let mut driver = EmulatedDriver::new(DriverConfig::default());
-    driver.set_telemetry(12.0, [0.0; 2], [30.0; 2]);
-    let mut decoder = Decoder::new();
+    let mut hw = IdealHardware::new(motors, DriverConfig::default());
+    hw.set_telemetry(12.0, [0.0; 2], [30.0; 2]);
     let mut buf = [0u8; 256];
     let mut replies = Vec::with_capacity(64);
+    let mut fin_values = Vec::with_capacity(16);
     let t0 = monotonic_ns();
-    let (mut fin_count, mut tail_count) = (0.0f64, 0.0f64);
     let mut heading = -HEADING_OFFSET_RAD; // error +0.5 rad: port, positive fin duty
     let mut next_imu = t0;
     let mut next_counts = t0;
@@ -151,14 +130,13 @@ fn play(
             .map_err(|e| format!("pty read: {e}"))?;
         if n > 0 {
             replies.clear();
-            driver.receive_into(&buf[..n], now_s, &mut replies);
+            fin_values.clear();
+            hw.receive(&buf[..n], now_s, &mut replies, |frame| {
+                fin_values.extend(fin_value(frame));
+            });
             port.write_all(&replies)
                 .map_err(|e| format!("pty write: {e}"))?;
-            decoder.push(&buf[..n]);
-            while let Some(item) = decoder.next() {
-                let Some(v) = item.ok().as_ref().and_then(fin_value) else {
-                    continue;
-                };
+            for &v in &fin_values {
                 let s = i32::from(v.signum());
                 if s != sign_now {
                     sign_now = s;
@@ -177,23 +155,15 @@ fn play(
                     awaiting = None;
                 }
             }
-        } else {
-            driver.tick(now_s);
         }
         let dt_s = (now - last) as f64 * 1e-9;
         last = now;
-        fin_count += driver.duty(Channel::One, now_s)
-            * motors.fin_hz_per_duty
-            * motors.fin_counts_per_rev
-            * dt_s;
-        tail_count += driver.duty(Channel::Two, now_s)
-            * motors.tail_hz_per_duty
-            * motors.tail_counts_per_rev
-            * dt_s;
+        hw.advance(now_s, dt_s, [false, false]);
         if now >= next_counts {
             next_counts = now + 2_000_000;
-            write_count_atomically(&paths.fin_count, fin_count.round() as i64)
-                .and_then(|()| write_count_atomically(&paths.tail_count, tail_count.round() as i64))
+            let [fin_count, tail_count] = hw.counts();
+            write_count_atomically(&paths.fin_count, fin_count)
+                .and_then(|()| write_count_atomically(&paths.tail_count, tail_count))
                 .map_err(|e| format!("counter files: {e}"))?;
         }
         if go.load(Ordering::Acquire) {
@@ -394,7 +364,7 @@ mod tests {
 
     #[test]
     fn only_fin_channel_motor_values_are_taken_from_the_wire() {
-        let mut d = Decoder::new();
+        let mut d = scomber_daemon::sabertooth::Decoder::new();
         let mut bytes = set_frame(Channel::Two, 900);
         bytes.extend(set_frame(Channel::One, -1234));
         d.push(&bytes);
