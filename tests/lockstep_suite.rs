@@ -188,7 +188,11 @@ fn the_wire_log_starts_with_timeout_and_ramp_and_carries_motor_frames_and_teleme
         .map(|(t, _)| *t)
         .collect();
     let interval_s = link.telemetry_interval_ms as f64 * 1e-3;
-    assert!(battery_at.len() >= 12, "{} battery polls in 7 s", battery_at.len());
+    assert!(
+        battery_at.len() >= 12,
+        "{} battery polls in 7 s",
+        battery_at.len()
+    );
     for pair in battery_at.windows(2) {
         assert!(
             (pair[1] - pair[0] - interval_s).abs() < 0.002,
@@ -206,7 +210,10 @@ fn the_wire_log_starts_with_timeout_and_ramp_and_carries_motor_frames_and_teleme
     let v: serde_json::Value = serde_json::from_str(&line).unwrap();
     assert_eq!(v["t_s"], 0.0);
     let hex = v["hex"].as_str().unwrap();
-    assert!(hex.chars().all(|c| c.is_ascii_digit() || ('a'..='f').contains(&c)));
+    assert!(
+        hex.chars()
+            .all(|c| c.is_ascii_digit() || ('a'..='f').contains(&c))
+    );
     assert_eq!(hex.len(), 2 * sim.wire_log()[0].bytes.len());
 }
 
@@ -284,7 +291,10 @@ fn a_300_ms_stall_at_fin_plus_one_hz_does_not_reverse_the_fin_motor_and_raises_l
     }
     let fin = sim.emulator().hardware().fin_channel;
     let before = sim.emulator().driver().target(fin);
-    assert!(before > 0.0, "fin driven forward before the stall: {before}");
+    assert!(
+        before > 0.0,
+        "fin driven forward before the stall: {before}"
+    );
     // SIGSTOP of the daemon: neither the loop nor the link runs; the driver holds its duty.
     sim.stall(300_000_000, false);
     let mut min_target = f64::INFINITY;
@@ -310,13 +320,22 @@ fn a_hot_driver_raises_driver_over_temperature_from_the_links_read_back() {
     let setup = common::setup();
     let limit = setup.ngc.failsafe.driver_temperature_max_c;
     let mut sim = start_cruise(&setup, 0.0, 0.0, 0.0, 0.25).unwrap();
-    assert!(!sim.output().telemetry.faults.contains(Fault::DriverOverTemperature));
+    assert!(
+        !sim.output()
+            .telemetry
+            .faults
+            .contains(Fault::DriverOverTemperature)
+    );
     sim.emulator_mut().set_driver_temperature_c(124.0);
     assert!(124.0 > limit);
     for _ in 0..100 {
         sim.step();
     }
     let tel = sim.output().telemetry;
-    assert!(tel.faults.contains(Fault::DriverOverTemperature), "{:?}", tel.faults);
+    assert!(
+        tel.faults.contains(Fault::DriverOverTemperature),
+        "{:?}",
+        tel.faults
+    );
     assert_eq!(tel.mode, Mode::Failsafe, "configs/ngc.toml: failsafe");
 }

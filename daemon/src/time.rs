@@ -123,12 +123,18 @@ mod tests {
         let t = Mono::from_ns(1_000);
         assert_eq!((t + Duration::from_nanos(500)).as_ns(), 1_500);
         assert_eq!((t - Duration::from_secs(1)).as_ns(), 0);
-        assert_eq!((Mono::from_ns(u64::MAX) + Duration::from_secs(1)).as_ns(), u64::MAX);
+        assert_eq!(
+            (Mono::from_ns(u64::MAX) + Duration::from_secs(1)).as_ns(),
+            u64::MAX
+        );
         assert_eq!(
             t.saturating_duration_since(Mono::from_ns(400)),
             Duration::from_nanos(600)
         );
-        assert_eq!(Mono::from_ns(400).saturating_duration_since(t), Duration::ZERO);
+        assert_eq!(
+            Mono::from_ns(400).saturating_duration_since(t),
+            Duration::ZERO
+        );
         assert!(Mono::from_ns(2) > Mono::from_ns(1));
         assert!((Mono::from_ns(1_500_000_000).as_secs_f64() - 1.5).abs() < 1e-12);
     }

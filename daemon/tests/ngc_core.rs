@@ -395,7 +395,10 @@ fn mission_end_hold_heading_keeps_swimming_on_the_last_leg() {
 #[test]
 fn a_stall_of_the_loop_does_not_reverse_the_fin_motor_and_raises_loop_overrun() {
     let cfg = config();
-    assert!(0.3 > cfg.rates.max_step_s, "the stall must exceed max_step_s");
+    assert!(
+        0.3 > cfg.rates.max_step_s,
+        "the stall must exceed max_step_s"
+    );
     let mut h = harness_with(&cfg, SimPlantParams::default());
     h.core
         .command(Command::Manual {
@@ -460,7 +463,10 @@ fn loop_overrun_with_the_failsafe_reaction_stops_the_vehicle() {
     let out = h.core.step(&input, 0.5);
     assert_eq!(out.telemetry.mode, Mode::Failsafe);
     assert_eq!(out.tail_duty, 0.0, "tail stopped");
-    assert!(!out.telemetry.fin_engaged, "fin drive released (it parks the fins)");
+    assert!(
+        !out.telemetry.fin_engaged,
+        "fin drive released (it parks the fins)"
+    );
 }
 
 #[test]
@@ -477,5 +483,9 @@ fn driver_over_temperature_is_raised_from_the_read_back() {
     let hot = cfg.failsafe.driver_temperature_max_c + 10.0;
     let out = step_with(&mut h, |i| i.driver_temperature_c = Some(hot));
     assert!(out.telemetry.faults.contains(Fault::DriverOverTemperature));
-    assert_eq!(out.telemetry.mode, Mode::Failsafe, "configs/ngc.toml: failsafe");
+    assert_eq!(
+        out.telemetry.mode,
+        Mode::Failsafe,
+        "configs/ngc.toml: failsafe"
+    );
 }

@@ -128,7 +128,8 @@ impl Emulator {
             }
         }
         let t = self.hw.driver_temperature_c;
-        self.driver.set_telemetry(self.hw.battery_v, current_a, [t, t]);
+        self.driver
+            .set_telemetry(self.hw.battery_v, current_a, [t, t]);
     }
 
     /// Changes the read-back temperature (a hot driver, for fault tests), degrees C.

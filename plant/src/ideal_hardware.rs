@@ -154,7 +154,10 @@ mod tests {
         }
         let [fin, tail] = hw.counts();
         assert!(fin > 0 && tail < 0, "fin {fin}, tail {tail}");
-        assert!((fin as f64 - 4.0 * 640.0).abs() < 0.3 * 4.0 * 640.0, "fin {fin}");
+        assert!(
+            (fin as f64 - 4.0 * 640.0).abs() < 0.3 * 4.0 * 640.0,
+            "fin {fin}"
+        );
         let frozen_at = hw.counts();
         hw.advance(1.1, 0.1, [true, false]);
         assert_eq!(hw.counts()[0], frozen_at[0]);

@@ -172,9 +172,11 @@ impl<W: ControlWorld> ControlLoop<W> {
     /// One control period at `now_ns` (monotonic, the clock of the IMU stamps).
     pub fn tick(&mut self, now_ns: u64) {
         let now_s = now_ns as f64 * 1e-9;
-        let dt_s = self.last_tick_ns.map_or(1.0 / self.cfg.ngc.rates.control_hz, |t| {
-            now_ns.saturating_sub(t) as f64 * 1e-9
-        });
+        let dt_s = self
+            .last_tick_ns
+            .map_or(1.0 / self.cfg.ngc.rates.control_hz, |t| {
+                now_ns.saturating_sub(t) as f64 * 1e-9
+            });
         self.last_tick_ns = Some(now_ns);
 
         if let Some(sample) = self.world.latest_imu() {

@@ -12,10 +12,10 @@ use iceoryx2::service::ipc;
 use tokio::signal::unix::{SignalKind, signal};
 
 use crate::sabertooth::link::LinkHandle;
-use crate::time::monotonic_ns;
 use crate::service::config::DaemonConfig;
 use crate::service::control_thread::{self, Shared};
 use crate::service::notify::Notifier;
+use crate::time::monotonic_ns;
 
 /// How the daemon ended (the process exit code follows from it).
 #[derive(Debug, PartialEq, Eq)]

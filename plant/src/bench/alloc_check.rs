@@ -16,8 +16,8 @@ use scomber_daemon::bus::{
 use scomber_daemon::ngc::{Core, CoreInput, EncoderReading, ImuMeasurement};
 use scomber_daemon::sabertooth::LinkHandle;
 use scomber_daemon::sabertooth::MotorDuties;
-use scomber_daemon::service::config::DaemonConfig;
 use scomber_daemon::service::bus_world::BusWorld;
+use scomber_daemon::service::config::DaemonConfig;
 use scomber_daemon::service::control_thread::ControlLoop;
 use scomber_daemon::service::encoder_file::{EncoderFile, write_count_atomically};
 use scomber_daemon::vocabulary::Mode;

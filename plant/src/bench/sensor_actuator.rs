@@ -33,8 +33,8 @@ use super::footprint::Footprint;
 use super::stats::{Summary, summarize};
 use super::table::{Row, Value};
 use crate::hil::pty::EmulatedPort;
-pub use crate::ideal_hardware::IdealMotors;
 use crate::ideal_hardware::IdealHardware;
+pub use crate::ideal_hardware::IdealMotors;
 
 /// Player loop period, ns (the time resolution of the last-byte stamp).
 const POLL_NS: u64 = 100_000;

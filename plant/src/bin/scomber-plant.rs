@@ -223,9 +223,10 @@ fn run_sim(args: &SimArgs) -> Result<(), String> {
     let mission = Mission::load(&args.mission).map_err(|e| e.to_string())?;
     // Opened before the run, so a bad path fails at once.
     let mut wire_log = match &args.wire_log {
-        Some(path) => Some(std::io::BufWriter::new(std::fs::File::create(path).map_err(
-            |e| format!("cannot create the wire log {}: {e}", path.display()),
-        )?)),
+        Some(path) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path)
+                .map_err(|e| format!("cannot create the wire log {}: {e}", path.display()))?,
+        )),
         None => None,
     };
     let mut setup = cfg.lockstep_setup();

@@ -360,13 +360,7 @@ fn unanswered_get_is_a_reply_timeout() {
 }
 
 /// Core and emulated driver wired back to back in virtual time, 1 ms steps.
-fn run_pair(
-    core: &mut LinkCore,
-    driver: &mut EmulatedDriver,
-    t0: Mono,
-    from_ms: u64,
-    to_ms: u64,
-) {
+fn run_pair(core: &mut LinkCore, driver: &mut EmulatedDriver, t0: Mono, from_ms: u64, to_ms: u64) {
     for step in from_ms..to_ms {
         let now = t0 + ms(step);
         let now_s = step as f64 / 1000.0;
