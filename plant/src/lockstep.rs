@@ -484,3 +484,36 @@ impl Lockstep {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_byte_takes_ten_bits_of_wire_time_and_writes_queue_behind_each_other() {
+        // 9600 8N1: 960 bytes/s, 1.0417 ms a byte; a 9-byte frame 9.375 ms.
+        let mut w = Wire::new(9600);
+        w.send(0, vec![0; 9]);
+        w.send(1_000_000, vec![0; 9]);
+        assert_eq!(w.backlog_bytes(), 18);
+        assert!(w.receive(9_374_999).is_none());
+        let (at, bytes) = w.receive(9_375_000).unwrap();
+        assert_eq!((at, bytes.len()), (9_375_000, 9));
+        // The second write waited for the line: it ends 2 x 9.375 ms after the first began.
+        assert!(w.receive(18_749_999).is_none());
+        assert_eq!(w.receive(18_750_000).map(|(at, _)| at), Some(18_750_000));
+        assert_eq!(w.backlog_bytes(), 0);
+        // An idle line starts a write at once.
+        w.send(100_000_000, vec![1]);
+        assert_eq!(w.receive(u64::MAX).map(|(at, _)| at), Some(101_041_667));
+    }
+
+    #[test]
+    fn wire_writes_are_json_lines_of_time_and_lowercase_hex() {
+        let w = WireWrite {
+            at_ns: 1_250_000_000,
+            bytes: vec![0x80, 0x28, 0x0a, 0xff],
+        };
+        assert_eq!(w.to_json_line(), r#"{"t_s":1.25,"hex":"80280aff"}"#);
+    }
+}
