@@ -10,6 +10,7 @@
 //! - [`ngc`]: navigation, guidance, control and fin/tail-drive scheduling as plain structs
 //!   stepped with measurements and `dt`; no clocks, no I/O.
 //! - [`service`]: the imperative shell: clocks, control thread, encoder files, systemd.
+//! - [`time`]: `CLOCK_MONOTONIC` and [`time::Mono`], the instant type simulated time can drive.
 //! - [`ctl`]: scomberctl, the operator tool (command line, mission files, views).
 //! - [`params`]: parameter tables (key, unit, range, meaning) behind validation and the README.
 //! - [`vocabulary`]: modes, faults, rejection reasons shared by the core and the bus.
@@ -25,4 +26,5 @@ pub mod ngc;
 pub mod params;
 pub mod sabertooth;
 pub mod service;
+pub mod time;
 pub mod vocabulary;

@@ -17,7 +17,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     })
     .map_err(|r| format!("set-heading rejected: {r:?}"))?;
     for k in 0..3000 {
-        let o = *sim.step();
+        let o = sim.step();
         let p = *sim.plant();
         if k % 25 == 0 {
             let t = o.telemetry;

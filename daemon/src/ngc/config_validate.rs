@@ -554,6 +554,41 @@ pub const PARAMS: &[Param<NgcConfig>] = &[
         meaning: "reaction to a low battery",
         get: Get::Other,
     },
+    Param {
+        key: "failsafe.loop_overrun",
+        unit: "",
+        allowed: &[Allowed::Rule("`warn` or `failsafe`")],
+        meaning: "reaction to a control step longer than rates.max_step_s",
+        get: Get::Other,
+    },
+    Param {
+        key: "failsafe.loop_overrun_hold_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(0.0), n(60.0))],
+        meaning: "how long a loop-overrun fault stays raised",
+        get: Get::Num(|c| c.failsafe.loop_overrun_hold_s),
+    },
+    Param {
+        key: "failsafe.driver_temperature_max_c",
+        unit: "°C",
+        allowed: &[Allowed::Closed(n(0.0), n(150.0))],
+        meaning: "driver temperature read-back above which driver-over-temperature is raised",
+        get: Get::Num(|c| c.failsafe.driver_temperature_max_c),
+    },
+    Param {
+        key: "failsafe.driver_temperature_hysteresis_c",
+        unit: "°C",
+        allowed: &[Allowed::Closed(n(0.0), n(50.0))],
+        meaning: "it clears this much below",
+        get: Get::Num(|c| c.failsafe.driver_temperature_hysteresis_c),
+    },
+    Param {
+        key: "failsafe.driver_over_temperature",
+        unit: "",
+        allowed: &[Allowed::Rule("`warn` or `failsafe`")],
+        meaning: "reaction to driver over-temperature",
+        get: Get::Other,
+    },
 ];
 
 impl NgcConfig {

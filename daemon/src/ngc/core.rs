@@ -10,7 +10,7 @@
 
 use super::config::{ConfigError, EndOfMission, NgcConfig};
 use super::encoder::Encoder;
-use super::failsafe::{self, BatteryMonitor, Observations, Reactions};
+use super::failsafe::{self, Monitors, Observations, Reactions};
 use super::fin_scheduler::{FinCommand, FinScheduler};
 use super::guidance::LosGuidance;
 use super::heading_control::turn_demand;
@@ -37,7 +37,9 @@ pub struct Core {
     fin_loop: SpeedLoop,
     tail_loop: SpeedLoop,
     fin: FinScheduler,
-    battery: BatteryMonitor,
+    monitors: Monitors,
+    /// The loop-overrun fault is held until this time, s.
+    overrun_until_s: f64,
     heading_sp_rad: f64,
     /// Take the heading setpoint from the first estimate (HeadingHold before any IMU sample).
     hold_pending: bool,
@@ -67,7 +69,8 @@ impl Core {
             fin_loop: SpeedLoop::new(),
             tail_loop: SpeedLoop::new(),
             fin: FinScheduler::new(),
-            battery: BatteryMonitor::default(),
+            monitors: Monitors::default(),
+            overrun_until_s: f64::NEG_INFINITY,
             heading_sp_rad: 0.0,
             hold_pending: true,
             speed_sp_m_s: 0.0,
@@ -287,9 +290,13 @@ impl Core {
         self.mission_complete = false;
     }
 
-    /// One control step of `dt_s` seconds. A `dt_s` that is not a positive finite number
-    /// changes nothing and repeats the last output; a `dt_s` longer than
-    /// `rates.max_step_s` is clamped to it.
+    /// One control step, `dt_s` seconds after the previous one (the time that really
+    /// elapsed). A `dt_s` that is not a positive finite number changes nothing and repeats the
+    /// last output. A `dt_s` longer than `rates.max_step_s` is a loop overrun: the encoders
+    /// still measure over the whole `dt_s` (a stall's count change over the stall's length,
+    /// so the speed keeps its sign), the fault is raised for `failsafe.loop_overrun_hold_s`
+    /// with its configured reaction, the speed loops restart from the measured speeds, and
+    /// everything else integrates `rates.max_step_s`.
     ///
     /// The stages run in this order, each a function of its own: [`Self::read_encoders`],
     /// [`Self::navigate`], [`Self::monitor_faults`], [`Self::guide`],
@@ -299,10 +306,21 @@ impl Core {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return self.out;
         }
+        let overran = dt_s > self.cfg.rates.max_step_s;
         let dt = dt_s.min(self.cfg.rates.max_step_s);
-        let motors = self.read_encoders(input, dt);
+        if overran {
+            self.overrun_until_s = input.now_s + self.cfg.failsafe.loop_overrun_hold_s;
+        }
+        // The encoders measure over the time that really elapsed.
+        let motors = self.read_encoders(input, dt_s);
         let nav = self.navigate(input, &motors, dt);
         let (faults, reactions) = self.monitor_faults(input, &nav);
+        if overran {
+            // The demand the loops held before the stall is stale: start again from where the
+            // motors are, never from an integral or a slewed setpoint of another time.
+            self.fin_loop.reset(motors.fin_hz);
+            self.tail_loop.reset(motors.tail_hz);
+        }
         self.guide(nav.heading_rad);
         let err = wrap_pi(self.heading_sp_rad - nav.heading_rad);
         let fin_cmd = self.schedule_fin_drive(err, &nav, dt);
@@ -311,21 +329,24 @@ impl Core {
         self.out = CoreOutput {
             fin_duty: drive.fin_duty,
             tail_duty: drive.tail_duty,
-            telemetry: self.telemetry(input, &nav, err, &motors, &drive, faults),
+            telemetry: Telemetry {
+                loop_overrun_s: if overran { dt_s } else { 0.0 },
+                ..self.telemetry(input, &nav, err, &motors, &drive, faults)
+            },
         };
         self.out
     }
 
     /// Encoders: the duty applied since the last step (none while the link is down), and the
     /// measured motor speeds.
-    fn read_encoders(&mut self, input: &CoreInput, dt: f64) -> MotorSpeeds {
+    fn read_encoders(&mut self, input: &CoreInput, elapsed_s: f64) -> MotorSpeeds {
         let (applied_fin, applied_tail) = if input.link_up {
             (self.out.fin_duty, self.out.tail_duty)
         } else {
             (0.0, 0.0)
         };
-        self.fin_enc.update(input.fin_encoder, applied_fin, dt);
-        self.tail_enc.update(input.tail_encoder, applied_tail, dt);
+        self.fin_enc.update(input.fin_encoder, applied_fin, elapsed_s);
+        self.tail_enc.update(input.tail_encoder, applied_tail, elapsed_s);
         let fin_hz = if self.fin_enc.valid() {
             self.fin_enc.speed_hz()
         } else {
@@ -388,8 +409,10 @@ impl Core {
             fin_read_error: self.fin_enc.read_error(),
             tail_read_error: self.tail_enc.read_error(),
             battery_v: input.battery_v,
+            loop_overrun: input.now_s < self.overrun_until_s,
+            driver_temperature_c: input.driver_temperature_c,
         };
-        let (faults, reactions) = failsafe::evaluate(&self.cfg.failsafe, &mut self.battery, &obs);
+        let (faults, reactions) = failsafe::evaluate(&self.cfg.failsafe, &mut self.monitors, &obs);
         self.reactions = reactions;
         let heading_mode = matches!(self.mode, Mode::HeadingHold | Mode::Mission);
         let moving = heading_mode || self.mode == Mode::Manual;
@@ -584,6 +607,7 @@ impl Core {
             waypoints_total: self.mission.len().min(u32::MAX as usize) as u32,
             mission_complete: self.mission_complete,
             cross_track_m: self.cross_track_m,
+            loop_overrun_s: 0.0,
         }
     }
 }

@@ -16,6 +16,7 @@ use scomber_daemon::bus::{
 use scomber_daemon::ngc::{Core, CoreInput, EncoderReading, ImuMeasurement};
 use scomber_daemon::sabertooth::LinkHandle;
 use scomber_daemon::sabertooth::MotorDuties;
+use scomber_daemon::service::bus_world::BusWorld;
 use scomber_daemon::service::config::DaemonConfig;
 use scomber_daemon::service::control_thread::ControlLoop;
 use scomber_daemon::service::encoder_file::{EncoderFile, write_count_atomically};
@@ -78,7 +79,7 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
     let paths = super::daemon::write_config(dir.path(), "alloc", |_| {})?;
     let cfg = DaemonConfig::load(&paths.config).map_err(|e| e.to_string())?;
     let link = LinkHandle::spawn(cfg.link.clone()).map_err(|e| e.to_string())?;
-    let mut control = ControlLoop::<Ipc>::open(&cfg, link.duty_sender(), link.status())
+    let mut control = ControlLoop::<BusWorld<Ipc>>::open(&cfg, link.duty_sender(), link.status())
         .map_err(|e| e.to_string())?;
     let mut imu =
         ImuPublisherBus::<Ipc>::open(&paths.prefix, "alloc-imu").map_err(|e| e.to_string())?;
@@ -123,6 +124,7 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
             tail_encoder: EncoderReading::Count(tail.round() as i64),
             link_up: true,
             battery_v: Some(12.0),
+            driver_temperature_c: Some(30.0),
         };
         if k < warm {
             control.tick(now);

@@ -102,7 +102,7 @@ pub fn run_mission(
     mut progress: impl FnMut(f64),
 ) -> Result<(MissionReport, Trace), MissionRunError> {
     let mut setup = setup.clone();
-    setup.imu.seed = seed;
+    setup.hardware.imu.seed = seed;
     let start = mission.start;
     let mut sim = start_cruise(
         &setup,
@@ -226,6 +226,7 @@ pub fn run_mission(
         }
     }
     let tel = sim.output().telemetry;
+    trace.wire = sim.wire_log().to_vec();
     let n_f = n.max(1) as f64;
     let (heading_rmse_deg, heading_rmse_raw_deg) = heading_rmse_deg(&trace, sim.control_dt_s());
     let report = MissionReport {
