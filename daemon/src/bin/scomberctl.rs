@@ -14,8 +14,8 @@ extern "C" fn request_stop(_signal: libc::c_int) {
 
 fn main() {
     let cli = Cli::parse();
-    // iceoryx2 reports only errors unless IOX2_LOG_LEVEL says otherwise.
-    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+    // iceoryx2 reports warnings and errors unless IOX2_LOG_LEVEL says otherwise.
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_ansi(std::io::stderr().is_terminal())

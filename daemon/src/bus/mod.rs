@@ -9,6 +9,7 @@
 pub mod client_side;
 pub mod daemon_side;
 pub mod error;
+pub mod iox_config;
 pub mod messages;
 pub mod node;
 pub mod plant_side;

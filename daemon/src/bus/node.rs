@@ -14,7 +14,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::server::Server;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::{
-    BackpressureStrategy, CallbackProgression, Config, Node, NodeBuilder, NodeName,
+    BackpressureStrategy, CallbackProgression, Node, NodeBuilder, NodeName,
     SignalHandlingMode, ZeroCopySend,
 };
 use iceoryx2::service::Service;
@@ -23,6 +23,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFac
 use iceoryx2::service::port_factory::request_response::PortFactory as ReqRespFactory;
 
 use super::error::BusError;
+use super::iox_config::bus_config;
 use super::messages::{CommandReply, CommandRequest};
 use super::services::{
     COMMAND_QOS, EVENT_NOTIFY_MAX_LISTENERS, EVENT_NOTIFY_MAX_NOTIFIERS, PubSubQos, service_name,
@@ -46,6 +47,7 @@ pub fn create_node<S: Service>(name: &str) -> Result<Node<S>, BusError> {
     })?;
     NodeBuilder::new()
         .name(&node_name)
+        .config(bus_config())
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<S>()
         .map_err(|e| BusError::Node {
@@ -220,7 +222,7 @@ pub struct CleanupReport {
 pub fn cleanup_stale_resources<S: Service>() -> Result<CleanupReport, BusError> {
     let mut report = CleanupReport::default();
     let mut detail = Vec::new();
-    Node::<S>::list(Config::global_config(), |state| {
+    Node::<S>::list(bus_config(), |state| {
         match state {
             NodeState::Alive(_) => report.alive += 1,
             NodeState::Dead(view) => {

@@ -3,11 +3,11 @@
 
 use std::io::IsTerminal;
 
-/// Installs the global subscriber; a second call is a no-op. iceoryx2's own logger is kept to
-/// errors (its "no config file, using defaults" warning is expected here) unless `IOX2_LOG_LEVEL`
-/// says otherwise.
+/// Installs the global subscriber; a second call is a no-op. iceoryx2's own console logger
+/// reports warnings and errors unless `IOX2_LOG_LEVEL` says otherwise (its info level narrates
+/// routine work).
 pub fn init(default_level: &str) {
-    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default_level));
     let terminal = std::io::stderr().is_terminal();
