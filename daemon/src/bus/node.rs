@@ -14,8 +14,8 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::server::Server;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::{
-    BackpressureStrategy, CallbackProgression, Node, NodeBuilder, NodeName,
-    SignalHandlingMode, ZeroCopySend,
+    BackpressureStrategy, CallbackProgression, Node, NodeBuilder, NodeName, SignalHandlingMode,
+    ZeroCopySend,
 };
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
