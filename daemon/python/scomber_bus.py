@@ -2,7 +2,7 @@
 
 The payload classes follow the layout documented in ``daemon/src/bus/README.md`` (the Rust
 definitions are ``daemon/src/bus/messages.rs`` and ``plant/src/hil/truth.rs``); the repository's
-``tests/python_client.rs`` checks sizes and offsets against the Rust structs.
+``tests/operator_tools.rs`` checks sizes and offsets against the Rust structs.
 
 Services are only *opened*, never created: scomberd (or ``scomber-plant hil`` for the truth
 topic) creates them with its limits, and a service created first by a client with other limits
@@ -168,10 +168,10 @@ class Event(_Payload):
         return EVENT_KINDS.get(self.kind)
 
     def fault_name(self) -> Optional[str]:
-        """The fault's name for fault-raised/-cleared events, else ``None``."""
-        if self.kind in (2, 3):
-            return FAULT_BITS.get(self.fault_bit, f"bit-{self.fault_bit}")
-        return None
+        """The fault's name for fault-raised/-cleared events, else ``None``. ``fault_bit`` is
+        the fault's mask (``1 << bit``), like a one-fault ``fault_flags``."""
+        names = fault_names(self.fault_bit) if self.kind in (2, 3) else []
+        return names[0] if names else None
 
 
 class CommandRequest(_Payload):

@@ -1,4 +1,4 @@
-"""Drives daemon/python/scomber_bus.py against a running scomberd for tests/python_client.rs.
+"""Drives daemon/python/scomber_bus.py against a running scomberd for tests/operator_tools.rs.
 
 Prints one JSON document on stdout: the payload layouts as Python sees them, a state, the
 replies to a good and two bad commands, and the events seen. The Rust test judges them; this

@@ -5,6 +5,8 @@ pub mod cli;
 pub mod plot;
 pub mod record;
 pub mod run;
+pub mod schema;
+pub mod screen;
 pub mod view;
 
 pub use cli::{Cli, CtlCommand, ModeArg};

@@ -1,8 +1,9 @@
 //! Recording the bus to MCAP and exporting recordings.
 //!
 //! Each state and event is written as a JSON message (the objects of [`super::view`]) on the
-//! topics `/scomber/state` and `/scomber/events`, with a JSON Schema derived from those objects,
-//! so Foxglove Studio opens the file as it is. MCAP `log_time` is the wall-clock receive time
+//! topics `/scomber/state` and `/scomber/events`, in their recorded form with their JSON Schemas
+//! ([`super::schema`]: unknown values omitted, one type per field), so Foxglove Studio opens
+//! the file as it is. MCAP `log_time` is the wall-clock receive time
 //! (CLOCK_REALTIME ns, so viewers show real dates); `publish_time` is the message's own
 //! CLOCK_MONOTONIC `stamp_ns`.
 
@@ -10,11 +11,11 @@ use std::collections::BTreeMap;
 use std::io::{BufWriter, Seek, Write};
 use std::path::Path;
 
-use serde_json::{Map, Value, json};
+use serde_json::Value;
 
 use crate::bus::{Event, VehicleState};
 
-use super::view;
+use super::{schema, view};
 
 pub const STATE_TOPIC: &str = "/scomber/state";
 pub const EVENTS_TOPIC: &str = "/scomber/events";
@@ -40,21 +41,6 @@ pub enum RecordError {
         sequence: u32,
         detail: String,
     },
-}
-
-/// JSON Schema of a JSON value's shape (numbers may be null: NaN is "unknown").
-pub fn schema_of(value: &Value) -> Value {
-    match value {
-        Value::Null | Value::Number(_) => json!({"type": ["number", "null"]}),
-        Value::Bool(_) => json!({"type": "boolean"}),
-        Value::String(_) => json!({"type": "string"}),
-        Value::Array(_) => json!({"type": "array", "items": {"type": "string"}}),
-        Value::Object(map) => {
-            let props: Map<String, Value> =
-                map.iter().map(|(k, v)| (k.clone(), schema_of(v))).collect();
-            json!({"type": "object", "properties": props})
-        }
-    }
 }
 
 fn realtime_ns() -> u64 {
@@ -92,12 +78,12 @@ impl<W: Write + Seek> Recorder<W> {
             detail: e.to_string(),
         };
         let mut writer = mcap::Writer::new(out).map_err(mcap_err)?;
-        let state_schema = schema_of(&view::state_json(&VehicleState::unknown())).to_string();
-        let event_schema = schema_of(&view::event_json(&Event::default())).to_string();
+        let state_schema = schema::state_schema().to_string();
+        let event_schema = schema::event_schema().to_string();
         let no_metadata = BTreeMap::new();
         let s = writer
             .add_schema(
-                "scomber.VehicleState",
+                schema::STATE_SCHEMA_NAME,
                 "jsonschema",
                 state_schema.as_bytes(),
             )
@@ -106,7 +92,11 @@ impl<W: Write + Seek> Recorder<W> {
             .add_channel(s, STATE_TOPIC, "json", &no_metadata)
             .map_err(mcap_err)?;
         let e = writer
-            .add_schema("scomber.Event", "jsonschema", event_schema.as_bytes())
+            .add_schema(
+                schema::EVENT_SCHEMA_NAME,
+                "jsonschema",
+                event_schema.as_bytes(),
+            )
             .map_err(mcap_err)?;
         let events_channel = writer
             .add_channel(e, EVENTS_TOPIC, "json", &no_metadata)
@@ -145,13 +135,15 @@ impl<W: Write + Seek> Recorder<W> {
     pub fn state(&mut self, state: &VehicleState) -> Result<(), RecordError> {
         self.states += 1;
         let (channel, seq) = (self.state_channel, self.states);
-        self.write(channel, seq, state.stamp_ns, &view::state_json(state))
+        let message = schema::recorded(&view::state_json(state));
+        self.write(channel, seq, state.stamp_ns, &message)
     }
 
     pub fn event(&mut self, event: &Event) -> Result<(), RecordError> {
         self.events += 1;
         let (channel, seq) = (self.events_channel, self.events);
-        self.write(channel, seq, event.stamp_ns, &view::event_json(event))
+        let message = schema::recorded(&view::event_json(event));
+        self.write(channel, seq, event.stamp_ns, &message)
     }
 
     /// (states, events) written so far.
@@ -311,19 +303,5 @@ mod tests {
         assert_eq!(lines[3].split(',').nth(col), Some("3.0"));
         assert!(header.contains(&"fin.motor_hz_commanded"));
         let _ = std::fs::remove_file(&dir);
-    }
-
-    #[test]
-    fn schemas_cover_every_field() {
-        let s = schema_of(&view::state_json(&VehicleState::unknown()));
-        assert_eq!(
-            s["properties"]["heading_rad"]["type"],
-            json!(["number", "null"])
-        );
-        assert_eq!(
-            s["properties"]["fin"]["properties"]["engaged"]["type"],
-            "boolean"
-        );
-        assert_eq!(s["properties"]["mode"]["type"], "string");
     }
 }

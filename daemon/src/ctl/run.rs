@@ -11,6 +11,7 @@ use crate::bus::{
 
 use super::cli::{Cli, CtlCommand};
 use super::record::{EVENTS_TOPIC, Recorder, STATE_TOPIC, read_topic, write_csv};
+use super::screen;
 use super::view;
 use crate::mission_file::Mission;
 
@@ -22,6 +23,8 @@ pub const EXIT_BUS_FAILURE: i32 = 4;
 
 /// How often the monitor polls the state queue.
 const MONITOR_POLL: Duration = Duration::from_millis(2);
+/// How often the text monitor polls (its frames come at most every `screen::REFRESH_PERIOD`).
+const TEXT_POLL: Duration = Duration::from_millis(10);
 /// Events kept on the terminal view.
 const EVENTS_SHOWN: usize = 8;
 
@@ -223,7 +226,10 @@ fn monitor(
 ) -> Result<i32, Failure> {
     let first = first_state(cli, bus, timeout)?;
     let mut recent_events: Vec<String> = Vec::new();
-    let mut pending = vec![first];
+    // The newest state not yet shown; text frames are drawn at most at REFRESH_PERIOD.
+    let mut unshown = Some(first);
+    let mut gate = screen::RefreshGate::new(screen::REFRESH_PERIOD);
+    let mut first_frame = true;
     loop {
         let events = bus.events()?;
         if json {
@@ -237,35 +243,41 @@ fn monitor(
             let excess = recent_events.len().saturating_sub(EVENTS_SHOWN);
             recent_events.drain(..excess);
         }
-        if let Some(state) = pending.pop() {
+        if let Some(state) = unshown {
             if json {
                 writeln!(io.out, "{}", view::state_json(&state))?;
-            } else {
-                if io.out_is_terminal {
-                    write!(io.out, "\x1b[2J\x1b[H")?;
-                }
-                writeln!(io.out, "{}", view::state_text(&state))?;
+                unshown = None;
+            } else if gate.due(Instant::now()) {
+                let mut lines = view::state_lines(&state);
                 if !recent_events.is_empty() {
-                    writeln!(io.out, "recent events:")?;
-                    for e in &recent_events {
-                        writeln!(io.out, "  {e}")?;
-                    }
+                    lines.push("recent events:".to_string());
+                    lines.extend(recent_events.iter().map(|e| format!("  {e}")));
                 }
-                writeln!(io.out)?;
+                if io.out_is_terminal {
+                    write!(io.out, "{}", screen::frame(&lines, first_frame))?;
+                } else {
+                    for line in &lines {
+                        writeln!(io.out, "{}", screen::fit(line, screen::COLUMNS))?;
+                    }
+                    writeln!(io.out)?;
+                }
+                first_frame = false;
+                unshown = None;
             }
             io.out.flush()?;
-            if once {
+            if once && unshown.is_none() {
                 return Ok(EXIT_OK);
             }
         }
         if io.stop.load(Ordering::Relaxed) {
             return Ok(EXIT_OK);
         }
-        std::thread::sleep(MONITOR_POLL);
-        // Show only the newest of what arrived meanwhile (the view refreshes at the
-        // publish rate at most).
-        pending = bus.latest_state()?.into_iter().collect();
-        if pending.is_empty() && bus.state_publishers() == 0 {
+        std::thread::sleep(if json { MONITOR_POLL } else { TEXT_POLL });
+        // Keep only the newest of what arrived meanwhile.
+        let newest = bus.latest_state()?;
+        if newest.is_some() {
+            unshown = newest;
+        } else if unshown.is_none() && bus.state_publishers() == 0 {
             writeln!(
                 io.err,
                 "scomberctl: scomberd left the bus prefix {:?}",

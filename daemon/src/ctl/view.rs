@@ -8,6 +8,8 @@ use crate::bus::messages::{link_state_name, reject_reason_from_u32};
 use crate::bus::{CommandReply, Event, EventKind, VehicleState};
 use crate::vocabulary::{Fault, FaultSet, FinDirection, Mode};
 
+use super::screen;
+
 fn num(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
 }
@@ -126,17 +128,34 @@ fn event_kind_name(e: &Event) -> String {
         .unwrap_or_else(|| format!("unknown({})", e.kind))
 }
 
+/// The event as one JSON object: the raw `old_value`/`new_value` (integers: modes, fault sets,
+/// waypoint indices, link states) always; their names `old`/`new` for the kinds whose values
+/// have names (mode, fault, link changes); `fault` for fault kinds (else `null`).
 pub fn event_json(e: &Event) -> Value {
-    let (old, new) = event_values(e);
-    json!({
+    let mut j = json!({
         "type": "event",
         "stamp_ns": e.stamp_ns,
         "sequence": e.sequence,
         "kind": event_kind_name(e),
         "fault": fault_names(FaultSet(e.fault_bit)).first(),
-        "old": old,
-        "new": new,
-    })
+        "old_value": e.old_value,
+        "new_value": e.new_value,
+    });
+    let named = matches!(
+        e.kind(),
+        Some(
+            EventKind::ModeChanged
+                | EventKind::FaultRaised
+                | EventKind::FaultCleared
+                | EventKind::LinkStateChanged
+        )
+    );
+    if named {
+        let (old, new) = event_values(e);
+        j["old"] = json!(old);
+        j["new"] = json!(new);
+    }
+    j
 }
 
 pub fn event_text(e: &Event) -> String {
@@ -174,51 +193,44 @@ fn deg(v_rad: f64) -> String {
     opt(v_rad.to_degrees(), 1, "°")
 }
 
-/// The human view of one state (several lines).
+/// The human view of one state (several lines), as [`state_lines`].
 pub fn state_text(s: &VehicleState) -> String {
-    let faults = fault_names(s.faults());
-    let faults = if faults.is_empty() {
-        "none".to_string()
-    } else {
-        faults.join(", ")
-    };
-    let mission = if s.mission_waypoint_count == 0 {
-        "none".to_string()
-    } else if s.mission_complete == 1 {
-        format!("complete ({} waypoints)", s.mission_waypoint_count)
-    } else {
+    state_lines(s).join("\n")
+}
+
+/// The human view of one state, each line at most [`screen::COLUMNS`] characters. An empty fault
+/// set reads "none"; the mission line is there in mission mode only.
+pub fn state_lines(s: &VehicleState) -> Vec<String> {
+    let mut faults = fault_names(s.faults());
+    if faults.is_empty() {
+        faults.push("none".to_string());
+    }
+    let mut lines = vec![
         format!(
-            "waypoint {}/{}",
-            s.mission_waypoint_index + 1,
-            s.mission_waypoint_count
-        )
-    };
-    let lines = [
-        format!(
-            "mode {:<13} state #{}  t={:.3} s",
+            "mode {:<12}  state #{}  t={:.3} s",
             mode_name(s.mode),
             s.sequence,
             s.stamp_ns as f64 * 1e-9
         ),
         format!(
-            "heading  {:>10}  setpoint {:>10}  yaw rate {}",
+            "heading {:>8}  setpoint {:>8}  yaw rate {:>9}",
             deg(s.heading_rad),
             deg(s.heading_setpoint_rad),
             opt(s.yaw_rate_rad_s.to_degrees(), 1, "°/s")
         ),
         format!(
-            "speed    {:>10}  setpoint {:>10}  position x {} y {}",
+            "speed {:>9}  setpoint {:>9}  x {:>9}  y {:>9}",
             opt(s.speed_bl_s, 2, "BL/s"),
             opt(s.speed_setpoint_bl_s, 2, "BL/s"),
             opt(s.x_m, 2, "m"),
             opt(s.y_m, 2, "m")
         ),
         format!(
-            "fin      {} {}  motor {} (measured {})  crank {}  duty {}",
+            "fin    {:<7} {:<9} {:>8} (meas. {:>8})  crank {:>7}  duty {:>5}",
             if s.fin_engaged == 1 {
                 "engaged"
             } else {
-                "idle   "
+                "idle"
             },
             direction_name(s),
             opt(s.fin_motor_hz_commanded, 2, "Hz"),
@@ -227,32 +239,48 @@ pub fn state_text(s: &VehicleState) -> String {
             opt(s.fin_duty, 2, "")
         ),
         format!(
-            "tail     {} (measured {})  duty {}",
+            "tail   {:>8} (meas. {:>8})  duty {:>5}",
             opt(s.tail_hz_commanded, 2, "Hz"),
             opt(s.tail_hz_measured, 2, "Hz"),
             opt(s.tail_duty, 2, "")
         ),
         format!(
-            "driver   link {}  battery {}  current fin {} tail {}  temp fin {} tail {}",
+            "driver link {:<10} battery {:>6}  fin {:>6} {:>5}  tail {:>6} {:>5}",
             link_name(s),
             opt(s.battery_v, 1, "V"),
             opt(s.fin_current_a, 1, "A"),
-            opt(s.tail_current_a, 1, "A"),
             opt(s.fin_driver_temperature_c, 0, "°C"),
+            opt(s.tail_current_a, 1, "A"),
             opt(s.tail_driver_temperature_c, 0, "°C")
         ),
-        format!("faults   {faults}"),
-        format!("mission  {mission}"),
-        format!(
-            "loop     period p50 {:.3} ms p99 {:.3} ms  max jitter {:.3} ms  overruns {}  count {}",
-            s.loop_period_p50_ns as f64 * 1e-6,
-            s.loop_period_p99_ns as f64 * 1e-6,
-            s.loop_jitter_max_ns as f64 * 1e-6,
-            s.loop_overruns,
-            s.loop_count
-        ),
     ];
-    lines.join("\n")
+    lines.extend(screen::wrap_list("faults ", &faults, screen::COLUMNS));
+    if s.mode() == Some(Mode::Mission) {
+        let mission = if s.mission_waypoint_count == 0 {
+            "no waypoints".to_string()
+        } else if s.mission_complete == 1 {
+            format!("complete ({} waypoints)", s.mission_waypoint_count)
+        } else {
+            format!(
+                "waypoint {}/{}",
+                s.mission_waypoint_index + 1,
+                s.mission_waypoint_count
+            )
+        };
+        lines.push(format!("mission {mission}"));
+    }
+    lines.push(format!(
+        "loop   p50/p99 {:.2}/{:.2} ms  jitter {:.2} ms  overruns {}  ticks {}",
+        s.loop_period_p50_ns as f64 * 1e-6,
+        s.loop_period_p99_ns as f64 * 1e-6,
+        s.loop_jitter_max_ns as f64 * 1e-6,
+        s.loop_overruns,
+        s.loop_count
+    ));
+    lines
+        .into_iter()
+        .map(|l| screen::fit(&l, screen::COLUMNS))
+        .collect()
 }
 
 #[cfg(test)]
@@ -286,6 +314,95 @@ mod tests {
         };
         assert_eq!(state_json(&bad)["mode"], "unknown(42)");
         assert_eq!(state_json(&bad)["link"], "unknown(9)");
+    }
+
+    /// A state with the widest value of every field a monitor shows.
+    fn widest_state() -> VehicleState {
+        VehicleState {
+            stamp_ns: 99_999_999_999_999,
+            sequence: 99_999_999,
+            mode: Mode::HeadingHold as u32,
+            link_state: crate::vocabulary::LinkState::ShutDown as u32,
+            fault_flags: Fault::ALL.iter().map(|f| *f as u32).fold(0, |a, b| a | b),
+            fin_direction: -1,
+            fin_engaged: 1,
+            heading_rad: -3.14159,
+            heading_setpoint_rad: -3.14159,
+            yaw_rate_rad_s: -99.0,
+            speed_bl_s: -10.0,
+            speed_setpoint_bl_s: 1.0,
+            x_m: -9999.99,
+            y_m: -9999.99,
+            fin_motor_hz_commanded: 10.0,
+            fin_motor_hz_measured: -10.0,
+            fin_crank_angle_rad: 6.28,
+            fin_duty: -1.0,
+            tail_hz_commanded: 10.0,
+            tail_hz_measured: 10.0,
+            tail_duty: -1.0,
+            battery_v: 100.0,
+            // The driver's read-back range: ±99.9 A, -40..=100 °C.
+            fin_current_a: -99.9,
+            tail_current_a: -99.9,
+            fin_driver_temperature_c: -40.0,
+            tail_driver_temperature_c: 100.0,
+            // Ten times the 10 ms period; 115 days at 100 Hz.
+            loop_period_p50_ns: 99_990_000,
+            loop_period_p99_ns: 99_990_000,
+            loop_jitter_max_ns: 99_990_000,
+            loop_overruns: 99_999,
+            loop_count: 999_999_999,
+            mission_waypoint_index: 63,
+            mission_waypoint_count: 64,
+            mission_complete: 0,
+        }
+    }
+
+    #[test]
+    fn every_line_fits_80_columns_uncut_even_with_the_widest_values() {
+        for s in [
+            widest_state(),
+            VehicleState {
+                mode: Mode::Mission as u32,
+                ..widest_state()
+            },
+            VehicleState::unknown(),
+        ] {
+            for line in state_lines(&s) {
+                assert!(
+                    line.chars().count() <= 80,
+                    "{} chars: {line}",
+                    line.chars().count()
+                );
+                assert!(!line.ends_with('…'), "cut: {line}");
+            }
+        }
+        // Every fault is named, over as many lines as it takes.
+        let text = state_text(&widest_state());
+        for f in Fault::ALL {
+            assert!(text.contains(f.name()), "{} missing:\n{text}", f.name());
+        }
+    }
+
+    #[test]
+    fn no_faults_read_none_and_the_mission_line_shows_in_mission_mode_only() {
+        let idle = VehicleState {
+            mission_waypoint_count: 4,
+            ..VehicleState::unknown()
+        };
+        let lines = state_lines(&idle);
+        assert!(lines.iter().any(|l| l == "faults none"), "{lines:?}");
+        assert!(!lines.iter().any(|l| l.starts_with("mission")), "{lines:?}");
+        let mission = VehicleState {
+            mode: Mode::Mission as u32,
+            mission_waypoint_index: 1,
+            ..idle
+        };
+        let lines = state_lines(&mission);
+        assert!(
+            lines.iter().any(|l| l == "mission waypoint 2/4"),
+            "{lines:?}"
+        );
     }
 
     #[test]

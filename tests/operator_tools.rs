@@ -1,6 +1,7 @@
-//! The Python client (`daemon/python/scomber_bus.py`, official iceoryx2 0.10 bindings) against
-//! a live `scomber-plant hil` + `scomberd`, as a third-party tool would use it; and every tool's
-//! output free of iceoryx2's config-file notice.
+//! What operators and third-party tools meet, against a live `scomber-plant hil` + `scomberd`:
+//! the Python client (`daemon/python/scomber_bus.py`, official iceoryx2 0.10 bindings) as a
+//! third-party tool would use it; every tool's output free of iceoryx2's config-file notice; a
+//! `scomberctl record` file whose every message satisfies the JSON Schema it carries.
 //!
 //! The interpreter is the one `SCOMBER_PYTHON` names (`.ci/run` makes a virtual environment with
 //! `iceoryx2==0.10.0` and exports it). Unset, or without the bindings, the test FAILS: a skipped
@@ -126,7 +127,7 @@ fn python() -> PathBuf {
         panic!(
             "SCOMBER_PYTHON is not set: point it at a python3 with the iceoryx2 0.10 bindings, e.g.\n  \
              python3 -m venv /tmp/scomber-venv && /tmp/scomber-venv/bin/pip install iceoryx2==0.10.0\n  \
-             SCOMBER_PYTHON=/tmp/scomber-venv/bin/python cargo test --test python_client\n\
+             SCOMBER_PYTHON=/tmp/scomber-venv/bin/python cargo test --test operator_tools\n\
              (.ci/run does this)"
         );
     };
@@ -351,4 +352,55 @@ fn no_tool_prints_the_iceoryx2_config_notice() {
         assert!(log.contains("running"), "{}: {log}", p.name);
         assert_quiet(&p.name, &log);
     }
+}
+
+#[test]
+fn a_scomberctl_recording_satisfies_its_schemas_message_by_message() {
+    let mut rig = Rig::new("record");
+    rig.start_plant();
+    rig.start_daemon();
+    let file = rig.dir.join("run.mcap");
+    let mut cmd = Command::new(bin_dir().join("scomberctl"));
+    cmd.arg("--prefix")
+        .arg(&rig.prefix)
+        .arg("record")
+        .arg(&file)
+        .args(["--max-states", "150"]);
+    let recorder = std::thread::spawn(move || run_bounded(cmd, Duration::from_secs(30)));
+    // Events while recording: a mode change (heading hold) and back (stop).
+    std::thread::sleep(Duration::from_millis(500));
+    rig.command(CommandRequest::set_speed(0.25), Duration::from_secs(5));
+    rig.command(CommandRequest::set_heading(0.3), Duration::from_secs(5));
+    rig.command(CommandRequest::stop(), Duration::from_secs(5));
+    let out = recorder.join().expect("recorder thread");
+    assert!(
+        out.status.success(),
+        "scomberctl record: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    let checked = scomber_daemon::ctl::schema::check_recording(&file)
+        .unwrap_or_else(|problems| panic!("{problems}"));
+    assert!(checked >= 150, "{checked} messages");
+    let events =
+        scomber_daemon::ctl::record::read_topic(&file, scomber_daemon::ctl::record::EVENTS_TOPIC)
+            .expect("events");
+    let to_hold = events
+        .iter()
+        .find(|e| e["kind"] == "mode-changed" && e["new"] == "heading-hold")
+        .unwrap_or_else(|| panic!("a mode change recorded: {events:?}"));
+    assert_eq!(to_hold["new_value"], 1, "{to_hold}");
+    assert!(
+        to_hold.get("fault").is_none(),
+        "no fault on a mode change: {to_hold}"
+    );
+    let states =
+        scomber_daemon::ctl::record::read_topic(&file, scomber_daemon::ctl::record::STATE_TOPIC)
+            .expect("states");
+    assert!(
+        states.iter().all(|s| s
+            .as_object()
+            .is_some_and(|m| m.values().all(|v| !v.is_null()))),
+        "no nulls in recorded states"
+    );
 }
