@@ -26,7 +26,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum CtlCommand {
-    /// Live view of the vehicle state, refreshed at the publish rate.
+    /// Live view of the vehicle state, redrawn in place at most 10 times a second (`--json`:
+    /// every state).
     Monitor {
         /// One JSON object per line (states and events, each with a "type").
         #[arg(long)]

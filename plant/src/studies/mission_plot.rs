@@ -1,10 +1,13 @@
-//! PNG plot of a lockstep mission: the true path against the waypoints (left); heading against
-//! its setpoint over time (top right); fin-drive activity, measured crank frequency and engaged
-//! periods, over time (bottom right).
+//! PNG plot of a lockstep mission: the true path against the numbered waypoints, equal scales,
+//! start and end marked (left); heading (unwrapped) against its setpoint over time, the setpoint
+//! drawn only where there is one (top right); fin-drive activity, measured crank frequency and
+//! engaged periods, over time (bottom right). Legends sit in a strip above each panel, never
+//! over the data.
 
 use std::path::Path;
 
 use plotters::prelude::*;
+use scomber_daemon::ctl::plot::{LEGEND_STRIP_PX, equal_scale, legend_strip};
 
 use super::trace::Trace;
 use crate::studies::sweep_plot::{PlotError, register_embedded_font};
@@ -40,6 +43,18 @@ fn draw(path: &Path, trace: &Trace, title: &str) -> Result<(), Box<dyn std::erro
     let s = &trace.samples;
 
     // Path.
+    let (strip, left) = left.split_vertically(LEGEND_STRIP_PX);
+    let green = RGBColor(0, 150, 60);
+    legend_strip(
+        &strip,
+        true,
+        &[
+            (BLUE, "path"),
+            (RED, "waypoints (numbered)"),
+            (green, "start"),
+            (BLACK, "end"),
+        ],
+    )?;
     let (x0, x1) = bounds(
         s.iter()
             .map(|p| p.x_m)
@@ -50,51 +65,61 @@ fn draw(path: &Path, trace: &Trace, title: &str) -> Result<(), Box<dyn std::erro
             .map(|p| p.y_m)
             .chain(trace.waypoints.iter().map(|w| w.1)),
     );
-    let span = (x1 - x0).max(y1 - y0) * 0.55 + 0.5;
-    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let pad = 0.06 * (x1 - x0).max(y1 - y0) + 0.5;
+    // Plotting area: the panel less margins, caption and label areas below.
+    let (w, h) = left.dim_in_pixel();
+    let (margin, caption, x_label, y_label) = (12.0, 28.0, 40.0, 50.0);
+    let (xr, yr) = equal_scale(
+        (x0 - pad)..(x1 + pad),
+        (y0 - pad)..(y1 + pad),
+        (f64::from(w) - 2.0 * margin - y_label).max(1.0),
+        (f64::from(h) - 2.0 * margin - caption - x_label).max(1.0),
+    );
     let mut chart = ChartBuilder::on(&left)
         .caption(
-            "path (true centre of mass) and waypoints",
+            "path (true centre of mass) and waypoints, equal scales",
             ("sans-serif", 18),
         )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d((cx - span)..(cx + span), (cy - span)..(cy + span))?;
+        .margin(margin as u32)
+        .x_label_area_size(x_label as u32)
+        .y_label_area_size(y_label as u32)
+        .build_cartesian_2d(xr, yr)?;
     chart
         .configure_mesh()
         .x_desc("x (m)")
         .y_desc("y (m)")
         .label_style(("sans-serif", 14))
         .draw()?;
-    chart
-        .draw_series(LineSeries::new(
-            s.iter().map(|p| (p.x_m, p.y_m)),
-            BLUE.stroke_width(2),
-        ))?
-        .label("path")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], BLUE));
-    chart
-        .draw_series(
-            trace
-                .waypoints
-                .iter()
-                .map(|&(x, y)| Circle::new((x, y), 6, RED.filled())),
-        )?
-        .label("waypoints")
-        .legend(|(x, y)| Circle::new((x + 9, y), 5, RED.filled()));
+    chart.draw_series(LineSeries::new(
+        s.iter().map(|p| (p.x_m, p.y_m)),
+        BLUE.stroke_width(2),
+    ))?;
+    chart.draw_series(
+        trace
+            .waypoints
+            .iter()
+            .map(|&(x, y)| Circle::new((x, y), 6, RED.filled())),
+    )?;
+    chart.draw_series(trace.waypoints.iter().enumerate().map(|(i, &(x, y))| {
+        // Beside the marker, not on it.
+        EmptyElement::at((x, y))
+            + Text::new(
+                format!("{}", i + 1),
+                (8, -18),
+                ("sans-serif", 16).into_font().color(&RED),
+            )
+    }))?;
     if let Some(first) = s.first() {
         chart.draw_series([TriangleMarker::new(
             (first.x_m, first.y_m),
-            8,
-            BLACK.filled(),
+            9,
+            green.filled(),
         )])?;
     }
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()?;
+    if let Some(last) = s.last() {
+        chart.draw_series([EmptyElement::at((last.x_m, last.y_m))
+            + Rectangle::new([(-5, -5), (5, 5)], BLACK.filled())])?;
+    }
 
     // Heading against setpoint.
     let t_end = s.last().map_or(1.0, |p| p.time_s.max(1.0));
@@ -107,6 +132,12 @@ fn draw(path: &Path, trace: &Trace, title: &str) -> Result<(), Box<dyn std::erro
         s.iter()
             .flat_map(|p| [deg(p.heading_rad), deg(setpoint(p))]),
     );
+    let (strip, top) = top.split_vertically(LEGEND_STRIP_PX);
+    legend_strip(
+        &strip,
+        true,
+        &[(BLUE, "heading (true, unwrapped)"), (RED, "setpoint")],
+    )?;
     let mut chart = ChartBuilder::on(&top)
         .caption("heading (true) and setpoint", ("sans-serif", 18))
         .margin(10)
@@ -119,13 +150,10 @@ fn draw(path: &Path, trace: &Trace, title: &str) -> Result<(), Box<dyn std::erro
         .y_desc("deg")
         .label_style(("sans-serif", 13))
         .draw()?;
-    chart
-        .draw_series(LineSeries::new(
-            s.iter().map(|p| (p.time_s, deg(p.heading_rad))),
-            BLUE,
-        ))?
-        .label("heading")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], BLUE));
+    chart.draw_series(LineSeries::new(
+        s.iter().map(|p| (p.time_s, deg(p.heading_rad))),
+        BLUE,
+    ))?;
     // The setpoint may be NaN (idle): draw it in finite runs.
     let mut run: Vec<(f64, f64)> = Vec::new();
     let mut runs = Vec::new();
@@ -137,23 +165,23 @@ fn draw(path: &Path, trace: &Trace, title: &str) -> Result<(), Box<dyn std::erro
         }
     }
     runs.push(run);
-    for (i, r) in runs.into_iter().enumerate() {
-        let series = chart.draw_series(LineSeries::new(r, RED.stroke_width(2)))?;
-        if i == 0 {
-            series
-                .label("setpoint")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], RED));
-        }
+    for r in runs {
+        chart.draw_series(LineSeries::new(r, RED))?;
     }
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()?;
 
     // Fin activity.
     let (f0, f1) = bounds(s.iter().map(|p| p.fin_hz));
     let fmax = f0.abs().max(f1.abs()).max(0.5) * 1.1;
+    let shade = RGBColor(255, 200, 120);
+    let (strip, bottom) = bottom.split_vertically(LEGEND_STRIP_PX);
+    legend_strip(
+        &strip,
+        true,
+        &[
+            (BLACK, "crank Hz (measured, signed)"),
+            (shade, "fin drive engaged"),
+        ],
+    )?;
     let mut chart = ChartBuilder::on(&bottom)
         .caption(
             "fin drive: crank frequency (signed) and engaged",
@@ -172,21 +200,13 @@ fn draw(path: &Path, trace: &Trace, title: &str) -> Result<(), Box<dyn std::erro
     chart.draw_series(s.windows(2).filter(|w| w[0].fin_engaged).map(|w| {
         Rectangle::new(
             [(w[0].time_s, -fmax), (w[1].time_s, fmax)],
-            RGBColor(255, 200, 120).mix(0.5).filled(),
+            shade.mix(0.5).filled(),
         )
     }))?;
-    chart
-        .draw_series(LineSeries::new(
-            s.iter().map(|p| (p.time_s, p.fin_hz)),
-            BLACK,
-        ))?
-        .label("crank Hz (measured)")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], BLACK));
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()?;
+    chart.draw_series(LineSeries::new(
+        s.iter().map(|p| (p.time_s, p.fin_hz)),
+        BLACK,
+    ))?;
     root.present()?;
     Ok(())
 }
