@@ -404,3 +404,35 @@ fn a_scomberctl_recording_satisfies_its_schemas_message_by_message() {
         "no nulls in recorded states"
     );
 }
+
+#[test]
+fn the_sweep_shows_progress_on_a_terminal_and_nothing_in_a_pipe() {
+    let plant = bin_dir().join("scomber-plant");
+    let args = ["sweep", "--motor-hz", "1,2", "--speed-bl-s", "0.25"];
+    let mut cmd = Command::new(&plant);
+    cmd.args(args);
+    let out = run_bounded(cmd, Duration::from_secs(300));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        !stderr.contains("cells ") && !stderr.contains('\r'),
+        "no bar when stderr is a pipe: {stderr:?}"
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout).lines().count(),
+        3,
+        "the CSV"
+    );
+
+    // script(1) (util-linux, on every Debian) runs the sweep on a pseudo-terminal.
+    let line = format!("{} {}", plant.display(), args.join(" "));
+    let mut cmd = Command::new("script");
+    cmd.args(["-qec", &line, "/dev/null"]);
+    let out = run_bounded(cmd, Duration::from_secs(300));
+    let screen = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{screen}");
+    assert!(
+        screen.contains("sweep [") && screen.contains("/2 cells"),
+        "a bar on a terminal: {screen:?}"
+    );
+}

@@ -14,6 +14,7 @@ use scomber_plant::bench::{
     Sizes, alloc_check, bus_latency, daemon, footprint, loop_timing, machine, plant_speed,
     sensor_actuator,
 };
+use scomber_plant::studies::progress::{self, Progress};
 
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;
@@ -92,23 +93,34 @@ fn main() -> ExitCode {
         Ok(v) => rows.extend(v),
         Err(e) => rows.push(failed(name, &e)),
     };
-    eprintln!("scomber-bench: 1/5 control-loop timing");
+    let progress = Progress::new(5, "scomber-bench", "parts", progress::wanted(false));
+    let stage = |done: u64, name: &str| {
+        // The stage line stays on stderr for logs; the bar is for a terminal.
+        if progress.is_shown() {
+            progress.set(done);
+            progress.say(name);
+        } else {
+            eprintln!("scomber-bench: {}/5 {name}", done + 1);
+        }
+    };
+    stage(0, "control-loop timing");
     step("control-loop timing", loop_timing::run(&scomberd, &sizes));
     step("loop allocations", alloc_check::run(sizes.alloc_ticks));
-    eprintln!("scomber-bench: 2/5 bus latency");
+    stage(1, "bus latency");
     step(
         "bus latency",
         bus_latency::run(&scomberd, sizes.bus_messages),
     );
-    eprintln!("scomber-bench: 3/5 sensor to actuator (and 5/5 footprint)");
+    stage(2, "sensor to actuator (and footprint)");
     let (s2a, foot) = match sensor_actuator::run(&scomberd, &sizes) {
         Ok((a, b)) => (Ok(a), Ok(b)),
         Err(e) => (Err(e.clone()), Err(e)),
     };
     step("sensor to actuator", s2a);
-    eprintln!("scomber-bench: 4/5 plant speed");
+    stage(3, "plant speed");
     step("plant speed", plant_speed::run(&sizes));
     step("footprint", foot);
+    progress.finish();
     println!();
     print!("{}", table::render(&rows));
     println!(

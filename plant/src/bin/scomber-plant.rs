@@ -14,6 +14,7 @@ use scomber_plant::physics::params::VehicleParams;
 use scomber_plant::sim_config::SimConfig;
 use scomber_plant::studies::mission_plot::draw_mission;
 use scomber_plant::studies::mission_run::{MissionReport, run_mission};
+use scomber_plant::studies::progress::{self, Progress};
 use scomber_plant::studies::step_response;
 use scomber_plant::studies::sweep::{self, CellResult, SweepSettings};
 use scomber_plant::studies::sweep_plot;
@@ -149,14 +150,22 @@ fn run_sweep(args: &SweepArgs) -> Result<(), String> {
         ..SweepSettings::default()
     };
     let t0 = Instant::now();
-    let cells = sweep::run_sweep(
+    let progress = Progress::new(
+        (args.motor_hz.len() * args.speed_bl_s.len()) as u64,
+        "sweep",
+        "cells",
+        progress::wanted(matches!(args.format, Format::Json)),
+    );
+    let cells = sweep::run_sweep_observed(
         &params,
         &args.motor_hz,
         &args.speed_bl_s,
         &settings,
         usize::from(args.threads),
+        &|| progress.inc(),
     )
     .map_err(|e| e.to_string())?;
+    progress.finish();
     let wall_s = t0.elapsed().as_secs_f64();
     print!("{}", render(&cells, args.format));
     let simulated_s: f64 = cells.iter().map(|c| c.simulated_s).sum();
@@ -218,22 +227,17 @@ fn run_sim(args: &SimArgs) -> Result<(), String> {
     let cfg = SimConfig::load(&args.config).map_err(|e| e.to_string())?;
     let mission = Mission::load(&args.mission).map_err(|e| e.to_string())?;
     let wall = Instant::now();
-    let interactive = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let mut last_percent = -1i64;
+    let progress = Progress::new(
+        100,
+        &format!("mission {}", mission.name),
+        "% of the time limit",
+        progress::wanted(matches!(args.report, Some(Report::Json))),
+    );
     let (mut report, trace) = run_mission(&cfg.lockstep_setup(), &mission, args.seed, |fraction| {
-        let percent = (fraction * 100.0) as i64;
-        if interactive && percent != last_percent {
-            eprint!(
-                "\rscomber-plant: {} {percent:3}% of the time limit",
-                mission.name
-            );
-            last_percent = percent;
-        }
+        progress.set((fraction * 100.0) as u64);
     })
     .map_err(|e| e.to_string())?;
-    if interactive {
-        eprintln!();
-    }
+    progress.finish();
     report.wall_time_s = wall.elapsed().as_secs_f64();
     match args.report {
         Some(Report::Json) => println!(

@@ -5,10 +5,12 @@
 //! - [`calibration`]: the controller's maps measured on the plant.
 //! - [`mission_run`], [`step_response`]: missions and heading steps in lockstep, with reports.
 //! - [`trace`], [`mission_plot`]: a run's time series and its plot.
+//! - [`progress`]: a progress bar on a terminal for the long ones.
 
 pub mod calibration;
 pub mod mission_plot;
 pub mod mission_run;
+pub mod progress;
 pub mod step_response;
 pub mod sweep;
 pub mod sweep_plot;

@@ -395,6 +395,18 @@ pub fn run_sweep(
     settings: &SweepSettings,
     threads: usize,
 ) -> Result<Vec<CellResult>, SweepError> {
+    run_sweep_observed(params, motor_hz, speed_bl_s, settings, threads, &|| {})
+}
+
+/// [`run_sweep`], calling `cell_done` (from any worker thread) as each cell finishes.
+pub fn run_sweep_observed(
+    params: &VehicleParams,
+    motor_hz: &[f64],
+    speed_bl_s: &[f64],
+    settings: &SweepSettings,
+    threads: usize,
+    cell_done: &(dyn Fn() + Sync),
+) -> Result<Vec<CellResult>, SweepError> {
     validate_grid(motor_hz, speed_bl_s)?;
     // One straight-cruise trim per speed, shared by every motor frequency.
     let trims: Vec<(Vehicle, f64)> = speed_bl_s
@@ -407,7 +419,9 @@ pub fn run_sweep(
         .collect();
     let run = |&(m, k): &(f64, usize)| {
         let (v, tail_hz) = &trims[k];
-        run_trimmed_cell(v.clone(), *tail_hz, m, speed_bl_s[k], settings)
+        let result = run_trimmed_cell(v.clone(), *tail_hz, m, speed_bl_s[k], settings);
+        cell_done();
+        result
     };
     let threads = threads.clamp(1, cells.len().max(1));
     if threads == 1 {
