@@ -231,15 +231,24 @@ fn csv_field(text: &str) -> String {
     }
 }
 
-/// Writes messages as CSV: a header of flattened keys (from the first message; unknown
-/// values empty), one row per message.
+/// Writes messages as CSV: a header of flattened keys (every key of any message, in order of
+/// first appearance: a recording omits unknown values), one row per message, unknown values
+/// empty.
 pub fn write_csv(messages: &[Value], out: &mut dyn Write) -> std::io::Result<()> {
-    let Some(first) = messages.first() else {
+    if messages.is_empty() {
         return Ok(());
-    };
-    let mut columns = Vec::new();
-    flatten("", first, &mut columns);
-    let keys: Vec<String> = columns.into_iter().map(|(k, _)| k).collect();
+    }
+    let mut keys: Vec<String> = Vec::new();
+    let mut seen = std::collections::BTreeSet::new();
+    for message in messages {
+        let mut columns = Vec::new();
+        flatten("", message, &mut columns);
+        for (k, _) in columns {
+            if seen.insert(k.clone()) {
+                keys.push(k);
+            }
+        }
+    }
     writeln!(
         out,
         "{}",
@@ -303,5 +312,17 @@ mod tests {
         assert_eq!(lines[3].split(',').nth(col), Some("3.0"));
         assert!(header.contains(&"fin.motor_hz_commanded"));
         let _ = std::fs::remove_file(&dir);
+
+        // A field unknown in the first message (omitted) still gets its column.
+        let later = vec![
+            serde_json::json!({"a": 1}),
+            serde_json::json!({"a": 2, "battery_v": 12.5}),
+        ];
+        let mut csv = Vec::new();
+        write_csv(&later, &mut csv).expect("csv");
+        assert_eq!(
+            String::from_utf8(csv).expect("utf-8"),
+            "a,battery_v\n1,\n2,12.5\n"
+        );
     }
 }
