@@ -184,7 +184,7 @@ pub struct Rig {
 impl Rig {
     /// Writes the config; starts nothing yet.
     pub fn new(tag: &str) -> Rig {
-        // Quiet iceoryx2's "no config file" warning; RUST_LOG still overrides.
+        // The test's own log: warnings and errors; RUST_LOG still overrides.
         scomber_daemon::service::logging::init("warn");
         let unique = format!("{}-{tag}", std::process::id());
         // tmpfs when there is one: counter-file renames on a disk can block (ext4 + discard).
