@@ -436,3 +436,61 @@ fn the_sweep_shows_progress_on_a_terminal_and_nothing_in_a_pipe() {
         "a bar on a terminal: {screen:?}"
     );
 }
+
+/// `text` without ANSI escape sequences (CSI: ESC [ ... final byte).
+fn strip_ansi(text: &str) -> String {
+    let mut out = String::new();
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        if c == '\x1b' && chars.peek() == Some(&'[') {
+            chars.next();
+            for c in chars.by_ref() {
+                if ('@'..='~').contains(&c) {
+                    break;
+                }
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+#[test]
+fn the_monitor_redraws_in_place_within_80_columns_on_a_terminal() {
+    let mut rig = Rig::new("monitor");
+    rig.start_plant();
+    rig.start_daemon();
+    // script(1) gives the monitor a pseudo-terminal; timeout(1) ends it with SIGINT, as Ctrl-C.
+    let line = format!(
+        "timeout -s INT 2 {} --prefix {} monitor",
+        bin_dir().join("scomberctl").display(),
+        rig.prefix
+    );
+    let mut cmd = Command::new("script");
+    cmd.args(["-qec", &line, "/dev/null"]);
+    let out = run_bounded(cmd, Duration::from_secs(30));
+    let raw = String::from_utf8_lossy(&out.stdout);
+    let frames = raw.matches("\x1b[H").count();
+    assert!(frames >= 2, "several frames in 2 s: {raw:?}");
+    assert_eq!(
+        raw.matches("\x1b[2J").count(),
+        1,
+        "the screen is cleared once, then overwritten in place"
+    );
+    let screen = strip_ansi(&raw);
+    for l in screen.lines() {
+        let l = l.trim_end_matches('\r');
+        assert!(
+            l.chars().count() <= 80,
+            "{} columns: {l:?}",
+            l.chars().count()
+        );
+    }
+    assert!(screen.contains("faults none"), "{screen}");
+    assert!(screen.contains("mode idle"), "{screen}");
+    assert!(
+        !screen.lines().any(|l| l.starts_with("mission")),
+        "no mission line outside mission mode: {screen}"
+    );
+}
