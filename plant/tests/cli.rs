@@ -19,7 +19,7 @@ fn csv_and_json_output_of_a_small_grid() {
     );
     let text = String::from_utf8_lossy(&out.stdout);
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "motor_hz,speed_bl_s,radius_bl");
+    assert!(lines[0].starts_with("motor_hz,speed_bl_s,radius_bl,turn_speed_ratio"));
     assert_eq!(lines.len(), 3);
     assert!(lines[1].starts_with("2,0.5,"));
     let out = bin()

@@ -16,7 +16,9 @@ use scomber_plant::studies::mission_plot::draw_mission;
 use scomber_plant::studies::mission_run::{MissionReport, run_mission};
 use scomber_plant::studies::step_response;
 use scomber_plant::studies::sweep::{self, CellResult, SweepSettings};
+use scomber_plant::physics::model::Profile;
 use scomber_plant::studies::sweep_plot;
+use scomber_plant::studies::sweep_report;
 
 #[derive(Debug, Parser)]
 #[command(name = "scomber-plant", version, about = "Simulated Scomber vehicle")]
@@ -110,6 +112,23 @@ struct SweepArgs {
     /// Worker threads (1 = single core).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
     threads: u16,
+    /// Model profile (overrides `[model] profile` of the config).
+    #[arg(long, value_enum)]
+    profile: Option<ProfileArg>,
+    /// Re-trim the tail in the turn to hold the speed at V (off: the paper's procedure, the
+    /// tail held at its straight-cruise trim).
+    #[arg(long)]
+    hold_speed: bool,
+    /// Also report the calibration cell under every alternative reading of the print, and the
+    /// calibrated scalar's sensitivity (stderr).
+    #[arg(long)]
+    readings: bool,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ProfileArg {
+    Paper,
+    Corrected,
 }
 
 fn main() -> ExitCode {
@@ -135,6 +154,13 @@ fn run_sweep(args: &SweepArgs) -> Result<(), String> {
         None => VehicleParams::default_vehicle(),
     }
     .map_err(|e| e.to_string())?;
+    let mut params = params;
+    if let Some(profile) = args.profile {
+        params.model.profile = match profile {
+            ProfileArg::Paper => Profile::Paper,
+            ProfileArg::Corrected => Profile::Corrected,
+        };
+    }
     if let Some(p) = &args.plot
         && p.extension().and_then(|e| e.to_str()) != Some("png")
     {
@@ -146,6 +172,7 @@ fn run_sweep(args: &SweepArgs) -> Result<(), String> {
     sweep::validate_grid(&args.motor_hz, &args.speed_bl_s).map_err(|e| e.to_string())?;
     let settings = SweepSettings {
         record_path: args.plot.is_some(),
+        hold_speed: args.hold_speed,
         ..SweepSettings::default()
     };
     let t0 = Instant::now();
@@ -161,10 +188,22 @@ fn run_sweep(args: &SweepArgs) -> Result<(), String> {
     print!("{}", render(&cells, args.format));
     let simulated_s: f64 = cells.iter().map(|c| c.simulated_s).sum();
     eprintln!(
-        "scomber-plant: {} cells, {simulated_s:.0} s simulated in {wall_s:.3} s wall ({:.0} sim-s per wall-s)",
+        "scomber-plant: {:?} profile, {} cells ({} with a radius), {simulated_s:.0} s simulated in {wall_s:.3} s wall ({:.0} sim-s per wall-s)",
+        params.model.profile,
         cells.len(),
+        cells.iter().filter(|c| c.radius_bl.is_some()).count(),
         simulated_s / wall_s.max(1e-9)
     );
+    for c in cells.iter().filter(|c| !c.note.is_empty()) {
+        eprintln!(
+            "scomber-plant: {} Hz, {} BL/s: {}",
+            c.motor_hz, c.speed_bl_s, c.note
+        );
+    }
+    if args.readings {
+        let report = sweep_report::readings_report(&params, &settings);
+        eprint!("{report}");
+    }
     if let Some(path) = &args.plot {
         sweep_plot::draw_sweep(path, &cells, params.body.body_length_m)
             .map_err(|e| e.to_string())?;
@@ -174,25 +213,40 @@ fn run_sweep(args: &SweepArgs) -> Result<(), String> {
 }
 
 fn render(cells: &[CellResult], format: Format) -> String {
+    let opt = |x: Option<f64>| x.map_or(String::new(), |r| format!("{r:.4}"));
     match format {
         Format::Csv => {
-            let mut s = String::from("motor_hz,speed_bl_s,radius_bl\n");
+            let mut s = String::from(
+                "motor_hz,speed_bl_s,radius_bl,turn_speed_ratio,kinematic_radius_bl,arc_deg,note\n",
+            );
             for c in cells {
                 s.push_str(&format!(
-                    "{},{},{:.4}\n",
-                    c.motor_hz, c.speed_bl_s, c.radius_bl
+                    "{},{},{},{:.4},{},{:.1},\"{}\"\n",
+                    c.motor_hz,
+                    c.speed_bl_s,
+                    opt(c.radius_bl),
+                    c.turn_speed_ratio,
+                    opt(c.kinematic_radius_bl),
+                    c.arc_rad.to_degrees(),
+                    c.note.replace('"', "'")
                 ));
             }
             s
         }
         Format::Json => {
+            let round = |x: f64| (x * 1e4).round() / 1e4;
             let rows: Vec<serde_json::Value> = cells
                 .iter()
                 .map(|c| {
                     serde_json::json!({
                         "motor_hz": c.motor_hz,
                         "speed_bl_s": c.speed_bl_s,
-                        "radius_bl": (c.radius_bl * 1e4).round() / 1e4,
+                        "radius_bl": c.radius_bl.map(round),
+                        "turn_speed_ratio": round(c.turn_speed_ratio),
+                        "kinematic_radius_bl": c.kinematic_radius_bl.map(round),
+                        "arc_deg": round(c.arc_rad.to_degrees()),
+                        "tail_hz": round(c.tail_hz),
+                        "note": c.note,
                     })
                 })
                 .collect();

@@ -15,7 +15,7 @@
 
 use thiserror::Error;
 
-use crate::physics::fin::{FinError, FinLoads, FinParams, Fins};
+use crate::physics::fin::{FinError, FinLaw, FinLoads, FinParams, Fins};
 use crate::physics::mechanism::{Mechanism, MechanismError, MechanismParams};
 use crate::physics::motor::{Gearmotor, GearmotorParams, MotorError};
 use crate::physics::params::WaterParams;
@@ -57,17 +57,28 @@ pub struct FinDrive {
 }
 
 impl FinDrive {
-    /// Builds the drive from its four sections (each validated).
+    /// Builds the drive from its four sections (each validated), with the corrected fin law.
     pub fn new(
         mechanism: &MechanismParams,
         fin: &FinParams,
         motor: &GearmotorParams,
         water: &WaterParams,
     ) -> Result<Self, FinDriveError> {
+        Self::with_law(mechanism, fin, motor, water, FinLaw::corrected())
+    }
+
+    /// Builds the drive with a given fin law (`[model]`).
+    pub fn with_law(
+        mechanism: &MechanismParams,
+        fin: &FinParams,
+        motor: &GearmotorParams,
+        water: &WaterParams,
+        law: FinLaw,
+    ) -> Result<Self, FinDriveError> {
         water.validate("water")?;
         Ok(FinDrive {
             mechanism: Mechanism::new(mechanism)?,
-            fins: Fins::new(fin, water.density_kg_m3)?,
+            fins: Fins::with_law(fin, water.density_kg_m3, law)?,
             motor: Gearmotor::new(motor, "fin_motor")?,
         })
     }
@@ -75,12 +86,13 @@ impl FinDrive {
     /// J_eff(θ) (kg m²) at crank angle θ.
     pub fn effective_inertia_kg_m2(&self, crank_rad: f64) -> f64 {
         let kin = self.mechanism.kinematics(crank_rad, 0.0, 0.0);
-        self.inertia_at(kin.pitch_rad, kin.dyaw_dtheta)
+        self.inertia_at(&kin)
     }
 
-    fn inertia_at(&self, pitch_rad: f64, g1: f64) -> f64 {
+    fn inertia_at(&self, kin: &crate::physics::mechanism::FinKinematics) -> f64 {
         let fin_inertia =
-            self.fins.structural_yaw_inertia_kg_m2() + self.fins.added_yaw_inertia_kg_m2(pitch_rad);
+            self.fins.structural_yaw_inertia_kg_m2() + self.fins.added_yaw_inertia_at_kg_m2(kin);
+        let g1 = kin.dyaw_dtheta;
         self.mechanism.crank_inertia_kg_m2()
             + self.motor.reflected_inertia_kg_m2()
             + fin_inertia * g1 * g1
@@ -100,7 +112,7 @@ impl FinDrive {
         // added-mass ω² term; the structural one is added here.
         let kin0 = self.mechanism.kinematics(crank_rad, crank_rate_rad_s, 0.0);
         let loads0 = self.fins.loads(&kin0, surge_m_s, yaw_rate_rad_s);
-        let j_eff = self.inertia_at(kin0.pitch_rad, kin0.dyaw_dtheta);
+        let j_eff = self.inertia_at(&kin0);
         let motor_torque_nm = self.motor.output_torque_nm(duty, crank_rate_rad_s);
         let structural_coupling = self.fins.structural_yaw_inertia_kg_m2()
             * kin0.dyaw_dtheta

@@ -9,6 +9,7 @@
 //! - [`vehicle`]: the assembled vehicle stepped with motor duties and `dt`.
 //! - [`integrator`]: fixed-step RK4.
 //! - [`imu`]: the heading sensor's error model.
+//! - [`model`]: the `paper` and `corrected` profiles and the readings of the print.
 //! - [`params`]: `configs/vehicle.toml`, every value with a unit and a provenance.
 
 pub mod body;
@@ -17,6 +18,7 @@ pub mod fin_drive;
 pub mod imu;
 pub mod integrator;
 pub mod mechanism;
+pub mod model;
 pub mod motor;
 pub mod params;
 pub mod tail;

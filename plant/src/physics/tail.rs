@@ -19,9 +19,10 @@
 //!
 //! # Caudal-fin loads (Eq. 13, honest mean)
 //! Eq. 13 as printed gives zero-mean sinusoids. We keep its scaling `X = ρ A0² f² B c` and choose:
-//! - thrust `F_T = K_T X cos²(φ − ϕ_tip)`: two thrust peaks per beat, when the caudal fin crosses
-//!   the midline at maximum lateral speed (the sin²(2πft + φ_T) form with φ_T = π/2 − ϕ_tip);
-//!   mean `K_T X / 2 > 0`;
+//! - thrust `F_T = K_T X cos²(φ − ϕ_tip)` (`[model] caudal_thrust = "cos_squared"`): two thrust
+//!   peaks per beat, when the caudal fin crosses the midline at maximum lateral speed (the
+//!   sin²(2πft + φ_T) form with φ_T = π/2 − ϕ_tip); mean `K_T X / 2 > 0`; or
+//!   `K_T X |cos(φ − ϕ_tip)|` (`"abs_cos"`), the same peaks, mean `2 K_T X / π`;
 //! - lateral force `F_L = −K_L X cos(φ − ϕ_tip)`: at the tail frequency, zero mean, opposing the
 //!   caudal fin's lateral velocity (the fin pushes water sideways);
 //! - moment `M_T = +K_M X c cos(φ − ϕ_tip)`: the lateral force acting a quarter chord behind the
@@ -35,6 +36,8 @@
 //! twice the peak thrust, typical of flapping-foil measurements), K_M = K_L / 4.
 
 use std::f64::consts::PI;
+
+use crate::physics::model::CaudalThrust;
 
 /// Joint angles of the three tail links and their derivatives with respect to the crank angle.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -154,6 +157,8 @@ pub struct CaudalFin {
     pub water_density_kg_m3: f64,
     /// ϕ_tip (rad), from [`TailWave::tip_phase_rad`].
     pub tip_phase_rad: f64,
+    /// Thrust waveform (Eq. 13 reading).
+    pub thrust_wave: CaudalThrust,
 }
 
 impl CaudalFin {
@@ -171,21 +176,34 @@ impl CaudalFin {
         let f_hz = rate_rad_s.abs() / (2.0 * PI);
         let x = self.scale_kg_m() * f_hz * f_hz * rate_rad_s.signum();
         let c = (phi_rad - self.tip_phase_rad).cos();
+        let wave = match self.thrust_wave {
+            CaudalThrust::CosSquared => c * c,
+            CaudalThrust::AbsCos => c.abs(),
+        };
         CaudalLoads {
-            thrust_n: self.thrust_coefficient * x * c * c,
+            thrust_n: self.thrust_coefficient * x * wave,
             lateral_n: -self.lateral_coefficient * x * c,
             moment_nm: self.moment_coefficient * x * self.chord_m * c,
         }
     }
 
-    /// Beat-averaged thrust (N) at tail frequency `tail_hz`: K_T ρ A0² f² B c / 2.
+    /// Beat mean of the thrust waveform: 1/2 (cos²) or 2/π (|cos|).
+    fn wave_mean(&self) -> f64 {
+        match self.thrust_wave {
+            CaudalThrust::CosSquared => 0.5,
+            CaudalThrust::AbsCos => 2.0 / PI,
+        }
+    }
+
+    /// Beat-averaged thrust (N) at tail frequency `tail_hz`: K_T ρ A0² f² B c / 2 (cos²).
     pub fn mean_thrust_n(&self, tail_hz: f64) -> f64 {
-        0.5 * self.thrust_coefficient * self.scale_kg_m() * tail_hz * tail_hz
+        self.wave_mean() * self.thrust_coefficient * self.scale_kg_m() * tail_hz * tail_hz
     }
 
     /// Tail frequency (Hz) whose mean thrust is `thrust_n` (≥ 0).
     pub fn frequency_for_thrust_hz(&self, thrust_n: f64) -> f64 {
-        (thrust_n.max(0.0) / (0.5 * self.thrust_coefficient * self.scale_kg_m())).sqrt()
+        (thrust_n.max(0.0) / (self.wave_mean() * self.thrust_coefficient * self.scale_kg_m()))
+            .sqrt()
     }
 }
 
@@ -203,6 +221,7 @@ mod tests {
             chord_m: 0.05,
             water_density_kg_m3: 1000.0,
             tip_phase_rad: 1.3,
+            thrust_wave: CaudalThrust::CosSquared,
         }
     }
 

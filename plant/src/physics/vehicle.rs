@@ -16,6 +16,8 @@
 use std::f64::consts::TAU;
 
 use crate::physics::body::{Chain, Cylinder, ExternalLoads, TailDof};
+use crate::physics::fin::FinLaw;
+use crate::physics::model::{DampingLength, ModelOptions};
 use crate::physics::fin_drive::{FinDrive, FinDriveError};
 use crate::physics::integrator::{rk4_step, split_interval};
 use crate::physics::motor::{Gearmotor, MotorError};
@@ -125,6 +127,7 @@ pub struct Vehicle {
     caudal: CaudalFin,
     fin_drive: FinDrive,
     tail_motor: Gearmotor,
+    options: ModelOptions,
     fin_mode: FinDriveMode,
     tail_mode: TailDriveMode,
     step_s: f64,
@@ -140,9 +143,11 @@ impl Vehicle {
     pub fn new(params: &VehicleParams) -> Result<Vehicle, PlantError> {
         params.validate()?;
         let rho = params.water.density_kg_m3;
+        let options = params.model.resolve();
         let b = &params.body;
         let cyl = |l: f64, r: f64| Cylinder {
             munk_moment_factor: b.munk_moment_factor,
+            coupling: options.coupling,
             ..Cylinder::new(
                 l,
                 r,
@@ -152,9 +157,16 @@ impl Vehicle {
                 b.axial_added_mass_ratio,
             )
         };
+        let mut forebody = cyl(b.forebody_length_m, b.forebody_radius_m);
+        if options.damping_length == DampingLength::BodyLength {
+            // Table 2's N_r|r| = ρ A_l c_D,l L³/16, A_l = 2RL, with L the robot's length.
+            let l = b.body_length_m;
+            forebody.damping_r_kg_m2 =
+                rho * 2.0 * b.forebody_radius_m * l * b.drag_coefficient_lateral * l.powi(3) / 16.0;
+        }
         let chain = Chain {
             bodies: [
-                cyl(b.forebody_length_m, b.forebody_radius_m),
+                forebody,
                 cyl(b.tail_link_lengths_m[0], b.tail_link_radii_m[0]),
                 cyl(b.tail_link_lengths_m[1], b.tail_link_radii_m[1]),
                 cyl(b.tail_link_lengths_m[2], b.tail_link_radii_m[2]),
@@ -177,12 +189,14 @@ impl Vehicle {
             chord_m: c.chord_m,
             water_density_kg_m3: rho,
             tip_phase_rad: wave.tip_phase_rad,
+            thrust_wave: options.caudal_thrust,
         };
-        let fin_drive = FinDrive::new(
+        let fin_drive = FinDrive::with_law(
             &params.mechanism,
             &params.fin,
             &params.fin_motor,
             &params.water,
+            FinLaw::from_options(&options),
         )?;
         let tail_motor = Gearmotor::new(&params.tail_motor, "tail_motor")?;
         let mut s = [0.0; N];
@@ -193,6 +207,7 @@ impl Vehicle {
             caudal,
             fin_drive,
             tail_motor,
+            options,
             fin_mode: FinDriveMode::Motor,
             tail_mode: TailDriveMode::Motor,
             step_s: params.sim.step_s,
@@ -227,6 +242,11 @@ impl Vehicle {
     /// Current drive modes.
     pub fn modes(&self) -> (FinDriveMode, TailDriveMode) {
         (self.fin_mode, self.tail_mode)
+    }
+
+    /// The model readings in force (`[model]`).
+    pub fn model(&self) -> &ModelOptions {
+        &self.options
     }
 
     /// Body length BL (m).

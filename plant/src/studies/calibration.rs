@@ -18,6 +18,31 @@
 use std::f64::consts::TAU;
 
 use crate::physics::params::VehicleParams;
+
+/// The one cell of Table 3 the paper gives: 1 Hz, 0.25 BL/s → 3.15 BL.
+pub const CALIBRATION_CELL: (f64, f64) = (1.0, 0.25);
+/// The paper's radius at [`CALIBRATION_CELL`] (BL).
+pub const CALIBRATION_RADIUS_BL: f64 = 3.15;
+
+/// The one parameter calibrated on [`CALIBRATION_CELL`]: its key in `configs/vehicle.toml`
+/// and how to read and set it.
+pub struct CalibratedScalar {
+    /// `section.key` in `configs/vehicle.toml`.
+    pub key: &'static str,
+    pub get: fn(&VehicleParams) -> f64,
+    pub set: fn(&mut VehicleParams, f64),
+}
+
+impl CalibratedScalar {
+    /// The scalar calibrated in the shipped `configs/vehicle.toml`.
+    pub fn shipped() -> Self {
+        CalibratedScalar {
+            key: "body.drag_coefficient_lateral",
+            get: |p| p.body.drag_coefficient_lateral,
+            set: |p, k| p.body.drag_coefficient_lateral = k,
+        }
+    }
+}
 use crate::physics::vehicle::{FinDriveMode, PlantError, PlantInput, TailDriveMode, Vehicle};
 
 /// A vehicle in trimmed straight cruise at `speed_m_s`, tail at constant frequency, fins

@@ -1,24 +1,30 @@
-//! The manoeuvring-map sweep (issue 2 item 6; paper §3.2, Table 3): for each fin-motor frequency
-//! and swimming speed, trim the tail to straight cruise at that speed, run the fin crank at the
-//! constant frequency, wait for a steady turn, and measure the turnabout radius (BL) from the
-//! centre-of-mass path.
+//! The manoeuvring-map sweep (paper §3.2, Table 3): for each fin-motor frequency and swimming
+//! speed, trim the tail to straight cruise at that speed, then hold that tail frequency while the
+//! fin crank runs at the constant frequency, wait for a steady turn, and measure the turnabout
+//! radius (BL) from the centre-of-mass path.
 //!
-//! Swimming speed: Table 3's "fish swimming speed" is read as the speed of the fish in the turn
-//! (Eq. 8's V is the cruising velocity while the fins beat; Fig. 10 evaluates the fins at those
-//! V). So the tail is first trimmed to straight cruise at V ([`Vehicle::trim_cruise`]), then,
-//! with the fins running, its frequency is corrected window by window (f ∝ U at the
-//! thrust–drag balance) until the turn's mean CoM speed is V.
+//! Procedure (§3.2): "the tail undulation frequency was suitably set in order to obtain a steady
+//! cruising condition with forward speed V", then "the angular velocity of the motor driving the
+//! pectoral fin mechanism was varied". So V is the straight-cruise speed of the trimmed tail, and
+//! the tail frequency is held in the turn; each cell reports the turn's own speed over V. The
+//! speed-holding re-trim (the tail corrected window by window until the turn's mean CoM speed is
+//! V) is an option, [`SweepSettings::hold_speed`], off by default.
 //!
 //! Measurement: every signal (heading, CoM x, y) is box-averaged over one tail period and then
 //! one fin period, which removes both periodic wiggles exactly for any frequency ratio. The turn
 //! is steady when, for `steady_windows` consecutive windows of `hold_window_s`, the mean CoM
-//! speed is within `speed_tolerance` of V and the mean yaw rate within `rate_tolerance` of the
-//! previous window's. The radius is then a least-squares (Kåsa) circle fit to the smoothed CoM
-//! path over the fit window. The fin and tail phases drift relative to each other, which
-//! modulates the turn slowly (±10% in 16 s windows when the frequencies are near a low-order
-//! ratio); the fit window is therefore a whole number of the slowest drift periods
-//! `1/|n f_fin − m f_tail|` (n, m ≤ 3) of at least `fit_window_s` (30 s), capped at
-//! `max_fit_window_s` (100 s, beyond which the phases are nearly locked over the window).
+//! speed and the mean yaw rate are each within `steady_tolerance` of the previous window's (and,
+//! with `hold_speed`, the speed within `speed_tolerance` of V). The radius is then a
+//! least-squares (Kåsa) circle fit to the smoothed CoM path over the fit window, reported with
+//! the arc it covered and checked against the kinematic radius (mean path speed / mean yaw rate):
+//! they must agree within `radius_agreement`, or the cell says why not. The fin and tail phases
+//! drift relative to each other, which modulates the turn slowly; the fit window is therefore a
+//! whole number of the slowest drift periods `1/|n f_fin − m f_tail|` (n, m ≤ 3) of at least
+//! `fit_window_s`, capped at `max_fit_window_s`.
+//!
+//! A cell never aborts the sweep: a turn that does not settle within `max_time_s`, a path that
+//! is not a circle, or a trim that fails is reported in that cell (radius absent, with the
+//! reason).
 //!
 //! Note: with quadratic (Eq. 12) damping, quadratic fin forces and the tail trimmed so f ∝ U,
 //! the equations are invariant under scaling time by the fin frequency and velocities with it,
@@ -37,14 +43,18 @@ pub const PAPER_SPEED_BL_S: [f64; 4] = [0.125, 0.25, 0.5, 1.0];
 /// Settings of the turn measurement.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SweepSettings {
-    /// Length of each speed-hold window (s, rounded up to whole fin beats).
+    /// Re-trim the tail window by window to hold the turn's speed at V (off: the paper's
+    /// procedure, the tail held at its straight-cruise trim).
+    pub hold_speed: bool,
+    /// Length of each settling window (s, rounded up to whole fin beats).
     pub hold_window_s: f64,
     /// Every window spans at least this many fin beats (the fit window twice as many).
     pub min_window_beats: u32,
-    /// Steady when the window's mean CoM speed is within this fraction of the cell's speed …
+    /// With `hold_speed`: steady only when the window's mean CoM speed is within this fraction
+    /// of the cell's speed …
     pub speed_tolerance: f64,
-    /// … and its mean yaw rate within this fraction of the previous window's …
-    pub rate_tolerance: f64,
+    /// … and the mean speed and yaw rate within this fraction of the previous window's …
+    pub steady_tolerance: f64,
     /// … for this many consecutive windows.
     pub steady_windows: u32,
     /// Give up after this much simulated time (s) without a steady turn.
@@ -56,6 +66,8 @@ pub struct SweepSettings {
     pub max_fit_window_s: f64,
     /// Samples per beat of the faster of fin and tail.
     pub samples_per_beat: u32,
+    /// The circle fit and the kinematic radius must agree within this fraction.
+    pub radius_agreement: f64,
     /// Keep the CoM path for plotting.
     pub record_path: bool,
 }
@@ -63,15 +75,17 @@ pub struct SweepSettings {
 impl Default for SweepSettings {
     fn default() -> Self {
         SweepSettings {
+            hold_speed: false,
             hold_window_s: 6.0,
             min_window_beats: 8,
             speed_tolerance: 0.02,
-            rate_tolerance: 0.2,
+            steady_tolerance: 0.02,
             steady_windows: 2,
             max_time_s: 600.0,
             fit_window_s: 30.0,
             max_fit_window_s: 100.0,
             samples_per_beat: 16,
+            radius_agreement: 0.02,
             record_path: false,
         }
     }
@@ -82,20 +96,48 @@ impl Default for SweepSettings {
 pub struct CellResult {
     /// Fin-motor (crank) frequency (Hz).
     pub motor_hz: f64,
-    /// Trimmed straight-cruise speed (BL/s).
+    /// Trimmed straight-cruise speed V (BL/s).
     pub speed_bl_s: f64,
-    /// Turnabout radius of the CoM path (BL).
-    pub radius_bl: f64,
-    /// Trimmed tail-beat frequency (Hz).
+    /// Turnabout radius of the CoM path from the circle fit (BL); `None` when the cell did
+    /// not settle or the path is not a circle (`note` says why).
+    pub radius_bl: Option<f64>,
+    /// Mean path speed over mean yaw rate in the fit window (BL), when the turn settled.
+    pub kinematic_radius_bl: Option<f64>,
+    /// Arc of the circle the fit window covered (rad).
+    pub arc_rad: f64,
+    /// Tail-beat frequency in the turn (Hz): the straight-cruise trim, or the speed hold's.
     pub tail_hz: f64,
     /// Mean yaw rate in the steady turn (rad/s).
     pub yaw_rate_rad_s: f64,
-    /// Mean CoM speed along the turn (m/s): the cell's swimming speed after the speed hold.
+    /// Mean CoM speed along the turn (m/s).
     pub turn_speed_m_s: f64,
+    /// Turn speed over V.
+    pub turn_speed_ratio: f64,
     /// Simulated time of the cell (s).
     pub simulated_s: f64,
+    /// Why the radius is absent, or why the fit and kinematic radii disagree; empty if fine.
+    pub note: String,
     /// CoM path (world, m) if recorded: from the start of the turn to the end of the fit.
     pub path_m: Vec<[f64; 2]>,
+}
+
+impl CellResult {
+    fn failed(motor_hz: f64, speed_bl_s: f64, note: String) -> Self {
+        CellResult {
+            motor_hz,
+            speed_bl_s,
+            radius_bl: None,
+            kinematic_radius_bl: None,
+            arc_rad: 0.0,
+            tail_hz: f64::NAN,
+            yaw_rate_rad_s: f64::NAN,
+            turn_speed_m_s: f64::NAN,
+            turn_speed_ratio: f64::NAN,
+            simulated_s: 0.0,
+            note,
+            path_m: Vec::new(),
+        }
+    }
 }
 
 /// Why a sweep failed.
@@ -103,14 +145,6 @@ pub struct CellResult {
 pub enum SweepError {
     #[error(transparent)]
     Plant(#[from] PlantError),
-    #[error("{motor_hz} Hz, {speed_bl_s} BL/s: no steady turn within {max_time_s} s")]
-    NotSteady {
-        motor_hz: f64,
-        speed_bl_s: f64,
-        max_time_s: f64,
-    },
-    #[error("{motor_hz} Hz, {speed_bl_s} BL/s: the CoM path is not a circle (no turn)")]
-    NoTurn { motor_hz: f64, speed_bl_s: f64 },
     #[error("invalid grid value {value} for {what}: allowed {allowed}")]
     BadGrid {
         what: &'static str,
@@ -142,7 +176,8 @@ pub fn validate_grid(motor_hz: &[f64], speed_bl_s: &[f64]) -> Result<(), SweepEr
     Ok(())
 }
 
-/// Simulate one cell: straight trim, fins on, speed hold, steady check, circle fit.
+/// Simulate one cell: straight trim, fins on, settle, circle fit. Only a bad grid value is
+/// an error; a failed trim or an unsettled turn is reported in the cell.
 pub fn run_cell(
     params: &VehicleParams,
     motor_hz: f64,
@@ -150,8 +185,10 @@ pub fn run_cell(
     settings: &SweepSettings,
 ) -> Result<CellResult, SweepError> {
     validate_grid(&[motor_hz], &[speed_bl_s])?;
-    let (v, tail_hz) = trimmed_vehicle(params, speed_bl_s)?;
-    run_trimmed_cell(v, tail_hz, motor_hz, speed_bl_s, settings)
+    Ok(match trimmed_vehicle(params, speed_bl_s) {
+        Ok((v, tail_hz)) => run_trimmed_cell(v, tail_hz, motor_hz, speed_bl_s, settings),
+        Err(e) => CellResult::failed(motor_hz, speed_bl_s, format!("trim failed: {e}")),
+    })
 }
 
 /// A vehicle in steady straight cruise at `speed_bl_s` (tail at constant frequency, fins
@@ -176,8 +213,7 @@ pub fn run_trimmed_cell(
     motor_hz: f64,
     speed_bl_s: f64,
     settings: &SweepSettings,
-) -> Result<CellResult, SweepError> {
-    validate_grid(&[motor_hz], &[speed_bl_s])?;
+) -> CellResult {
     let bl = v.body_length_m();
     let speed_m_s = speed_bl_s * bl;
     let mut tail_hz = trimmed_tail_hz;
@@ -186,39 +222,57 @@ pub fn run_trimmed_cell(
     });
     let t_start = v.state().time_s;
     let mut path = Vec::new();
-    // Speed hold: the tail frequency is corrected window by window until the turn's mean CoM
-    // speed is the cell's swimming speed and the mean yaw rate has stopped changing.
     let hold_beats = (settings.hold_window_s * motor_hz)
         .ceil()
         .max(f64::from(settings.min_window_beats)) as u32;
-    let mut prev_rate: Option<f64> = None;
+    let mut prev: Option<(f64, f64)> = None;
     let mut calm = 0;
     loop {
         let w = measure_window(&mut v, motor_hz, tail_hz, hold_beats, settings, &mut path);
+        let last = (w.yaw_rate_rad_s, w.speed_m_s);
         let speed_err = w.speed_m_s / speed_m_s - 1.0;
-        let rate_ok = prev_rate
-            .is_some_and(|p| (w.yaw_rate_rad_s - p).abs() < settings.rate_tolerance * p.abs());
-        prev_rate = Some(w.yaw_rate_rad_s);
-        calm = if rate_ok && speed_err.abs() < settings.speed_tolerance {
-            calm + 1
-        } else {
-            0
-        };
+        let close = |a: f64, b: f64| (a - b).abs() <= settings.steady_tolerance * b.abs();
+        let steady = prev.is_some_and(|(r, u)| close(w.yaw_rate_rad_s, r) && close(w.speed_m_s, u));
+        let on_speed = !settings.hold_speed || speed_err.abs() < settings.speed_tolerance;
+        prev = Some((w.yaw_rate_rad_s, w.speed_m_s));
+        calm = if steady && on_speed { calm + 1 } else { 0 };
         if calm >= settings.steady_windows {
             break;
         }
-        if speed_err.abs() > 0.2 * settings.speed_tolerance && w.speed_m_s > 0.0 {
+        if settings.hold_speed
+            && speed_err.abs() > 0.2 * settings.speed_tolerance
+            && w.speed_m_s > 0.0
+        {
             // Thrust ∝ f², drag ∝ U²: f ∝ U at the balance; half-gain against the slow
             // fin/tail phase modulation.
             tail_hz *= (speed_m_s / w.speed_m_s).clamp(0.5, 2.0).sqrt();
             v.set_tail_mode(TailDriveMode::ConstantFrequency { tail_hz });
         }
+        if !(w.speed_m_s.is_finite() && w.yaw_rate_rad_s.is_finite()) {
+            return CellResult {
+                tail_hz,
+                simulated_s: v.state().time_s - t_start,
+                path_m: path,
+                ..CellResult::failed(motor_hz, speed_bl_s, "non-finite state".to_string())
+            };
+        }
         if v.state().time_s - t_start > settings.max_time_s {
-            return Err(SweepError::NotSteady {
-                motor_hz,
-                speed_bl_s,
-                max_time_s: settings.max_time_s,
-            });
+            return CellResult {
+                tail_hz,
+                yaw_rate_rad_s: last.0,
+                turn_speed_m_s: last.1,
+                turn_speed_ratio: last.1 / speed_m_s,
+                simulated_s: v.state().time_s - t_start,
+                path_m: path,
+                ..CellResult::failed(
+                    motor_hz,
+                    speed_bl_s,
+                    format!(
+                        "no steady turn within {} s (last window: yaw rate {:.4} rad/s, speed {:.4} m/s)",
+                        settings.max_time_s, last.0, last.1
+                    ),
+                )
+            };
         }
     }
     let fit_s = fit_window_s(motor_hz, tail_hz, settings);
@@ -226,20 +280,46 @@ pub fn run_trimmed_cell(
         .ceil()
         .max(2.0 * f64::from(settings.min_window_beats)) as u32;
     let w = measure_window(&mut v, motor_hz, tail_hz, fit_beats, settings, &mut path);
-    let (_, _, r_m) = circle_fit(&w.smoothed_com_m).ok_or(SweepError::NoTurn {
+    let kinematic_bl = w.speed_m_s / w.yaw_rate_rad_s.abs() / bl;
+    let arc_rad = w.heading_change_rad.abs();
+    let base = CellResult {
         motor_hz,
         speed_bl_s,
-    })?;
-    Ok(CellResult {
-        motor_hz,
-        speed_bl_s,
-        radius_bl: r_m / bl,
+        radius_bl: None,
+        kinematic_radius_bl: Some(kinematic_bl),
+        arc_rad,
         tail_hz,
         yaw_rate_rad_s: w.yaw_rate_rad_s,
         turn_speed_m_s: w.speed_m_s,
-        simulated_s: v.state().time_s,
+        turn_speed_ratio: w.speed_m_s / speed_m_s,
+        simulated_s: v.state().time_s - t_start,
+        note: String::new(),
         path_m: path,
-    })
+    };
+    match circle_fit(&w.smoothed_com_m) {
+        None => CellResult {
+            note: "the CoM path is not a circle (no turn)".to_string(),
+            ..base
+        },
+        Some((_, _, r_m)) => {
+            let fit_bl = r_m / bl;
+            let disagreement = fit_bl / kinematic_bl - 1.0;
+            let note = if disagreement.abs() <= settings.radius_agreement {
+                String::new()
+            } else {
+                format!(
+                    "circle fit {fit_bl:.3} BL and kinematic radius {kinematic_bl:.3} BL differ by {:.1}% over a {:.0} deg arc: the path is not a steady circle there",
+                    100.0 * disagreement,
+                    arc_rad.to_degrees()
+                )
+            };
+            CellResult {
+                radius_bl: Some(fit_bl),
+                note,
+                ..base
+            }
+        }
+    }
 }
 
 /// Slowest beat period (s) between low harmonics of the fin and tail frequencies,
@@ -270,6 +350,8 @@ fn fit_window_s(motor_hz: f64, tail_hz: f64, settings: &SweepSettings) -> f64 {
 
 /// What one measurement window saw.
 struct Window {
+    /// Change of the doubly smoothed heading over the window (rad).
+    heading_change_rad: f64,
     /// Mean yaw rate (rad/s) from the doubly smoothed heading.
     yaw_rate_rad_s: f64,
     /// Mean CoM speed (m/s) along the doubly smoothed path.
@@ -325,14 +407,15 @@ fn measure_window(
         })
         .collect();
     let t0 = n0 as f64 * dt_s;
-    let yaw_rate_rad_s = (heading.double_mean(t1, tail_period_s, fin_period_s)
-        - heading.double_mean(t0, tail_period_s, fin_period_s))
-        / (t1 - t0);
+    let heading_change_rad = heading.double_mean(t1, tail_period_s, fin_period_s)
+        - heading.double_mean(t0, tail_period_s, fin_period_s);
+    let yaw_rate_rad_s = heading_change_rad / (t1 - t0);
     let length_m: f64 = smoothed_com_m
         .windows(2)
         .map(|p| (p[1][0] - p[0][0]).hypot(p[1][1] - p[0][1]))
         .sum();
     Window {
+        heading_change_rad,
         yaw_rate_rad_s,
         speed_m_s: length_m / (t1 - t0),
         smoothed_com_m,
@@ -388,6 +471,7 @@ impl Averager {
 }
 
 /// Run every (motor_hz × speed_bl_s) cell, motor-major order, on `threads` threads (≥ 1).
+/// Only a bad grid is an error: every cell is reported, settled or not.
 pub fn run_sweep(
     params: &VehicleParams,
     motor_hz: &[f64],
@@ -397,21 +481,21 @@ pub fn run_sweep(
 ) -> Result<Vec<CellResult>, SweepError> {
     validate_grid(motor_hz, speed_bl_s)?;
     // One straight-cruise trim per speed, shared by every motor frequency.
-    let trims: Vec<(Vehicle, f64)> = speed_bl_s
+    let trims: Vec<Result<(Vehicle, f64), String>> = speed_bl_s
         .iter()
-        .map(|&s| trimmed_vehicle(params, s))
-        .collect::<Result<_, _>>()?;
+        .map(|&s| trimmed_vehicle(params, s).map_err(|e| e.to_string()))
+        .collect();
     let cells: Vec<(f64, usize)> = motor_hz
         .iter()
         .flat_map(|&m| (0..speed_bl_s.len()).map(move |k| (m, k)))
         .collect();
-    let run = |&(m, k): &(f64, usize)| {
-        let (v, tail_hz) = &trims[k];
-        run_trimmed_cell(v.clone(), *tail_hz, m, speed_bl_s[k], settings)
+    let run = |&(m, k): &(f64, usize)| match &trims[k] {
+        Ok((v, tail_hz)) => run_trimmed_cell(v.clone(), *tail_hz, m, speed_bl_s[k], settings),
+        Err(e) => CellResult::failed(m, speed_bl_s[k], format!("trim failed: {e}")),
     };
     let threads = threads.clamp(1, cells.len().max(1));
     if threads == 1 {
-        return cells.iter().map(run).collect();
+        return Ok(cells.iter().map(run).collect());
     }
     // Dynamic scheduling: cells differ in length by 10x, so workers take the next cell from a
     // shared counter and send (index, result) back.
@@ -432,18 +516,19 @@ pub fn run_sweep(
         }
     });
     drop(tx);
-    let mut out: Vec<Option<Result<CellResult, SweepError>>> = vec![None; cells.len()];
+    let mut out: Vec<Option<CellResult>> = vec![None; cells.len()];
     for (i, r) in rx {
         out[i] = Some(r);
     }
-    out.into_iter()
-        .map(|r| {
-            r.unwrap_or(Err(SweepError::NoTurn {
-                motor_hz: f64::NAN,
-                speed_bl_s: f64::NAN,
-            }))
+    Ok(out
+        .into_iter()
+        .zip(&cells)
+        .map(|(r, &(m, k))| {
+            r.unwrap_or_else(|| {
+                CellResult::failed(m, speed_bl_s[k], "worker thread lost".to_string())
+            })
         })
-        .collect()
+        .collect())
 }
 
 /// Least-squares (Kåsa) circle through points: (centre x, centre y, radius), in the points'

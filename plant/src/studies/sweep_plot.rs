@@ -91,7 +91,10 @@ fn draw(path: &Path, cells: &[CellResult], bl: f64) -> Result<(), Box<dyn std::e
     }
 
     // Radius map.
-    let max_r = cells.iter().map(|c| c.radius_bl).fold(1.0, f64::max);
+    let max_r = cells
+        .iter()
+        .filter_map(|c| c.radius_bl)
+        .fold(1.0, f64::max);
     let max_v = cells.iter().map(|c| c.speed_bl_s).fold(0.1, f64::max);
     let mut chart = ChartBuilder::on(&right)
         .caption("Turnabout radius (cf. paper Table 3)", ("sans-serif", 22))
@@ -110,7 +113,7 @@ fn draw(path: &Path, cells: &[CellResult], bl: f64) -> Result<(), Box<dyn std::e
         let mut pts: Vec<(f64, f64)> = cells
             .iter()
             .filter(|c| c.motor_hz == m)
-            .map(|c| (c.speed_bl_s, c.radius_bl))
+            .filter_map(|c| c.radius_bl.map(|r| (c.speed_bl_s, r)))
             .collect();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
         chart

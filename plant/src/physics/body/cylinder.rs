@@ -9,16 +9,20 @@
 //! Quadratic damping (Table 2): X_u|u| = ρ A_f c_D,f / 2 (A_f = πR²), Y_v|v| = ρ A_l c_D,l / 2,
 //! N_r|r| = ρ A_l c_D,l L³ / 16 (A_l = 2RL), used exactly as the table prints them.
 //!
-//! Deviation from Eq. 12 as printed: the added-mass Coriolis terms there read
-//! `−Y_v̇ v r` (surge) and `+X_u̇ u r` (sway) and omit the Munk moment. The Kirchhoff equations of
-//! a body in ideal fluid (Fossen 2011, §6.4) give, with positive coefficients,
-//! `(m+X_u̇) u̇ − (m+Y_v̇) v r`, `(m+Y_v̇) v̇ + (m+X_u̇) u r` and the moment `(Y_v̇ − X_u̇) u v`.
-//! We use the Kirchhoff form ([`Cylinder::coriolis`]) for the surge and sway terms: it conserves
-//! kinetic energy, which the printed signs do not. The Munk moment is scaled by a factor
-//! `k_M ∈ [0, 1]` (`[body] munk_moment_factor`): k_M = 0 is Eq. 12 as printed (no Munk moment),
-//! k_M = 1 ideal (potential) flow. Real slender bodies lie in between, because the separated
-//! cross-flow carries part of the ideal-flow pressure field away; k_M is the one scalar
-//! calibrated to the paper's 1 Hz / 0.25 BL/s cell (see `configs/vehicle.toml`).
+//! Coupling terms ([`Coupling`], `[model] coupling`):
+//! - `printed` (paper profile): Eq. 12 as printed, `m(u̇ − vr) = −X_u̇ u̇ − Y_v̇ v r …`,
+//!   `m(v̇ + ur) = −Y_v̇ v̇ + X_u̇ u r …`, `I_z ṙ = −N_ṙ ṙ …`: the added-mass coupling terms with
+//!   the printed signs and no Munk moment. (With neutral buoyancy Y_v̇ = m, so the surge coupling
+//!   vanishes and the sway coupling is 0.9 m u r.) These terms do work (they are not the
+//!   Kirchhoff ones), which is what the print says.
+//! - `kirchhoff` (corrected profile): the Kirchhoff equations of a body in ideal fluid (Fossen
+//!   2011, §6.4), `(m+X_u̇) u̇ − (m+Y_v̇) v r`, `(m+Y_v̇) v̇ + (m+X_u̇) u r` and the Munk moment
+//!   `(Y_v̇ − X_u̇) u v`, which conserve kinetic energy; the Munk moment is scaled by
+//!   `k_M ∈ [0, 1]` (`[body] munk_moment_factor`), 1 = ideal flow; real slender bodies lie in
+//!   between, because the separated cross-flow carries part of the ideal-flow pressure field
+//!   away.
+
+use crate::physics::model::Coupling;
 
 /// Hydrodynamic and inertial properties of one cylinder of the chain.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,8 +47,10 @@ pub struct Cylinder {
     pub damping_y_kg_m: f64,
     /// N_r|r| (kg m²), Table 2.
     pub damping_r_kg_m2: f64,
-    /// Munk-moment factor k_M ∈ [0, 1] (see the module doc).
+    /// Munk-moment factor k_M ∈ [0, 1] (Kirchhoff coupling only, see the module doc).
     pub munk_moment_factor: f64,
+    /// Which added-mass coupling terms (see the module doc).
+    pub coupling: Coupling,
 }
 
 impl Cylinder {
@@ -77,6 +83,7 @@ impl Cylinder {
             damping_y_kg_m: 0.5 * rho * lateral_area_m2 * drag_coefficient_lateral,
             damping_r_kg_m2: rho * lateral_area_m2 * drag_coefficient_lateral * l.powi(3) / 16.0,
             munk_moment_factor: 1.0,
+            coupling: Coupling::Kirchhoff,
         }
     }
 
@@ -99,17 +106,25 @@ impl Cylinder {
         ]
     }
 
-    /// Coriolis–centripetal vector C(ν)ν of rigid body plus added mass (Kirchhoff form, Munk
-    /// moment scaled by k_M, see the module doc): the equations of motion are `M ν̇ + C(ν)ν = τ`.
-    /// With k_M = 1 it does no work.
+    /// Coriolis–centripetal vector C(ν)ν of rigid body plus added mass (see the module doc):
+    /// the equations of motion are `M ν̇ + C(ν)ν = τ`. Kirchhoff with k_M = 1 does no work.
     pub fn coriolis(&self, nu: [f64; 3]) -> [f64; 3] {
-        let [m11, m22, _] = self.mass_diagonal();
         let [u, v, r] = nu;
-        [
-            -m22 * v * r,
-            m11 * u * r,
-            self.munk_moment_factor * (m22 - m11) * u * v,
-        ]
+        match self.coupling {
+            Coupling::Kirchhoff => {
+                let [m11, m22, _] = self.mass_diagonal();
+                [
+                    -m22 * v * r,
+                    m11 * u * r,
+                    self.munk_moment_factor * (m22 - m11) * u * v,
+                ]
+            }
+            Coupling::Printed => [
+                -(self.mass_kg - self.added_mass_y_kg) * v * r,
+                (self.mass_kg - self.added_mass_x_kg) * u * r,
+                0.0,
+            ],
+        }
     }
 }
 
@@ -138,6 +153,24 @@ mod tests {
             let power = nu[0] * cv[0] + nu[1] * cv[1] + nu[2] * cv[2];
             assert!(power.abs() < 1e-12, "power {power}");
         }
+    }
+
+    #[test]
+    fn printed_coupling_has_the_printed_signs_and_no_munk_moment() {
+        let c = Cylinder {
+            coupling: Coupling::Printed,
+            ..Cylinder::new(0.5, 0.06, 1000.0, 0.5, 1.0, 0.1)
+        };
+        let (u, v, r) = (0.3, -0.1, 0.7);
+        let cv = c.coriolis([u, v, r]);
+        // m(u̇ − vr) = −X_u̇ u̇ − Y_v̇ v r ⇒ C_x = −m v r + Y_v̇ v r.
+        assert!((cv[0] - (-c.mass_kg * v * r + c.added_mass_y_kg * v * r)).abs() < 1e-12);
+        // m(v̇ + ur) = −Y_v̇ v̇ + X_u̇ u r ⇒ C_y = m u r − X_u̇ u r.
+        assert!((cv[1] - (c.mass_kg * u * r - c.added_mass_x_kg * u * r)).abs() < 1e-12);
+        assert_eq!(cv[2], 0.0);
+        // Unlike Kirchhoff, it does work.
+        let power = u * cv[0] + v * cv[1] + r * cv[2];
+        assert!(power.abs() > 1e-4, "power {power}");
     }
 
     #[test]

@@ -33,6 +33,7 @@ fn kin(yaw_deg: f64, rate: f64, accel: f64, pitch_rad: f64) -> FinKinematics {
         dyaw_dtheta: 1.0,
         d2yaw_dtheta2: 0.0,
         phase: BeatPhase::Power,
+        glyph_length_over_pivot: 1.0,
     }
 }
 

@@ -191,6 +191,9 @@ pub struct FinKinematics {
     pub d2yaw_dtheta2: f64,
     /// Beat phase at this crank angle.
     pub phase: BeatPhase,
+    /// Glyph length over pivot distance, s/h: the factor between Eq. 9's γ̇ read with c = h
+    /// and the exact γ̇ (c = s).
+    pub glyph_length_over_pivot: f64,
 }
 
 /// Glyph + Geneva, with the encoder-to-Eq. 9 crank offset.
@@ -311,6 +314,8 @@ impl Mechanism {
             dyaw_dtheta: g1,
             d2yaw_dtheta2: g2,
             phase,
+            glyph_length_over_pivot: self.glyph.glyph_length_m(theta)
+                / self.glyph.pivot_distance_h_m,
         }
     }
 

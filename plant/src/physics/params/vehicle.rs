@@ -7,12 +7,15 @@ use serde::Deserialize;
 use super::{BodyParams, CaudalFinParams, ParamError, SimParams, TailParams, WaterParams};
 use crate::physics::fin::FinParams;
 use crate::physics::mechanism::MechanismParams;
+use crate::physics::model::ModelParams;
 use crate::physics::motor::GearmotorParams;
 
 /// Every parameter of the simulated vehicle.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VehicleParams {
+    /// Which equations: the paper's or the corrected ones, and the readings of the print.
+    pub model: ModelParams,
     pub water: WaterParams,
     pub mechanism: MechanismParams,
     pub fin: FinParams,
@@ -76,6 +79,7 @@ impl VehicleParams {
 
     /// Validate every section and the cross-section consistency.
     pub fn validate(&self) -> Result<(), ParamError> {
+        self.model.validate("model")?;
         self.water.validate("water")?;
         self.mechanism.validate("mechanism")?;
         self.fin.validate("fin")?;
