@@ -1,7 +1,8 @@
 //! `scomber-plant`: the simulated vehicle's command-line front end.
 //!
 //! Subcommands: `sweep` (the manoeuvring map of paper Table 3), `sim` (a mission with the
-//! daemon's core in lockstep), `step` (a heading step judged against the plant's own limit).
+//! daemon's core in lockstep), `step` (a heading step judged against the plant's own limit),
+//! `calibrate` (the controller's plant-derived maps, written into configs/ngc.toml).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -14,6 +15,7 @@ use scomber_plant::physics::params::VehicleParams;
 use scomber_plant::sim_config::SimConfig;
 use scomber_plant::studies::mission_plot::draw_mission;
 use scomber_plant::studies::mission_run::{MissionReport, run_mission};
+use scomber_plant::studies::ngc_maps;
 use scomber_plant::studies::step_response;
 use scomber_plant::studies::sweep::{self, CellResult, SweepSettings};
 use scomber_plant::physics::model::Profile;
@@ -41,6 +43,28 @@ enum Command {
     Sim(SimArgs),
     /// A heading step at a steady cruise, with the plant's own minimum turn time.
     Step(StepArgs),
+    /// Measure the controller's plant-derived maps (cruise, tail, manoeuvring) on the plant.
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct CalibrateArgs {
+    /// Vehicle parameter file (default: the built-in configs/vehicle.toml).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Model profile (overrides `[model] profile` of the config).
+    #[arg(long, value_enum)]
+    profile: Option<ProfileArg>,
+    /// Rewrite the maps in this ngc file (configs/ngc.toml) in place, keeping everything else;
+    /// without it the patched file is printed on stdout.
+    #[arg(long, value_name = "FILE")]
+    write: Option<PathBuf>,
+    /// ngc file to patch when printing (default configs/ngc.toml).
+    #[arg(long, value_name = "FILE", default_value = "configs/ngc.toml")]
+    ngc: PathBuf,
+    /// Worker threads for the turns.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
+    threads: u16,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -138,6 +162,7 @@ fn main() -> ExitCode {
         Command::Hil { config } => scomber_plant::hil::run_hil(&config).map_err(|e| e.to_string()),
         Command::Sim(args) => run_sim(&args),
         Command::Step(args) => run_step(&args),
+        Command::Calibrate(args) => run_calibrate(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -148,19 +173,52 @@ fn main() -> ExitCode {
     }
 }
 
-fn run_sweep(args: &SweepArgs) -> Result<(), String> {
-    let params = match &args.config {
+/// The vehicle file (or the built-in one) with the profile override applied.
+fn vehicle_params(
+    config: &Option<PathBuf>,
+    profile: Option<ProfileArg>,
+) -> Result<VehicleParams, String> {
+    let mut params = match config {
         Some(path) => VehicleParams::load(path),
         None => VehicleParams::default_vehicle(),
     }
     .map_err(|e| e.to_string())?;
-    let mut params = params;
-    if let Some(profile) = args.profile {
+    if let Some(profile) = profile {
         params.model.profile = match profile {
             ProfileArg::Paper => Profile::Paper,
             ProfileArg::Corrected => Profile::Corrected,
         };
     }
+    Ok(params)
+}
+
+fn run_calibrate(args: &CalibrateArgs) -> Result<(), String> {
+    let params = vehicle_params(&args.config, args.profile)?;
+    let target = args.write.as_ref().unwrap_or(&args.ngc);
+    let text = std::fs::read_to_string(target)
+        .map_err(|e| format!("cannot read {}: {e}", target.display()))?;
+    let t0 = Instant::now();
+    let maps = ngc_maps::measure(&params, usize::from(args.threads)).map_err(|e| e.to_string())?;
+    let patched = maps.write_into(&text).map_err(|e| format!("{}: {e}", target.display()))?;
+    match &args.write {
+        Some(path) => {
+            std::fs::write(path, patched)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            eprintln!(
+                "scomber-plant: {:?} profile maps written to {} in {:.2} s",
+                params.model.profile,
+                path.display(),
+                t0.elapsed().as_secs_f64()
+            );
+        }
+        None => print!("{patched}"),
+    }
+    eprint!("{}", ngc_maps::tuning_figures(&params)?);
+    Ok(())
+}
+
+fn run_sweep(args: &SweepArgs) -> Result<(), String> {
+    let params = vehicle_params(&args.config, args.profile)?;
     if let Some(p) = &args.plot
         && p.extension().and_then(|e| e.to_str()) != Some("png")
     {

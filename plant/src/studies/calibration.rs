@@ -1,5 +1,6 @@
-//! Calibration of the controller's maps on the simulated plant (the provenance of the
-//! `[ngc.*]` maps in configs/ngc.toml; on the vehicle the same quantities come from trials).
+//! Measurements of the plant for the controller (the maps in configs/ngc.toml are written by
+//! [`crate::studies::ngc_maps`] from the sweep and [`cruise_tail_hz`]; on the vehicle the same
+//! quantities come from trials), and the one calibrated scalar of the plant itself.
 //!
 //! Everything is measured the way the controller experiences it: the tail at the constant
 //! frequency that trims straight cruise at the speed ([`Vehicle::trim_cruise`], paper Eq. 12/13
@@ -239,35 +240,5 @@ mod tests {
         let f1 = cruise_tail_hz(&p, 0.1).unwrap();
         let f2 = cruise_tail_hz(&p, 0.2).unwrap();
         assert!(f2 > 1.5 * f1, "{f1} {f2}");
-    }
-
-    /// The shipped configs/ngc.toml carries this module's measurements (its provenance): the
-    /// cruise map, the 3 Hz column of the manoeuvring map and the gear ratios.
-    #[test]
-    fn the_shipped_maps_match_the_plant() {
-        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/sim.toml");
-        let cfg = crate::sim_config::SimConfig::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        let ngc = cfg.lockstep_setup().ngc;
-        let p = &cfg.vehicle;
-        assert_eq!(ngc.encoders.fin.gear_ratio, p.fin_motor.gear_ratio);
-        assert_eq!(ngc.encoders.tail.gear_ratio, p.tail_motor.gear_ratio);
-        let cm = &ngc.navigation.cruise_map;
-        for (f, v) in cm.tail_hz.iter().zip(&cm.speed_m_s).skip(1).step_by(3) {
-            let trim = cruise_tail_hz(p, *v).unwrap();
-            assert!(
-                (trim - f).abs() < 0.01 * f,
-                "{v} m/s: map {f} Hz, plant {trim} Hz"
-            );
-        }
-        let m = &ngc.heading_control.manoeuvring_map;
-        let j = m.motor_hz.len() - 1;
-        for (i, v) in m.speed_m_s.iter().enumerate().step_by(2) {
-            let r = steady_turn_rate_rad_s(p, m.motor_hz[j], *v, 15.0, 10.0).unwrap();
-            let map = m.turn_rate_rad_s[i][j];
-            assert!(
-                (r - map).abs() < 0.02 * map,
-                "{v} m/s: map {map}, plant {r}"
-            );
-        }
     }
 }

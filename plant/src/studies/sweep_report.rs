@@ -19,7 +19,8 @@ pub fn cell_radius_bl(
     c.radius_bl.ok_or(c.note)
 }
 
-/// `d ln R / d ln k` at `cell` by a central difference of ±`step` (fraction) in k.
+/// `d ln R / d ln k` at `cell` by a difference of ±`step` (fraction) in k: central, or
+/// one-sided where k ± step leaves the scalar's allowed range.
 pub fn sensitivity(
     params: &VehicleParams,
     scalar: &CalibratedScalar,
@@ -28,13 +29,24 @@ pub fn sensitivity(
     settings: &SweepSettings,
 ) -> Result<f64, String> {
     let k = (scalar.get)(params);
-    let at = |factor: f64| {
+    let with = |factor: f64| {
         let mut p = params.clone();
         (scalar.set)(&mut p, k * factor);
-        cell_radius_bl(&p, cell, settings)
+        p.validate().ok().map(|_| p)
     };
-    let (lo, hi) = (at(1.0 - step)?, at(1.0 + step)?);
-    Ok((hi.ln() - lo.ln()) / ((1.0 + step).ln() - (1.0 - step).ln()))
+    let (lo_f, hi_f) = (
+        if with(1.0 - step).is_some() { 1.0 - step } else { 1.0 },
+        if with(1.0 + step).is_some() { 1.0 + step } else { 1.0 },
+    );
+    if lo_f == hi_f {
+        return Err(format!("{} cannot move within its range", scalar.key));
+    }
+    let at = |factor: f64| match with(factor) {
+        Some(p) => cell_radius_bl(&p, cell, settings),
+        None => Err(format!("{} x {factor} is out of range", scalar.key)),
+    };
+    let (lo, hi) = (at(lo_f)?, at(hi_f)?);
+    Ok((hi.ln() - lo.ln()) / (hi_f.ln() - lo_f.ln()))
 }
 
 /// The report printed by `scomber-plant sweep --readings`.
