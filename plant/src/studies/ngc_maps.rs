@@ -8,7 +8,7 @@
 //!   sweep ([`crate::studies::sweep`]) on the paper's grid — the tail held at its cruise trim (as
 //!   the daemon holds it), the fin crank at the column's frequency; `turn_rate_rad_s` is its mean
 //!   yaw rate, `turn_speed_factor` its mean path speed over the row's cruise speed (the dead
-//!   reckoning needs it when the fins slow the fish).
+//!   reckoning needs it when the fins slow the fish), capped at 1 as the daemon requires.
 //!
 //! On the vehicle these come from straight and turning trials instead.
 
@@ -92,7 +92,9 @@ pub fn measure(params: &VehicleParams, threads: usize) -> Result<NgcMaps, MapsEr
         let j = PAPER_MOTOR_HZ.iter().position(|&m| m == c.motor_hz);
         if let (Some(i), Some(j)) = (i, j) {
             rate[i][j] = c.yaw_rate_rad_s.abs();
-            factor[i][j] = c.turn_speed_ratio;
+            // The daemon accepts factors in [0.01, 1] (its dead reckoning assumes a turn never
+            // speeds the fish up); the paper profile's printed coupling terms do, by up to ~3 %.
+            factor[i][j] = c.turn_speed_ratio.clamp(0.01, 1.0);
         }
     }
     Ok(NgcMaps {
