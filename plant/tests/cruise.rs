@@ -1,6 +1,7 @@
 //! Straight cruise: the simulated speed matches the analytic thrust–drag balance, and the
 //! trim reaches the commanded speed with the full undulating tail.
 
+use scomber_plant::physics::model::Profile;
 use scomber_plant::physics::params::VehicleParams;
 use scomber_plant::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
 
@@ -122,11 +123,9 @@ fn motor_driven_vehicle_swims_and_counts_encoder_and_energy() {
 }
 
 /// Mean yaw rates (rad/s) over 0–50 s and 250–300 s of straight cruise at 0.4 m/s after a
-/// 0.1 rad/s yaw kick, for a given Munk-moment factor.
-fn yaw_after_kick(munk_moment_factor: f64) -> (f64, f64) {
-    let mut p = VehicleParams::default_vehicle().expect("default params");
-    p.body.munk_moment_factor = munk_moment_factor;
-    let mut v = Vehicle::new(&p).expect("vehicle");
+/// 0.1 rad/s yaw kick.
+fn yaw_after_kick(p: &VehicleParams) -> (f64, f64) {
+    let mut v = Vehicle::new(p).expect("vehicle");
     v.set_fin_mode(FinDriveMode::ConstantCrankRate {
         crank_rate_rad_s: 0.0,
     });
@@ -147,23 +146,25 @@ fn yaw_after_kick(munk_moment_factor: f64) -> (f64, f64) {
 }
 
 #[test]
-fn straight_swimming_is_directionally_stable_with_the_calibrated_munk_factor() {
+fn straight_swimming_is_directionally_stable_in_both_shipped_profiles() {
     // [5]'s robot swims straight: a yaw disturbance must die out without fin input.
-    // Lightly damped (the calibration cell sits near the stability boundary, see vehicle.toml).
-    let (early, late) = yaw_after_kick(
-        VehicleParams::default_vehicle()
-            .expect("p")
-            .body
-            .munk_moment_factor,
-    );
-    eprintln!("calibrated: early {early} late {late} rad/s");
-    assert!(
-        late.abs() < 0.3 * early.abs(),
-        "no decay: {early} -> {late} rad/s"
-    );
-    assert!(late.abs() < 0.002, "mean yaw rate {late} rad/s");
+    let shipped = VehicleParams::default_vehicle().expect("p");
+    for profile in [Profile::Paper, Profile::Corrected] {
+        let mut p = shipped.clone();
+        p.model.profile = profile;
+        let (early, late) = yaw_after_kick(&p);
+        eprintln!("{profile:?}: early {early} late {late} rad/s");
+        assert!(
+            late.abs() < 0.3 * early.abs(),
+            "{profile:?}: no decay: {early} -> {late} rad/s"
+        );
+        assert!(late.abs() < 0.002, "{profile:?}: mean yaw rate {late} rad/s");
+    }
     // The check can fail: with the full ideal-flow Munk moment the fish spirals.
-    let (_, ideal_late) = yaw_after_kick(1.0);
+    let mut ideal = shipped;
+    ideal.model.profile = Profile::Corrected;
+    ideal.body.munk_moment_factor = 1.0;
+    let (_, ideal_late) = yaw_after_kick(&ideal);
     assert!(ideal_late.abs() > 0.05, "mean yaw rate {ideal_late} rad/s");
 }
 

@@ -318,22 +318,35 @@ mod tests {
     use crate::physics::integrator::rk4_step;
     use crate::physics::tail::TailWave;
 
-    fn undamped_chain() -> Chain {
-        let mk = |l: f64, r: f64| {
-            let mut c = Cylinder::new(l, r, 1000.0, 0.5, 1.0, 0.1);
+    use crate::physics::model::Coupling;
+    use crate::physics::params::VehicleParams;
+    use crate::physics::vehicle::Vehicle;
+
+    /// The shipped vehicle's chain (configs/vehicle.toml: geometry, masses, added masses) with
+    /// the damping removed and the given added-mass coupling (Munk factor 1 for Kirchhoff: the
+    /// ideal fluid).
+    fn shipped_undamped_chain(coupling: Coupling) -> (Chain, TailWave) {
+        let p = VehicleParams::default_vehicle().expect("shipped vehicle");
+        let mut chain = Vehicle::new(&p).expect("vehicle").chain().clone();
+        for c in &mut chain.bodies {
             c.damping_x_kg_m = 0.0;
             c.damping_y_kg_m = 0.0;
             c.damping_r_kg_m2 = 0.0;
-            c
-        };
-        Chain {
-            bodies: [
-                mk(0.5, 0.06),
-                mk(0.08, 0.042),
-                mk(0.08, 0.027),
-                mk(0.08, 0.015),
-            ],
+            c.coupling = coupling;
+            c.munk_moment_factor = 1.0;
         }
+        let wave = TailWave::from_wave(
+            p.body.tail_link_lengths_m,
+            p.tail.tip_amplitude_m,
+            p.tail.wavelength_m,
+            p.tail.envelope_exponent,
+        )
+        .expect("wave");
+        (chain, wave)
+    }
+
+    fn undamped_chain() -> Chain {
+        shipped_undamped_chain(Coupling::Kirchhoff).0
     }
 
     /// World-frame linear momentum and angular momentum about the world origin (rigid + added).
@@ -356,10 +369,10 @@ mod tests {
         out
     }
 
-    #[test]
-    fn undamped_beating_chain_conserves_momentum() {
-        let chain = undamped_chain();
-        let wave = TailWave::from_wave([0.08; 3], 0.064, 0.8, 2.0).expect("wave");
+    /// Momentum (world x, y, angular about the origin) before and after 2 s of an undamped,
+    /// unforced chain whose tail beats at 2 Hz, from a moving, turning start.
+    fn momentum_drift(coupling: Coupling) -> ([f64; 3], [f64; 3], f64) {
+        let (chain, wave) = shipped_undamped_chain(coupling);
         let phi_rate = 2.0 * std::f64::consts::PI * 2.0;
         let ext = ExternalLoads::default();
         let mut f = |_t: f64, s: &[f64; 7]| {
@@ -395,6 +408,13 @@ mod tests {
             yaw_max = yaw_max.max(s[5]);
         }
         let p1 = momentum(&chain, &chain.pose(&wave.shape(s[6])), &s, phi_rate);
+        (p0, p1, yaw_max - yaw_min)
+    }
+
+    #[test]
+    fn undamped_beating_chain_conserves_momentum_at_the_shipped_parameters() {
+        // The corrected profile's Kirchhoff coupling (ideal fluid) conserves it exactly.
+        let (p0, p1, swing) = momentum_drift(Coupling::Kirchhoff);
         for k in 0..3 {
             assert!(
                 (p1[k] - p0[k]).abs() < 1e-7,
@@ -404,11 +424,12 @@ mod tests {
             );
         }
         // The beating tail makes the forebody yaw-oscillate (recoil).
-        assert!(
-            yaw_max - yaw_min > 0.05,
-            "yaw-rate swing {}",
-            yaw_max - yaw_min
-        );
+        assert!(swing > 0.02, "yaw-rate swing {swing}");
+        // Eq. 12's printed coupling terms (the paper profile) are not the ideal-fluid ones, and
+        // the check sees it: the chain's momentum drifts.
+        let (q0, q1, _) = momentum_drift(Coupling::Printed);
+        let drift = (0..3).map(|k| (q1[k] - q0[k]).abs()).fold(0.0, f64::max);
+        assert!(drift > 1e-4, "printed coupling drift {drift}");
     }
 
     #[test]
