@@ -316,7 +316,15 @@ impl Fins {
             FinAddedMass::Gated => gate * gate,
             FinAddedMass::None => 0.0,
         };
-        let stroke_sign = if kin.yaw_rate_rad_s >= 0.0 { 1.0 } else { -1.0 };
+        // The stroke's direction; a fin at rest has none, and no moment of its own (B and F
+        // then meet the same flow and their drags cancel).
+        let stroke_sign = if kin.yaw_rate_rad_s > 0.0 {
+            1.0
+        } else if kin.yaw_rate_rad_s < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
         let mut out = FinLoads::default();
         for (i, e) in self.elements.iter().enumerate() {
             let mut element_moment = 0.0;
