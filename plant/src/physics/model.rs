@@ -95,6 +95,20 @@ pub enum ChordLayout {
     ElementChords,
 }
 
+/// Where on a blade element its velocity is evaluated and its force acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ElementRadius {
+    /// The element's centre of mass (§3.2: "the relative velocity v ... was calculated in their
+    /// respective centers of mass", the torque "multiplied by the distance of the blade-element
+    /// center of mass from the fin yaw rotation axis"): a trapezoid element's centroid lies
+    /// outward of its midpoint.
+    Centroid,
+    /// The element's midpoint (Eq. 1: "r is the distance from the base of the fin to the midpoint
+    /// of a blade-element").
+    Midpoint,
+}
+
 /// Added-mass coupling terms of Eq. 12.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -151,6 +165,7 @@ pub struct Readings {
     pub fin_net_force: bool,
     pub eq9_rate: Eq9Rate,
     pub chord_layout: ChordLayout,
+    pub element_radius: ElementRadius,
     pub coupling: Coupling,
     pub damping_length: DampingLength,
     pub caudal_thrust: CaudalThrust,
@@ -171,6 +186,7 @@ impl ModelParams {
                 fin_net_force: d.fin_net_force,
                 eq9_rate: d.eq9_rate,
                 chord_layout: d.chord_layout,
+                element_radius: d.element_radius,
                 coupling: d.coupling,
                 damping_length: d.damping_length,
                 caudal_thrust: d.caudal_thrust,
@@ -200,6 +216,7 @@ impl ModelParams {
                     fin_net_force: r.fin_net_force,
                     eq9_rate: r.eq9_rate,
                     chord_layout: r.chord_layout,
+                    element_radius: r.element_radius,
                     coupling: r.coupling,
                     damping_length: r.damping_length,
                     caudal_thrust: r.caudal_thrust,
@@ -221,6 +238,7 @@ pub struct ModelOptions {
     pub fin_net_force: bool,
     pub eq9_rate: Eq9Rate,
     pub chord_layout: ChordLayout,
+    pub element_radius: ElementRadius,
     pub coupling: Coupling,
     pub damping_length: DampingLength,
     pub caudal_thrust: CaudalThrust,
@@ -248,6 +266,7 @@ impl ModelOptions {
                 fin_net_force: false,
                 eq9_rate: Eq9Rate::GlyphLength,
                 chord_layout: ChordLayout::TrapezoidTip,
+                element_radius: ElementRadius::Centroid,
                 coupling: Coupling::Printed,
                 damping_length: DampingLength::PerBody,
                 caudal_thrust: CaudalThrust::CosSquared,
@@ -262,6 +281,7 @@ impl ModelOptions {
                 fin_net_force: true,
                 eq9_rate: Eq9Rate::GlyphLength,
                 chord_layout: ChordLayout::TrapezoidTip,
+                element_radius: ElementRadius::Midpoint,
                 coupling: Coupling::Kirchhoff,
                 damping_length: DampingLength::PerBody,
                 caudal_thrust: CaudalThrust::CosSquared,
@@ -332,6 +352,12 @@ impl ModelParams {
         push("chord_layout", "element_chords", &|p| {
             p.paper.chord_layout = ChordLayout::ElementChords
         });
+        push("element_radius", "centroid", &|p| {
+            p.paper.element_radius = ElementRadius::Centroid
+        });
+        push("element_radius", "midpoint", &|p| {
+            p.paper.element_radius = ElementRadius::Midpoint
+        });
         push("coupling", "printed", &|p| p.paper.coupling = Coupling::Printed);
         push("coupling", "kirchhoff", &|p| {
             p.paper.coupling = Coupling::Kirchhoff
@@ -363,8 +389,8 @@ mod tests {
         p.paper.fin_cn = FinCn::AlphaRamp;
         assert_eq!(p.resolve().fin_cn, FinCn::AlphaRamp);
         let alts = p.alternatives();
-        // Eleven keys, each with exactly one other value.
-        assert_eq!(alts.len(), 11);
+        // Twelve keys, each with exactly one other value.
+        assert_eq!(alts.len(), 12);
         for a in &alts {
             let o = a.params.resolve();
             let base = p.resolve();
@@ -377,6 +403,7 @@ mod tests {
                 o.fin_net_force != base.fin_net_force,
                 o.eq9_rate != base.eq9_rate,
                 o.chord_layout != base.chord_layout,
+                o.element_radius != base.element_radius,
                 o.coupling != base.coupling,
                 o.damping_length != base.damping_length,
                 o.caudal_thrust != base.caudal_thrust,

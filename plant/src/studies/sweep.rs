@@ -55,6 +55,9 @@ pub struct SweepSettings {
     pub speed_tolerance: f64,
     /// … and the mean speed and yaw rate within this fraction of the previous window's …
     pub steady_tolerance: f64,
+    /// (a yaw-rate change below this, rad/s, also counts as steady: nearly straight turns are
+    /// modulated by more than any fraction of their tiny rate) …
+    pub steady_rate_abs_rad_s: f64,
     /// … for this many consecutive windows.
     pub steady_windows: u32,
     /// Give up after this much simulated time (s) without a steady turn.
@@ -80,6 +83,7 @@ impl Default for SweepSettings {
             min_window_beats: 8,
             speed_tolerance: 0.02,
             steady_tolerance: 0.02,
+            steady_rate_abs_rad_s: 5e-4,
             steady_windows: 2,
             max_time_s: 600.0,
             fit_window_s: 30.0,
@@ -232,7 +236,9 @@ pub fn run_trimmed_cell(
         let last = (w.yaw_rate_rad_s, w.speed_m_s);
         let speed_err = w.speed_m_s / speed_m_s - 1.0;
         let close = |a: f64, b: f64| (a - b).abs() <= settings.steady_tolerance * b.abs();
-        let steady = prev.is_some_and(|(r, u)| close(w.yaw_rate_rad_s, r) && close(w.speed_m_s, u));
+        let rate_close = |a: f64, b: f64| close(a, b) || (a - b).abs() <= settings.steady_rate_abs_rad_s;
+        let steady =
+            prev.is_some_and(|(r, u)| rate_close(w.yaw_rate_rad_s, r) && close(w.speed_m_s, u));
         let on_speed = !settings.hold_speed || speed_err.abs() < settings.speed_tolerance;
         prev = Some((w.yaw_rate_rad_s, w.speed_m_s));
         calm = if steady && on_speed { calm + 1 } else { 0 };

@@ -42,7 +42,8 @@ use thiserror::Error;
 
 use crate::physics::mechanism::{BeatPhase, FinKinematics};
 use crate::physics::model::{
-    ChordLayout, Eq9Rate, FinAddedMass, FinCn, FinForce, FinGate, ModelOptions, Profile,
+    ChordLayout, ElementRadius, Eq9Rate, FinAddedMass, FinCn, FinForce, FinGate, ModelOptions,
+    Profile,
 };
 use crate::physics::params::{ParamError, check_closed, check_open_closed};
 
@@ -142,6 +143,7 @@ pub struct FinLaw {
     pub net_force: bool,
     pub eq9_rate: Eq9Rate,
     pub chord_layout: ChordLayout,
+    pub element_radius: ElementRadius,
 }
 
 impl FinLaw {
@@ -156,6 +158,7 @@ impl FinLaw {
             net_force: o.fin_net_force,
             eq9_rate: o.eq9_rate,
             chord_layout: o.chord_layout,
+            element_radius: o.element_radius,
         }
     }
 
@@ -214,8 +217,17 @@ impl Fins {
         let elements = std::array::from_fn(|i| {
             let local = (i as f64 + 0.5) * dl;
             let chord = inner + slope_per_m * (local - dl * 0.5);
+            // A trapezoid element's centroid, from its inner edge: dl (c1 + 2 c2) / (3 (c1 + c2));
+            // the stepped layout's elements are rectangles (centroid = midpoint).
+            let radius_m = match (law.element_radius, law.chord_layout) {
+                (ElementRadius::Centroid, ChordLayout::TrapezoidTip) => {
+                    let (c1, c2) = (chord - 0.5 * slope_per_m * dl, chord + 0.5 * slope_per_m * dl);
+                    p.root_offset_m + i as f64 * dl + dl * (c1 + 2.0 * c2) / (3.0 * (c1 + c2))
+                }
+                _ => p.root_offset_m + local,
+            };
             BladeElement {
-                radius_m: p.root_offset_m + local,
+                radius_m,
                 chord_m: chord,
                 area_m2: chord * dl,
                 added_mass_kg: water_density_kg_m3
