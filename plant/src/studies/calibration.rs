@@ -26,9 +26,9 @@ pub const CALIBRATION_CELL: (f64, f64) = (1.0, 0.25);
 pub const CALIBRATION_RADIUS_BL: f64 = 3.15;
 
 /// The one parameter calibrated on [`CALIBRATION_CELL`]: its key in `configs/vehicle.toml`
-/// and how to read and set it. Shipped: the caudal fin's lateral force coefficient K_L of
-/// Eq. 13 (its value is not printed: the least certain parameter; reasons and range in
-/// `configs/vehicle.toml`), with K_M following it as K_L / 4.
+/// and how to read and set it. Shipped: the forebody radius R of Table 2's cylinder (the paper
+/// gives no diameter: the least certain body parameter; reasons and range in
+/// `configs/vehicle.toml`).
 pub struct CalibratedScalar {
     /// `section.key` in `configs/vehicle.toml`.
     pub key: &'static str,
@@ -40,12 +40,9 @@ impl CalibratedScalar {
     /// The scalar calibrated in the shipped `configs/vehicle.toml`.
     pub fn shipped() -> Self {
         CalibratedScalar {
-            key: "caudal_fin.lateral_coefficient",
-            get: |p| p.caudal_fin.lateral_coefficient,
-            set: |p, k| {
-                p.caudal_fin.lateral_coefficient = k;
-                p.caudal_fin.moment_coefficient = 0.25 * k;
-            },
+            key: "body.forebody_radius_m",
+            get: |p| p.body.forebody_radius_m,
+            set: |p, k| p.body.forebody_radius_m = k,
         }
     }
 }
