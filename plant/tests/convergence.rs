@@ -1,16 +1,30 @@
 //! Integrator convergence with step size on the full plant (turning, tail beating): the error
 //! against a fine reference falls at RK4's order, and the configured step is well converged.
+//!
+//! The paper profile's fin force is switched on and off at the power stroke's ends (C_n = 1.1
+//! in phase 1, 0 otherwise, as §3.2 prints it), a jump in the forcing that fixed-step RK4
+//! integrates at first order; the running-fin trajectory test below therefore uses the
+//! corrected profile (continuous forcing with kinks), and the paper profile is checked on what
+//! the sweep reports.
 
+use scomber_plant::physics::model::Profile;
 use scomber_plant::physics::params::VehicleParams;
+use scomber_plant::studies::sweep::{SweepSettings, run_cell};
 use scomber_plant::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
 
 fn run(step_s: f64, duration_s: f64) -> [f64; 3] {
     run_with(step_s, duration_s, 2.0)
 }
 
-/// Straight start, tail at 1.7 Hz, fin crank at `fin_hz` (0 = parked: smooth forcing).
+/// Straight start, tail at 1.7 Hz, fin crank at `fin_hz` (0 = parked: smooth forcing, the
+/// shipped paper profile; running fins: the corrected profile, whose fin forcing is continuous).
 fn run_with(step_s: f64, duration_s: f64, fin_hz: f64) -> [f64; 3] {
-    let p = VehicleParams::default_vehicle().expect("default params");
+    let mut p = VehicleParams::default_vehicle().expect("default params");
+    p.model.profile = if fin_hz == 0.0 {
+        Profile::Paper
+    } else {
+        Profile::Corrected
+    };
     let mut v = Vehicle::new(&p).expect("vehicle");
     v.set_step_size_s(step_s);
     v.set_fin_mode(FinDriveMode::ConstantCrankRate {
@@ -61,5 +75,28 @@ fn error_falls_with_step_size_and_configured_step_is_converged() {
     assert!(
         at_configured < 1e-5,
         "error {at_configured} m at the configured step"
+    );
+}
+
+/// Paper profile: the calibration cell's radius at the configured step is within 1.5 % of the
+/// radius at a quarter of it (measured: 3.152 BL at 8 ms, 3.176 BL at 2 ms).
+#[test]
+fn paper_profile_calibration_cell_is_converged_at_the_configured_step() {
+    let p = VehicleParams::default_vehicle().expect("default params");
+    let mut fine = p.clone();
+    fine.sim.step_s = p.sim.step_s / 4.0;
+    let s = SweepSettings::default();
+    let r = |p: &VehicleParams| {
+        run_cell(p, 1.0, 0.25, &s)
+            .expect("cell")
+            .radius_bl
+            .expect("radius")
+    };
+    let (coarse_bl, fine_bl) = (r(&p), r(&fine));
+    assert!(
+        (coarse_bl / fine_bl - 1.0).abs() < 0.015,
+        "{coarse_bl} BL at {} s vs {fine_bl} BL at {} s",
+        p.sim.step_s,
+        fine.sim.step_s
     );
 }

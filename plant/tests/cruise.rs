@@ -26,6 +26,10 @@ fn cruise_speed_matches_analytic_thrust_drag_balance() {
     let mut p = VehicleParams::default_vehicle().expect("default params");
     p.body.tail_link_radii_m = [0.001; 3];
     p.body.munk_moment_factor = 0.0;
+    // The corrected profile's Kirchhoff coupling conserves energy, so recoil can only cost
+    // speed; Eq. 12's printed coupling terms (paper profile) feed the sway back into surge and
+    // gain ~0.2 % here instead.
+    p.model.profile = Profile::Corrected;
     // The caudal fin's lateral force and moment shake the chain sideways (recoil); that costs
     // speed through cross-flow drag, which the analytic balance leaves out: first without them.
     let mut p_axial = p.clone();

@@ -62,6 +62,10 @@ pub struct SweepSettings {
     pub steady_windows: u32,
     /// Give up after this much simulated time (s) without a steady turn.
     pub max_time_s: f64,
+    /// After this long (s) unsettled, settling windows span whole fin/tail phase-drift periods …
+    pub drift_windows_after_s: f64,
+    /// … when one is at most this long (s).
+    pub max_drift_window_s: f64,
     /// Minimum length of the circle-fit window (s); rounded up to whole phase-drift periods
     /// (see [`phase_drift_period_s`]) and whole fin beats.
     pub fit_window_s: f64,
@@ -86,6 +90,8 @@ impl Default for SweepSettings {
             steady_rate_abs_rad_s: 5e-4,
             steady_windows: 2,
             max_time_s: 600.0,
+            drift_windows_after_s: 120.0,
+            max_drift_window_s: 40.0,
             fit_window_s: 30.0,
             max_fit_window_s: 100.0,
             samples_per_beat: 16,
@@ -232,7 +238,22 @@ pub fn run_trimmed_cell(
     let mut prev: Option<(f64, f64)> = None;
     let mut calm = 0;
     loop {
-        let w = measure_window(&mut v, motor_hz, tail_hz, hold_beats, settings, &mut path);
+        // A turn that has not settled after `drift_windows_after_s` is usually modulated by the
+        // fin/tail phase drift: from then on each window spans whole drift periods (if they
+        // are short enough), over which the modulation averages out.
+        let beats = if v.state().time_s - t_start > settings.drift_windows_after_s {
+            let drift_s = phase_drift_period_s(motor_hz, tail_hz);
+            if drift_s <= settings.max_drift_window_s {
+                ((settings.hold_window_s / drift_s).ceil().max(1.0) * drift_s * motor_hz).ceil()
+                    as u32
+            } else {
+                hold_beats
+            }
+            .max(hold_beats)
+        } else {
+            hold_beats
+        };
+        let w = measure_window(&mut v, motor_hz, tail_hz, beats, settings, &mut path);
         let last = (w.yaw_rate_rad_s, w.speed_m_s);
         let speed_err = w.speed_m_s / speed_m_s - 1.0;
         let close = |a: f64, b: f64| (a - b).abs() <= settings.steady_tolerance * b.abs();
