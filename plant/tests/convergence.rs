@@ -9,8 +9,8 @@
 
 use scomber_plant::physics::model::Profile;
 use scomber_plant::physics::params::VehicleParams;
-use scomber_plant::studies::sweep::{SweepSettings, run_cell};
 use scomber_plant::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
+use scomber_plant::studies::sweep::{SweepSettings, run_cell};
 
 fn run(step_s: f64, duration_s: f64) -> [f64; 3] {
     run_with(step_s, duration_s, 2.0)

@@ -162,7 +162,10 @@ fn straight_swimming_is_directionally_stable_in_both_shipped_profiles() {
             late.abs() < 0.3 * early.abs(),
             "{profile:?}: no decay: {early} -> {late} rad/s"
         );
-        assert!(late.abs() < 0.002, "{profile:?}: mean yaw rate {late} rad/s");
+        assert!(
+            late.abs() < 0.002,
+            "{profile:?}: mean yaw rate {late} rad/s"
+        );
     }
     // The check can fail: with the full ideal-flow Munk moment the fish spirals.
     let mut ideal = shipped;

@@ -35,7 +35,10 @@ fn check_complete_and_monotone(cells: &[CellResult], max_disagreement: f64) {
     assert_eq!(cells.len(), 20);
     for c in cells {
         assert!(c.radius_bl.is_some(), "{c:?}");
-        let (fit, kin) = (c.radius_bl.unwrap_or(0.0), c.kinematic_radius_bl.unwrap_or(0.0));
+        let (fit, kin) = (
+            c.radius_bl.unwrap_or(0.0),
+            c.kinematic_radius_bl.unwrap_or(0.0),
+        );
         let d = (fit / kin - 1.0).abs();
         assert_eq!(d > 0.02, !c.note.is_empty(), "{c:?}");
         assert!(d <= max_disagreement, "{c:?}");

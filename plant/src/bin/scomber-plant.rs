@@ -11,6 +11,7 @@ use std::time::Instant;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use scomber_daemon::mission_file::Mission;
+use scomber_plant::physics::model::Profile;
 use scomber_plant::physics::params::VehicleParams;
 use scomber_plant::sim_config::SimConfig;
 use scomber_plant::studies::mission_plot::draw_mission;
@@ -18,7 +19,6 @@ use scomber_plant::studies::mission_run::{MissionReport, run_mission};
 use scomber_plant::studies::ngc_maps;
 use scomber_plant::studies::step_response;
 use scomber_plant::studies::sweep::{self, CellResult, SweepSettings};
-use scomber_plant::physics::model::Profile;
 use scomber_plant::studies::sweep_plot;
 use scomber_plant::studies::sweep_report;
 
@@ -199,7 +199,9 @@ fn run_calibrate(args: &CalibrateArgs) -> Result<(), String> {
         .map_err(|e| format!("cannot read {}: {e}", target.display()))?;
     let t0 = Instant::now();
     let maps = ngc_maps::measure(&params, usize::from(args.threads)).map_err(|e| e.to_string())?;
-    let patched = maps.write_into(&text).map_err(|e| format!("{}: {e}", target.display()))?;
+    let patched = maps
+        .write_into(&text)
+        .map_err(|e| format!("{}: {e}", target.display()))?;
     match &args.write {
         Some(path) => {
             std::fs::write(path, patched)

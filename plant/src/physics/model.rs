@@ -319,7 +319,9 @@ impl ModelParams {
         push("fin_cn", "constant_on_stroke", &|p| {
             p.paper.fin_cn = FinCn::ConstantOnStroke
         });
-        push("fin_cn", "alpha_ramp", &|p| p.paper.fin_cn = FinCn::AlphaRamp);
+        push("fin_cn", "alpha_ramp", &|p| {
+            p.paper.fin_cn = FinCn::AlphaRamp
+        });
         push("fin_gate", "power_stroke", &|p| {
             p.paper.fin_gate = FinGate::PowerStroke
         });
@@ -358,7 +360,9 @@ impl ModelParams {
         push("element_radius", "midpoint", &|p| {
             p.paper.element_radius = ElementRadius::Midpoint
         });
-        push("coupling", "printed", &|p| p.paper.coupling = Coupling::Printed);
+        push("coupling", "printed", &|p| {
+            p.paper.coupling = Coupling::Printed
+        });
         push("coupling", "kirchhoff", &|p| {
             p.paper.coupling = Coupling::Kirchhoff
         });
@@ -410,7 +414,10 @@ mod tests {
             ];
             assert_eq!(differing.iter().filter(|d| **d).count(), 1, "{a:?}");
         }
-        assert!(alts.iter().any(|a| a.key == "fin_cn" && a.value == "constant_on_stroke"));
+        assert!(
+            alts.iter()
+                .any(|a| a.key == "fin_cn" && a.value == "constant_on_stroke")
+        );
     }
 
     #[test]

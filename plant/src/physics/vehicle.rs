@@ -17,9 +17,9 @@ use std::f64::consts::TAU;
 
 use crate::physics::body::{Chain, Cylinder, ExternalLoads, TailDof};
 use crate::physics::fin::FinLaw;
-use crate::physics::model::{DampingLength, ModelOptions};
 use crate::physics::fin_drive::{FinDrive, FinDriveError};
 use crate::physics::integrator::{rk4_step, split_interval};
+use crate::physics::model::{DampingLength, ModelOptions};
 use crate::physics::motor::{Gearmotor, MotorError};
 use crate::physics::params::VehicleParams;
 use crate::physics::tail::{CaudalFin, TailError, TailWave};

@@ -114,7 +114,9 @@ pub fn measure(params: &VehicleParams, threads: usize) -> Result<NgcMaps, MapsEr
 pub fn tuning_figures(params: &VehicleParams) -> Result<String, String> {
     use crate::studies::calibration::{Channel, crank_hz_per_duty, yaw_accel_rad_s2};
     let mut out = String::new();
-    let bl = Vehicle::new(params).map_err(|e| e.to_string())?.body_length_m();
+    let bl = Vehicle::new(params)
+        .map_err(|e| e.to_string())?
+        .body_length_m();
     for s in PAPER_SPEED_BL_S {
         let a = yaw_accel_rad_s2(params, 3.0, s * bl, 0.5).map_err(|e| e.to_string())?;
         out.push_str(&format!(
@@ -122,9 +124,13 @@ pub fn tuning_figures(params: &VehicleParams) -> Result<String, String> {
         ));
     }
     for d in [0.5, 0.75, 1.0] {
-        let f = crank_hz_per_duty(params, Channel::Fin, d, 0.2, 3.0, 5.0).map_err(|e| e.to_string())?;
-        let t = crank_hz_per_duty(params, Channel::Tail, d, 0.2, 3.0, 5.0).map_err(|e| e.to_string())?;
-        out.push_str(&format!("# hz_per_duty at duty {d}: fin {f:.3}, tail {t:.3}\n"));
+        let f =
+            crank_hz_per_duty(params, Channel::Fin, d, 0.2, 3.0, 5.0).map_err(|e| e.to_string())?;
+        let t = crank_hz_per_duty(params, Channel::Tail, d, 0.2, 3.0, 5.0)
+            .map_err(|e| e.to_string())?;
+        out.push_str(&format!(
+            "# hz_per_duty at duty {d}: fin {f:.3}, tail {t:.3}\n"
+        ));
     }
     Ok(out)
 }
@@ -135,7 +141,10 @@ fn row(xs: &[f64], decimals: usize) -> String {
 }
 
 fn matrix(rows: &[Vec<f64>], decimals: usize) -> String {
-    let lines: Vec<String> = rows.iter().map(|r| format!("  {},", row(r, decimals))).collect();
+    let lines: Vec<String> = rows
+        .iter()
+        .map(|r| format!("  {},", row(r, decimals)))
+        .collect();
     format!("[\n{}\n]", lines.join("\n"))
 }
 
@@ -144,12 +153,28 @@ impl NgcMaps {
     pub fn write_into(&self, text: &str) -> Result<String, MapsError> {
         let n = TAIL_MAP_SPEEDS_M_S;
         let edits: [(&str, &str, String); 8] = [
-            ("ngc.navigation.cruise_map", "tail_hz", row(&self.cruise_tail_hz, 4)),
-            ("ngc.navigation.cruise_map", "speed_m_s", row(&self.cruise_speed_m_s, 2)),
+            (
+                "ngc.navigation.cruise_map",
+                "tail_hz",
+                row(&self.cruise_tail_hz, 4),
+            ),
+            (
+                "ngc.navigation.cruise_map",
+                "speed_m_s",
+                row(&self.cruise_speed_m_s, 2),
+            ),
             ("ngc.tail", "speed_m_s", row(&self.cruise_speed_m_s[..n], 2)),
             ("ngc.tail", "tail_hz", row(&self.cruise_tail_hz[..n], 4)),
-            ("ngc.heading_control.manoeuvring_map", "motor_hz", row(&self.motor_hz, 1)),
-            ("ngc.heading_control.manoeuvring_map", "speed_m_s", row(&self.turn_speed_m_s, 2)),
+            (
+                "ngc.heading_control.manoeuvring_map",
+                "motor_hz",
+                row(&self.motor_hz, 1),
+            ),
+            (
+                "ngc.heading_control.manoeuvring_map",
+                "speed_m_s",
+                row(&self.turn_speed_m_s, 2),
+            ),
             (
                 "ngc.heading_control.manoeuvring_map",
                 "turn_rate_rad_s",
@@ -198,7 +223,11 @@ impl NgcMaps {
     pub fn differences(&self, other: &NgcMaps, rel: f64, abs_factor: f64) -> Vec<String> {
         let mut out = Vec::new();
         let close = |a: f64, b: f64| (a - b).abs() <= rel * a.abs().max(b.abs()).max(1e-9);
-        let cmp = |out: &mut Vec<String>, name: &str, a: &[f64], b: &[f64], ok: &dyn Fn(f64, f64) -> bool| {
+        let cmp = |out: &mut Vec<String>,
+                   name: &str,
+                   a: &[f64],
+                   b: &[f64],
+                   ok: &dyn Fn(f64, f64) -> bool| {
             if a.len() != b.len() {
                 out.push(format!("{name}: {} values vs {}", a.len(), b.len()));
                 return;
@@ -209,10 +238,34 @@ impl NgcMaps {
                 }
             }
         };
-        cmp(&mut out, "cruise_map.speed_m_s", &self.cruise_speed_m_s, &other.cruise_speed_m_s, &close);
-        cmp(&mut out, "cruise_map.tail_hz", &self.cruise_tail_hz, &other.cruise_tail_hz, &close);
-        cmp(&mut out, "manoeuvring_map.motor_hz", &self.motor_hz, &other.motor_hz, &close);
-        cmp(&mut out, "manoeuvring_map.speed_m_s", &self.turn_speed_m_s, &other.turn_speed_m_s, &close);
+        cmp(
+            &mut out,
+            "cruise_map.speed_m_s",
+            &self.cruise_speed_m_s,
+            &other.cruise_speed_m_s,
+            &close,
+        );
+        cmp(
+            &mut out,
+            "cruise_map.tail_hz",
+            &self.cruise_tail_hz,
+            &other.cruise_tail_hz,
+            &close,
+        );
+        cmp(
+            &mut out,
+            "manoeuvring_map.motor_hz",
+            &self.motor_hz,
+            &other.motor_hz,
+            &close,
+        );
+        cmp(
+            &mut out,
+            "manoeuvring_map.speed_m_s",
+            &self.turn_speed_m_s,
+            &other.turn_speed_m_s,
+            &close,
+        );
         let n = self.turn_rate_rad_s.len().min(other.turn_rate_rad_s.len());
         if self.turn_rate_rad_s.len() != other.turn_rate_rad_s.len() {
             out.push("turn_rate_rad_s: row counts differ".to_string());
@@ -226,7 +279,10 @@ impl NgcMaps {
                 &close,
             );
         }
-        let n = self.turn_speed_factor.len().min(other.turn_speed_factor.len());
+        let n = self
+            .turn_speed_factor
+            .len()
+            .min(other.turn_speed_factor.len());
         if self.turn_speed_factor.len() != other.turn_speed_factor.len() {
             out.push("turn_speed_factor: row counts differ".to_string());
         }
@@ -282,7 +338,11 @@ mod tests {
         let diff = back.differences(&original, 0.005, 0.005);
         assert_eq!(diff.len(), 2, "{diff:?}");
         // Everything else in the file (comments, other keys) is kept.
-        let kept = |t: &str| t.lines().filter(|l| l.trim_start().starts_with('#')).count();
+        let kept = |t: &str| {
+            t.lines()
+                .filter(|l| l.trim_start().starts_with('#'))
+                .count()
+        };
         assert_eq!(kept(&written), kept(&text));
         assert!(written.contains("yaw_accel_max_rad_s2"));
     }

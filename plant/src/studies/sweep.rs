@@ -257,7 +257,8 @@ pub fn run_trimmed_cell(
         let last = (w.yaw_rate_rad_s, w.speed_m_s);
         let speed_err = w.speed_m_s / speed_m_s - 1.0;
         let close = |a: f64, b: f64| (a - b).abs() <= settings.steady_tolerance * b.abs();
-        let rate_close = |a: f64, b: f64| close(a, b) || (a - b).abs() <= settings.steady_rate_abs_rad_s;
+        let rate_close =
+            |a: f64, b: f64| close(a, b) || (a - b).abs() <= settings.steady_rate_abs_rad_s;
         let steady =
             prev.is_some_and(|(r, u)| rate_close(w.yaw_rate_rad_s, r) && close(w.speed_m_s, u));
         let on_speed = !settings.hold_speed || speed_err.abs() < settings.speed_tolerance;

@@ -91,10 +91,7 @@ fn draw(path: &Path, cells: &[CellResult], bl: f64) -> Result<(), Box<dyn std::e
     }
 
     // Radius map.
-    let max_r = cells
-        .iter()
-        .filter_map(|c| c.radius_bl)
-        .fold(1.0, f64::max);
+    let max_r = cells.iter().filter_map(|c| c.radius_bl).fold(1.0, f64::max);
     let max_v = cells.iter().map(|c| c.speed_bl_s).fold(0.1, f64::max);
     let mut chart = ChartBuilder::on(&right)
         .caption("Turnabout radius (cf. paper Table 3)", ("sans-serif", 22))

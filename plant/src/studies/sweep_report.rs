@@ -35,8 +35,16 @@ pub fn sensitivity(
         p.validate().ok().map(|_| p)
     };
     let (lo_f, hi_f) = (
-        if with(1.0 - step).is_some() { 1.0 - step } else { 1.0 },
-        if with(1.0 + step).is_some() { 1.0 + step } else { 1.0 },
+        if with(1.0 - step).is_some() {
+            1.0 - step
+        } else {
+            1.0
+        },
+        if with(1.0 + step).is_some() {
+            1.0 + step
+        } else {
+            1.0
+        },
     );
     if lo_f == hi_f {
         return Err(format!("{} cannot move within its range", scalar.key));
@@ -57,7 +65,10 @@ pub fn readings_report(params: &VehicleParams, settings: &SweepSettings) -> Stri
     };
     let mut out = String::new();
     let show = |r: Result<f64, String>| match r {
-        Ok(r) => format!("{r:.3} BL ({:+.1}% vs the paper's 3.15)", 100.0 * (r / 3.15 - 1.0)),
+        Ok(r) => format!(
+            "{r:.3} BL ({:+.1}% vs the paper's 3.15)",
+            100.0 * (r / 3.15 - 1.0)
+        ),
         Err(e) => format!("no radius: {e}"),
     };
     let base = cell_radius_bl(params, CALIBRATION_CELL, &settings);

@@ -16,7 +16,12 @@ pub enum PatchError {
 /// `text` with the value of `key` in `[table]` replaced by `value` (TOML source text). A scalar
 /// value keeps its trailing comment; an array value (possibly spanning lines) is replaced to its
 /// closing bracket.
-pub fn replace_value(text: &str, table: &str, key: &str, value: &str) -> Result<String, PatchError> {
+pub fn replace_value(
+    text: &str,
+    table: &str,
+    key: &str,
+    value: &str,
+) -> Result<String, PatchError> {
     let header = format!("[{table}]");
     let mut offset = 0;
     let mut in_table = false;
@@ -83,7 +88,11 @@ pub fn replace_value(text: &str, table: &str, key: &str, value: &str) -> Result<
             .map_or(line.trim_end().len(), |c| line[..c].trim_end().len())
     };
     let tail_start = value_start + (rest.len() - body.len()) + end;
-    Ok(format!("{} {value}{}", &text[..value_start], &text[tail_start..]))
+    Ok(format!(
+        "{} {value}{}",
+        &text[..value_start],
+        &text[tail_start..]
+    ))
 }
 
 /// Opening minus closing brackets of a line's code part.
@@ -101,7 +110,8 @@ fn bracket_balance(code: &str) -> i32 {
 mod tests {
     use super::*;
 
-    const TEXT: &str = "# head\n[a]\nx = 1.0   # unit\ny = [\n  [1, 2],  # row\n  [3, 4],\n]\n\n[b]\nx = 5\n";
+    const TEXT: &str =
+        "# head\n[a]\nx = 1.0   # unit\ny = [\n  [1, 2],  # row\n  [3, 4],\n]\n\n[b]\nx = 5\n";
 
     #[test]
     fn replaces_scalars_keeping_comments_and_arrays_to_their_bracket() {
@@ -117,8 +127,14 @@ mod tests {
 
     #[test]
     fn missing_tables_keys_and_open_arrays_are_errors() {
-        assert!(matches!(replace_value(TEXT, "c", "x", "1"), Err(PatchError::NoTable { .. })));
-        assert!(matches!(replace_value(TEXT, "a", "z", "1"), Err(PatchError::NoKey { .. })));
+        assert!(matches!(
+            replace_value(TEXT, "c", "x", "1"),
+            Err(PatchError::NoTable { .. })
+        ));
+        assert!(matches!(
+            replace_value(TEXT, "a", "z", "1"),
+            Err(PatchError::NoKey { .. })
+        ));
         assert!(matches!(
             replace_value("[a]\ny = [1,\n", "a", "y", "[]"),
             Err(PatchError::Unclosed { .. })

@@ -190,7 +190,11 @@ impl Fins {
     }
 
     /// Builds the fins with a given law (its chord layout shapes the elements).
-    pub fn with_law(p: &FinParams, water_density_kg_m3: f64, law: FinLaw) -> Result<Self, FinError> {
+    pub fn with_law(
+        p: &FinParams,
+        water_density_kg_m3: f64,
+        law: FinLaw,
+    ) -> Result<Self, FinError> {
         p.validate("fin")?;
         check_closed(
             "water",
@@ -221,7 +225,10 @@ impl Fins {
             // the stepped layout's elements are rectangles (centroid = midpoint).
             let radius_m = match (law.element_radius, law.chord_layout) {
                 (ElementRadius::Centroid, ChordLayout::TrapezoidTip) => {
-                    let (c1, c2) = (chord - 0.5 * slope_per_m * dl, chord + 0.5 * slope_per_m * dl);
+                    let (c1, c2) = (
+                        chord - 0.5 * slope_per_m * dl,
+                        chord + 0.5 * slope_per_m * dl,
+                    );
                     p.root_offset_m + i as f64 * dl + dl * (c1 + 2.0 * c2) / (3.0 * (c1 + c2))
                 }
                 _ => p.root_offset_m + local,
