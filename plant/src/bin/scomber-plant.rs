@@ -1,7 +1,8 @@
 //! `scomber-plant`: the simulated vehicle's command-line front end.
 //!
 //! Subcommands: `sweep` (the manoeuvring map of paper Table 3), `sim` (a mission with the
-//! daemon's core in lockstep), `step` (a heading step judged against the plant's own limit).
+//! daemon's core in lockstep), `step` (a heading step judged against the plant's own limit),
+//! `calibrate` (the controller's plant-derived maps, written into configs/ngc.toml).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,14 +11,17 @@ use std::time::Instant;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use scomber_daemon::mission_file::Mission;
+use scomber_plant::physics::model::Profile;
 use scomber_plant::physics::params::VehicleParams;
 use scomber_plant::sim_config::SimConfig;
 use scomber_plant::studies::mission_plot::draw_mission;
 use scomber_plant::studies::mission_run::{MissionReport, run_mission};
+use scomber_plant::studies::ngc_maps;
 use scomber_plant::studies::progress::{self, Progress};
 use scomber_plant::studies::step_response;
 use scomber_plant::studies::sweep::{self, CellResult, SweepSettings};
 use scomber_plant::studies::sweep_plot;
+use scomber_plant::studies::sweep_report;
 
 #[derive(Debug, Parser)]
 #[command(name = "scomber-plant", version, about = "Simulated Scomber vehicle")]
@@ -40,6 +44,28 @@ enum Command {
     Sim(SimArgs),
     /// A heading step at a steady cruise, with the plant's own minimum turn time.
     Step(StepArgs),
+    /// Measure the controller's plant-derived maps (cruise, tail, manoeuvring) on the plant.
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct CalibrateArgs {
+    /// Vehicle parameter file (default: the built-in configs/vehicle.toml).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Model profile (overrides `[model] profile` of the config).
+    #[arg(long, value_enum)]
+    profile: Option<ProfileArg>,
+    /// Rewrite the maps in this ngc file (configs/ngc.toml) in place, keeping everything else;
+    /// without it the patched file is printed on stdout.
+    #[arg(long, value_name = "FILE")]
+    write: Option<PathBuf>,
+    /// ngc file to patch when printing (default configs/ngc.toml).
+    #[arg(long, value_name = "FILE", default_value = "configs/ngc.toml")]
+    ngc: PathBuf,
+    /// Worker threads for the turns.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
+    threads: u16,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -115,6 +141,23 @@ struct SweepArgs {
     /// Worker threads (1 = single core).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
     threads: u16,
+    /// Model profile (overrides `[model] profile` of the config).
+    #[arg(long, value_enum)]
+    profile: Option<ProfileArg>,
+    /// Re-trim the tail in the turn to hold the speed at V (off: the paper's procedure, the
+    /// tail held at its straight-cruise trim).
+    #[arg(long)]
+    hold_speed: bool,
+    /// Also report the calibration cell under every alternative reading of the print, and the
+    /// calibrated scalar's sensitivity (stderr).
+    #[arg(long)]
+    readings: bool,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ProfileArg {
+    Paper,
+    Corrected,
 }
 
 fn main() -> ExitCode {
@@ -124,6 +167,7 @@ fn main() -> ExitCode {
         Command::Hil { config } => scomber_plant::hil::run_hil(&config).map_err(|e| e.to_string()),
         Command::Sim(args) => run_sim(&args),
         Command::Step(args) => run_step(&args),
+        Command::Calibrate(args) => run_calibrate(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -134,12 +178,54 @@ fn main() -> ExitCode {
     }
 }
 
-fn run_sweep(args: &SweepArgs) -> Result<(), String> {
-    let params = match &args.config {
+/// The vehicle file (or the built-in one) with the profile override applied.
+fn vehicle_params(
+    config: &Option<PathBuf>,
+    profile: Option<ProfileArg>,
+) -> Result<VehicleParams, String> {
+    let mut params = match config {
         Some(path) => VehicleParams::load(path),
         None => VehicleParams::default_vehicle(),
     }
     .map_err(|e| e.to_string())?;
+    if let Some(profile) = profile {
+        params.model.profile = match profile {
+            ProfileArg::Paper => Profile::Paper,
+            ProfileArg::Corrected => Profile::Corrected,
+        };
+    }
+    Ok(params)
+}
+
+fn run_calibrate(args: &CalibrateArgs) -> Result<(), String> {
+    let params = vehicle_params(&args.config, args.profile)?;
+    let target = args.write.as_ref().unwrap_or(&args.ngc);
+    let text = std::fs::read_to_string(target)
+        .map_err(|e| format!("cannot read {}: {e}", target.display()))?;
+    let t0 = Instant::now();
+    let maps = ngc_maps::measure(&params, usize::from(args.threads)).map_err(|e| e.to_string())?;
+    let patched = maps
+        .write_into(&text)
+        .map_err(|e| format!("{}: {e}", target.display()))?;
+    match &args.write {
+        Some(path) => {
+            std::fs::write(path, patched)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            eprintln!(
+                "scomber-plant: {:?} profile maps written to {} in {:.2} s",
+                params.model.profile,
+                path.display(),
+                t0.elapsed().as_secs_f64()
+            );
+        }
+        None => print!("{patched}"),
+    }
+    eprint!("{}", ngc_maps::tuning_figures(&params)?);
+    Ok(())
+}
+
+fn run_sweep(args: &SweepArgs) -> Result<(), String> {
+    let params = vehicle_params(&args.config, args.profile)?;
     if let Some(p) = &args.plot
         && p.extension().and_then(|e| e.to_str()) != Some("png")
     {
@@ -151,6 +237,7 @@ fn run_sweep(args: &SweepArgs) -> Result<(), String> {
     sweep::validate_grid(&args.motor_hz, &args.speed_bl_s).map_err(|e| e.to_string())?;
     let settings = SweepSettings {
         record_path: args.plot.is_some(),
+        hold_speed: args.hold_speed,
         ..SweepSettings::default()
     };
     let t0 = Instant::now();
@@ -174,10 +261,22 @@ fn run_sweep(args: &SweepArgs) -> Result<(), String> {
     print!("{}", render(&cells, args.format));
     let simulated_s: f64 = cells.iter().map(|c| c.simulated_s).sum();
     eprintln!(
-        "scomber-plant: {} cells, {simulated_s:.0} s simulated in {wall_s:.3} s wall ({:.0} sim-s per wall-s)",
+        "scomber-plant: {:?} profile, {} cells ({} with a radius), {simulated_s:.0} s simulated in {wall_s:.3} s wall ({:.0} sim-s per wall-s)",
+        params.model.profile,
         cells.len(),
+        cells.iter().filter(|c| c.radius_bl.is_some()).count(),
         simulated_s / wall_s.max(1e-9)
     );
+    for c in cells.iter().filter(|c| !c.note.is_empty()) {
+        eprintln!(
+            "scomber-plant: {} Hz, {} BL/s: {}",
+            c.motor_hz, c.speed_bl_s, c.note
+        );
+    }
+    if args.readings {
+        let report = sweep_report::readings_report(&params, &settings);
+        eprint!("{report}");
+    }
     if let Some(path) = &args.plot {
         sweep_plot::draw_sweep(path, &cells, params.body.body_length_m)
             .map_err(|e| e.to_string())?;
@@ -187,25 +286,40 @@ fn run_sweep(args: &SweepArgs) -> Result<(), String> {
 }
 
 fn render(cells: &[CellResult], format: Format) -> String {
+    let opt = |x: Option<f64>| x.map_or(String::new(), |r| format!("{r:.4}"));
     match format {
         Format::Csv => {
-            let mut s = String::from("motor_hz,speed_bl_s,radius_bl\n");
+            let mut s = String::from(
+                "motor_hz,speed_bl_s,radius_bl,turn_speed_ratio,kinematic_radius_bl,arc_deg,note\n",
+            );
             for c in cells {
                 s.push_str(&format!(
-                    "{},{},{:.4}\n",
-                    c.motor_hz, c.speed_bl_s, c.radius_bl
+                    "{},{},{},{:.4},{},{:.1},\"{}\"\n",
+                    c.motor_hz,
+                    c.speed_bl_s,
+                    opt(c.radius_bl),
+                    c.turn_speed_ratio,
+                    opt(c.kinematic_radius_bl),
+                    c.arc_rad.to_degrees(),
+                    c.note.replace('"', "'")
                 ));
             }
             s
         }
         Format::Json => {
+            let round = |x: f64| (x * 1e4).round() / 1e4;
             let rows: Vec<serde_json::Value> = cells
                 .iter()
                 .map(|c| {
                     serde_json::json!({
                         "motor_hz": c.motor_hz,
                         "speed_bl_s": c.speed_bl_s,
-                        "radius_bl": (c.radius_bl * 1e4).round() / 1e4,
+                        "radius_bl": c.radius_bl.map(round),
+                        "turn_speed_ratio": round(c.turn_speed_ratio),
+                        "kinematic_radius_bl": c.kinematic_radius_bl.map(round),
+                        "arc_deg": round(c.arc_rad.to_degrees()),
+                        "tail_hz": round(c.tail_hz),
+                        "note": c.note,
                     })
                 })
                 .collect();
