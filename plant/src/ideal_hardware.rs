@@ -146,7 +146,7 @@ mod tests {
         let mut seen = Vec::new();
         let mut bytes = set(Channel::One, 2047);
         bytes.extend(set(Channel::Two, -2047));
-        hw.receive(&bytes, 0.0, &mut replies, |f| seen.push(f.clone()));
+        hw.receive(&bytes, 0.0, &mut replies, |f| seen.push(*f));
         assert_eq!(seen.len(), 2);
         // 1 s at full duty, in 1 ms steps (the ramp, if any, is over by then).
         for k in 1..=1000 {
