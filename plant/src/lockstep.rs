@@ -467,16 +467,20 @@ impl Lockstep {
         }
     }
 
-    /// Hands the driver every write that has arrived by `t_ns`; its replies go on the wire.
+    /// Hands the driver, at the sub-step `t_ns`, every write whose last byte arrives nearest
+    /// this sub-step (wire time at sub-step resolution, rounded to the nearest sub-step rather
+    /// than always up: at 115200 baud two Set frames take 1.6 ms, a fraction of a sub-step);
+    /// its replies go on the wire.
     fn deliver_to_driver(&mut self, t_ns: u64) {
+        let half_sub_ns = self.period_ns / self.substeps / 2;
         loop {
             let link = &mut self.control.world_mut().link;
-            let Some((at_ns, bytes)) = link.to_driver.receive(t_ns) else {
+            let Some((_, bytes)) = link.to_driver.receive(t_ns + half_sub_ns) else {
                 break;
             };
             self.replies.clear();
             self.emulator
-                .receive(&bytes, at_ns as f64 * 1e-9, &mut self.replies);
+                .receive(&bytes, t_ns as f64 * 1e-9, &mut self.replies);
             if !self.replies.is_empty() {
                 let link = &mut self.control.world_mut().link;
                 link.to_host.send(t_ns, std::mem::take(&mut self.replies));
