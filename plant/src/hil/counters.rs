@@ -4,6 +4,11 @@
 //! number. Dropping [`CounterFiles`] removes the files and any directories it created, so to
 //! the daemon the encoders vanish with the plant.
 //!
+//! The plant replaces and removes only what it owns: a path (or its `<stem>.tmp` sibling) that
+//! already exists is taken over only if it is a regular file holding nothing but a count (what
+//! a plant writes, e.g. left by a crashed run); anything else is a start-up error, never
+//! overwritten. On exit a file is removed only if it still holds a count.
+//!
 //! [`CounterWriter`] does the writing on its own thread at `plant.counter_write_hz`, from the
 //! latest counts the real-time loop stores in atomics: file I/O can block (on ext4 mounted with
 //! `discard`, replacing a file's inode waits for the discard, ~100 ms measured) and must never
@@ -39,6 +44,20 @@ impl CounterFiles {
                     fin.display()
                 ),
             ));
+        }
+        for path in [fin, tail] {
+            for p in [path.to_path_buf(), path.with_extension("tmp")] {
+                if !may_replace(&p)? {
+                    return Err(io::Error::new(
+                        io::ErrorKind::AlreadyExists,
+                        format!(
+                            "{} exists and is not a counter file a plant wrote; refusing to \
+                             replace it (point encoder_files.* elsewhere)",
+                            p.display()
+                        ),
+                    ));
+                }
+            }
         }
         let mut files = CounterFiles {
             fin: fin.to_path_buf(),
@@ -91,11 +110,27 @@ impl CounterFiles {
     }
 }
 
+/// Whether `path` is free, or a regular file holding only a count (a plant's own file).
+fn may_replace(path: &Path) -> io::Result<bool> {
+    match std::fs::symlink_metadata(path) {
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(true),
+        Err(e) => Err(e),
+        Ok(meta) if !meta.file_type().is_file() || meta.len() > 32 => Ok(false),
+        Ok(_) => Ok(std::fs::read(path)
+            .ok()
+            .and_then(|b| scomber_daemon::service::encoder_file::parse_count(&b))
+            .is_some()),
+    }
+}
+
 impl Drop for CounterFiles {
     fn drop(&mut self) {
         for path in [&self.fin, &self.tail] {
-            let _ = std::fs::remove_file(path);
-            let _ = std::fs::remove_file(path.with_extension("tmp"));
+            for p in [path.to_path_buf(), path.with_extension("tmp")] {
+                if std::fs::symlink_metadata(&p).is_ok() && may_replace(&p).unwrap_or(false) {
+                    let _ = std::fs::remove_file(&p);
+                }
+            }
         }
         for dir in &self.created_dirs {
             // Only if empty: someone else's files are never removed.
@@ -224,22 +259,54 @@ mod tests {
     }
 
     #[test]
+    fn files_the_plant_did_not_write_are_never_replaced_or_removed() {
+        let root = std::env::temp_dir().join(format!("scomber-clobber-{}", std::process::id()));
+        std::fs::create_dir_all(&root).unwrap();
+        let fin = root.join("fin");
+        let tail = root.join("tail");
+        let precious = "do not lose this\n";
+        for victim in [fin.clone(), fin.with_extension("tmp")] {
+            let _ = std::fs::remove_file(&fin);
+            let _ = std::fs::remove_file(fin.with_extension("tmp"));
+            std::fs::write(&victim, precious).unwrap();
+            let err = CounterFiles::create(&fin, &tail).unwrap_err();
+            assert_eq!(err.kind(), io::ErrorKind::AlreadyExists, "{err}");
+            assert_eq!(std::fs::read_to_string(&victim).unwrap(), precious);
+            assert!(!tail.exists(), "nothing created after the refusal");
+        }
+        // A count left by a crashed plant is taken over and cleaned up.
+        let _ = std::fs::remove_file(fin.with_extension("tmp"));
+        std::fs::write(&fin, "42\n").unwrap();
+        let files = CounterFiles::create(&fin, &tail).unwrap();
+        assert_eq!(std::fs::read_to_string(&fin).unwrap(), "0\n");
+        // Replaced behind the plant's back by someone's file: left alone on exit.
+        std::fs::write(&tail, precious).unwrap();
+        drop(files);
+        assert!(!fin.exists());
+        assert_eq!(std::fs::read_to_string(&tail).unwrap(), precious);
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
     fn the_writer_thread_writes_the_latest_counts_and_cleans_up() {
         let root = std::env::temp_dir().join(format!("scomber-cwriter-{}", std::process::id()));
         let fin = root.join("count0/count");
         let tail = root.join("count1/count");
         let writer = CounterWriter::start(&fin, &tail, 200.0).unwrap();
         writer.update(77, -3);
-        let mut seen = String::new();
+        let mut seen = (String::new(), String::new());
         for _ in 0..500 {
-            seen = std::fs::read_to_string(&fin).unwrap_or_default();
-            if seen == "77\n" {
+            // The two files are written one after the other: wait for both.
+            seen = (
+                std::fs::read_to_string(&fin).unwrap_or_default(),
+                std::fs::read_to_string(&tail).unwrap_or_default(),
+            );
+            if seen.0 == "77\n" && seen.1 == "-3\n" {
                 break;
             }
             std::thread::sleep(std::time::Duration::from_millis(2));
         }
-        assert_eq!(seen, "77\n");
-        assert_eq!(std::fs::read_to_string(&tail).unwrap(), "-3\n");
+        assert_eq!(seen, ("77\n".to_string(), "-3\n".to_string()));
         assert!(writer.stats().0 >= 1);
         drop(writer);
         assert!(!fin.exists() && !root.exists());

@@ -22,8 +22,9 @@ pub struct EmulatedPort {
 
 impl EmulatedPort {
     /// Creates a pty pair and points `link_path` at its slave. An existing symlink at
-    /// `link_path` (left by a crashed run) is replaced; any other kind of file is an error, so
-    /// a real device is never clobbered.
+    /// `link_path` to a pty slave (`/dev/pts/N`, left by a crashed run) is replaced; anything
+    /// else (a file, a device, a symlink to a real serial port) is an error: a plant never
+    /// replaces what it did not create.
     pub fn create(link_path: &Path) -> io::Result<EmulatedPort> {
         let (mut master, slave) = TTYPort::pair().map_err(io::Error::other)?;
         // serialport's `read` polls for the port timeout (default 100 ms) before reading, even
@@ -40,7 +41,22 @@ impl EmulatedPort {
             std::fs::create_dir_all(parent)?;
         }
         match std::fs::symlink_metadata(link_path) {
-            Ok(meta) if meta.file_type().is_symlink() => std::fs::remove_file(link_path)?,
+            Ok(meta)
+                if meta.file_type().is_symlink()
+                    && std::fs::read_link(link_path)
+                        .is_ok_and(|t| t.starts_with(Path::new("/dev/pts"))) =>
+            {
+                std::fs::remove_file(link_path)?
+            }
+            Ok(meta) if meta.file_type().is_symlink() => {
+                return Err(io::Error::new(
+                    io::ErrorKind::AlreadyExists,
+                    format!(
+                        "{} is a symlink to something other than a pty; refusing to replace it",
+                        link_path.display()
+                    ),
+                ));
+            }
             Ok(_) => {
                 return Err(io::Error::new(
                     io::ErrorKind::AlreadyExists,
@@ -168,6 +184,12 @@ mod tests {
         std::fs::write(&link, "not a device").unwrap();
         let err = EmulatedPort::create(&link).err().unwrap();
         assert_eq!(err.kind(), io::ErrorKind::AlreadyExists);
+        // Nor a symlink to a real device (someone's serial port).
+        std::fs::remove_file(&link).unwrap();
+        std::os::unix::fs::symlink("/dev/null", &link).unwrap();
+        let err = EmulatedPort::create(&link).err().unwrap();
+        assert_eq!(err.kind(), io::ErrorKind::AlreadyExists);
+        assert_eq!(std::fs::read_link(&link).unwrap(), Path::new("/dev/null"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
