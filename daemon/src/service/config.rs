@@ -165,10 +165,7 @@ pub struct DaemonConfig {
 
 impl DaemonConfig {
     pub fn load(path: &Path) -> Result<DaemonConfig, DaemonConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| DaemonConfigError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = read_config_file(path)?;
         DaemonConfig::parse(&text, path)
     }
 
@@ -274,6 +271,91 @@ impl DaemonConfig {
     }
 }
 
+/// Largest configuration file read, bytes (the shipped ones are a few kB).
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+
+/// Reads a configuration file: only a regular file (a FIFO, a device such as `/dev/zero` or a
+/// directory is refused before reading: they would block or never end), at most
+/// [`MAX_CONFIG_BYTES`], UTF-8. Opened non-blocking so that even opening a FIFO returns.
+pub fn read_config_file(path: &Path) -> Result<String, DaemonConfigError> {
+    use std::io::Read;
+    use std::os::unix::fs::OpenOptionsExt;
+    let invalid = |message: String| DaemonConfigError::Invalid {
+        path: path.to_path_buf(),
+        message,
+    };
+    let read_error = |source| DaemonConfigError::Read {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)
+        .map_err(read_error)?;
+    let meta = file.metadata().map_err(read_error)?;
+    if !meta.is_file() {
+        return Err(invalid(format!(
+            "is not a regular file ({}): only regular files are read as configuration",
+            file_kind(&meta.file_type())
+        )));
+    }
+    if meta.len() > MAX_CONFIG_BYTES {
+        return Err(invalid(format!(
+            "is {} bytes: larger than the {MAX_CONFIG_BYTES} bytes a configuration may be",
+            meta.len()
+        )));
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_CONFIG_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(read_error)?;
+    if bytes.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(invalid(format!(
+            "grew beyond the {MAX_CONFIG_BYTES} bytes a configuration may be while read"
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        invalid(format!(
+            "is not UTF-8 text (byte {}): not a configuration file",
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
+fn file_kind(t: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if t.is_dir() {
+        "a directory"
+    } else if t.is_fifo() {
+        "a FIFO"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// A TOML error for the log. A file named `*.toml` is shown with the offending line (it is a
+/// configuration with a typo); any other file is not quoted, only the position: it may be
+/// something else entirely (an include naming `/etc/shadow` must not print its first line).
+fn toml_error_text(e: &toml::de::Error, text: &str, path: &Path) -> String {
+    if path.extension().is_some_and(|x| x == "toml") {
+        return e.to_string();
+    }
+    let at = e.span().map(|s| s.start.min(text.len())).unwrap_or(0);
+    let line = text.as_bytes()[..at]
+        .iter()
+        .filter(|b| **b == b'\n')
+        .count()
+        + 1;
+    format!("not valid TOML at line {line} (content not shown: the file is not named *.toml)")
+}
+
 /// Includes nest at most this deep (a cycle is an error, not a hang).
 const MAX_INCLUDE_DEPTH: usize = 4;
 
@@ -286,7 +368,8 @@ fn read_with_includes(
         path: path.to_path_buf(),
         message,
     };
-    let mut table: toml::Table = toml::from_str(text).map_err(|e| parse_error(e.to_string()))?;
+    let mut table: toml::Table =
+        toml::from_str(text).map_err(|e| parse_error(toml_error_text(&e, text, path)))?;
     let Some(includes) = table.remove("include") else {
         return Ok(table);
     };
@@ -308,11 +391,7 @@ fn read_with_includes(
             ))
         })?;
         let included = path.parent().unwrap_or(Path::new(".")).join(name);
-        let text =
-            std::fs::read_to_string(&included).map_err(|source| DaemonConfigError::Read {
-                path: included.clone(),
-                source,
-            })?;
+        let text = read_config_file(&included)?;
         merge(
             &mut merged,
             read_with_includes(&text, &included, depth + 1)?,
@@ -481,6 +560,59 @@ mod tests {
         let err = read_with_includes("include = ['missing.toml']", &dir.join("main.toml"), 0)
             .unwrap_err();
         assert!(err.to_string().contains("missing.toml"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Runs `f` on a thread and fails (instead of hanging the suite) if it blocks.
+    fn without_blocking<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(f());
+        });
+        rx.recv_timeout(std::time::Duration::from_secs(20))
+            .expect("reading the include blocked")
+    }
+
+    #[test]
+    fn only_small_regular_files_are_read_and_other_files_are_not_quoted() {
+        let dir = std::env::temp_dir().join(format!("scomber-cfg-in-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let fifo = dir.join("fifo.toml");
+        let _ = std::fs::remove_file(&fifo);
+        let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+        // SAFETY: mkfifo(3) on a NUL-terminated path we own.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        let main = dir.join("main.toml");
+        for (include, needle) in [
+            (fifo.display().to_string(), "a FIFO"),
+            ("/dev/zero".to_string(), "a character device"),
+            (dir.display().to_string(), "a directory"),
+        ] {
+            let m = main.clone();
+            let err = without_blocking(move || {
+                read_with_includes(&format!("include = [{include:?}]"), &m, 0)
+                    .unwrap_err()
+                    .to_string()
+            });
+            assert!(err.contains(needle), "{err}");
+        }
+        let big = dir.join("big.toml");
+        std::fs::write(&big, vec![b'#'; (MAX_CONFIG_BYTES + 1) as usize]).unwrap();
+        let err = read_with_includes("include = ['big.toml']", &main, 0).unwrap_err();
+        assert!(err.to_string().contains("larger than"), "{err}");
+        let secret = dir.join("shadow");
+        std::fs::write(&secret, "root:$6$s3cr3t-hash:19000:0:99999:7:::\n").unwrap();
+        let err = read_with_includes("include = ['shadow']", &main, 0)
+            .unwrap_err()
+            .to_string();
+        assert!(!err.contains("s3cr3t"), "{err}");
+        assert!(err.contains("line 1"), "{err}");
+        // A typo in a real config file is still shown with its line.
+        std::fs::write(dir.join("typo.toml"), "[x\n").unwrap();
+        let err = read_with_includes("include = ['typo.toml']", &main, 0)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("[x"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -4,9 +4,10 @@
 //! The file is opened, read and closed on every control tick (three syscalls, no allocation):
 //! a kept-open handle would go on reading a replaced file forever (a driver reload, or the
 //! simulated plant's atomic rename), which would look like a frozen encoder. A read or parse
-//! failure is returned as an error; the caller turns it into an encoder read fault.
+//! failure is returned as an error; the caller turns it into an encoder read fault. The file
+//! is opened non-blocking and must be a regular file (sysfs attributes are): a FIFO or a device
+//! at the path is a read fault at once, never a control thread blocked in `open` or `read`.
 
-use std::fs::File;
 use std::io;
 use std::os::unix::fs::FileExt;
 use std::path::{Path, PathBuf};
@@ -45,10 +46,24 @@ impl EncoderFile {
 
     /// Reads the current count.
     pub fn read_count(&mut self) -> Result<i64, EncoderFileError> {
-        let file = File::open(&self.path).map_err(|source| EncoderFileError::Open {
-            path: self.path.clone(),
-            source,
-        })?;
+        use std::os::unix::fs::OpenOptionsExt;
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(&self.path)
+            .map_err(|source| EncoderFileError::Open {
+                path: self.path.clone(),
+                source,
+            })?;
+        let regular = file.metadata().map(|m| m.is_file());
+        if !matches!(regular, Ok(true)) {
+            return Err(EncoderFileError::Read {
+                path: self.path.clone(),
+                source: regular.err().unwrap_or_else(|| {
+                    io::Error::new(io::ErrorKind::InvalidInput, "not a regular file")
+                }),
+            });
+        }
         let n = file
             .read_at(&mut self.buffer, 0)
             .map_err(|source| EncoderFileError::Read {
@@ -95,6 +110,27 @@ mod tests {
         assert_eq!(parse_count(b"12a\n"), None);
         assert_eq!(parse_count(b"99999999999999999999999\n"), None);
         assert_eq!(parse_count(&[0xff, 0xfe]), None);
+    }
+
+    #[test]
+    fn a_fifo_at_the_path_is_a_read_error_not_a_blocked_thread() {
+        let dir = std::env::temp_dir().join(format!("scomber-enc-fifo-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("count");
+        let _ = std::fs::remove_file(&path);
+        let c = std::ffi::CString::new(path.to_str().unwrap()).unwrap();
+        // SAFETY: mkfifo(3) on a NUL-terminated path we own.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        let (tx, rx) = std::sync::mpsc::channel();
+        let p = path.clone();
+        std::thread::spawn(move || {
+            let _ = tx.send(EncoderFile::new(&p).read_count().is_err());
+        });
+        let failed = rx
+            .recv_timeout(std::time::Duration::from_secs(20))
+            .expect("reading a FIFO blocked");
+        assert!(failed, "a FIFO must not yield a count");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
