@@ -47,6 +47,16 @@ wire_enum! {
         LoopOverrun = 1 << 8 => "loop-overrun",
         /// Driver temperature above the configured limit.
         DriverOverTemperature = 1 << 9 => "driver-over-temperature",
+        /// The IMU reports a yaw rate beyond what the vehicle can turn (the manoeuvring map's
+        /// top turn rate with a margin).
+        ImuYawRateImplausible = 1 << 10 => "imu-yaw-rate-implausible",
+        /// The IMU's heading does not follow its own integrated gyro (jumps, flips, a frozen
+        /// heading while the gyro turns).
+        ImuHeadingInconsistent = 1 << 11 => "imu-heading-inconsistent",
+        /// More than one publisher on the IMU service: two sources would be interleaved.
+        ImuExtraPublisher = 1 << 12 => "imu-extra-publisher",
+        /// More IMU samples per second than the configured IMU rate allows.
+        ImuSampleRate = 1 << 13 => "imu-sample-rate",
     }
 }
 

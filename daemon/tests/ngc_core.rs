@@ -492,3 +492,57 @@ fn driver_over_temperature_is_raised_from_the_read_back() {
         "configs/ngc.toml: failsafe"
     );
 }
+
+#[test]
+fn implausible_imu_data_is_named_and_not_steered_on() {
+    // A yaw rate no fin stroke can drive.
+    let mut h = cruising(0.25);
+    for _ in 0..3 {
+        step_with(&mut h, |i| {
+            if let Some(m) = i.imu.as_mut() {
+                m.yaw_rate_rad_s = 19.0;
+            }
+        });
+    }
+    assert!(
+        h.last
+            .telemetry
+            .faults
+            .contains(Fault::ImuYawRateImplausible)
+    );
+    assert_eq!(h.last.telemetry.mode, Mode::Failsafe);
+    assert_eq!(h.last.tail_duty, 0.0);
+
+    // A heading flipping between 0 and π each sample, the gyro saying nothing turns.
+    let mut h = cruising(0.25);
+    for k in 0..10 {
+        step_with(&mut h, |i| {
+            if let Some(m) = i.imu.as_mut() {
+                m.heading_rad = if k % 2 == 0 {
+                    0.0
+                } else {
+                    std::f64::consts::PI
+                };
+                m.yaw_rate_rad_s = 0.0;
+            }
+        });
+    }
+    assert!(
+        h.last
+            .telemetry
+            .faults
+            .contains(Fault::ImuHeadingInconsistent)
+    );
+    assert_eq!(h.last.telemetry.mode, Mode::Failsafe);
+
+    // A second publisher and a 10 kHz feed.
+    let mut h = cruising(0.25);
+    let t = h.plant.input().now_s;
+    h.core.observe_imu_feed(t, 1, 0);
+    h.core.observe_imu_feed(t + 1.0, 2, 10_000);
+    step_with(&mut h, |_| {});
+    let faults = h.last.telemetry.faults;
+    assert!(faults.contains(Fault::ImuExtraPublisher), "{faults:?}");
+    assert!(faults.contains(Fault::ImuSampleRate), "{faults:?}");
+    assert_eq!(h.last.telemetry.mode, Mode::Failsafe);
+}

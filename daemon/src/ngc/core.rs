@@ -8,12 +8,13 @@
 //!
 //! Frames: world x, y in metres; heading counter-clockwise from +x (z up), rad.
 
-use super::config::{ConfigError, EndOfMission, NgcConfig};
+use super::config::{ConfigError, EndOfMission, NgcConfig, Reaction};
 use super::encoder::Encoder;
 use super::failsafe::{self, Monitors, Observations, Reactions};
 use super::fin_scheduler::{FinCommand, FinScheduler};
 use super::guidance::LosGuidance;
 use super::heading_control::turn_demand;
+use super::imu_plausibility::{ImuChecks, ImuPlausibility};
 pub use super::interface::{BODY_LENGTH_M, Command, CoreInput, CoreOutput, Rejection, Telemetry};
 use super::mission::{Waypoint, check_mission};
 use super::navigation::{
@@ -22,7 +23,7 @@ use super::navigation::{
 use super::speed_loop::SpeedLoop;
 use super::table::wrap_pi;
 use super::tail::{max_speed_m_s, tail_hz_for_speed};
-use crate::vocabulary::{FaultSet, FinDirection, Mode, RejectReason};
+use crate::vocabulary::{Fault, FaultSet, FinDirection, Mode, RejectReason};
 
 /// The navigation, guidance and control core.
 #[derive(Debug, Clone)]
@@ -51,6 +52,7 @@ pub struct Core {
     mission_complete: bool,
     cross_track_m: f64,
     reactions: Reactions,
+    imu_checks: ImuPlausibility,
     out: CoreOutput,
 }
 
@@ -81,8 +83,21 @@ impl Core {
             mission_complete: false,
             cross_track_m: 0.0,
             reactions: Reactions::default(),
+            imu_checks: ImuPlausibility::new(
+                &cfg.heading_control.manoeuvring_map,
+                cfg.tail.max_hz,
+                cfg.rates.imu_max_hz,
+            ),
             out: CoreOutput::default(),
         })
+    }
+
+    /// The IMU feed as the shell sees it (publishers attached, samples received since start),
+    /// at `now_s`; checked against one source at `rates.imu_max_hz`. A harness without a bus
+    /// need not call it.
+    pub fn observe_imu_feed(&mut self, now_s: f64, publishers: usize, samples_received: u64) {
+        self.imu_checks
+            .observe_feed(now_s, publishers, samples_received);
     }
 
     pub fn mode(&self) -> Mode {
@@ -373,8 +388,15 @@ impl Core {
     fn navigate(&mut self, input: &CoreInput, motors: &MotorSpeeds, dt: f64) -> Navigation {
         let cfg = &self.cfg;
         let imu = check_imu(&cfg.navigation, input.imu.as_ref(), input.now_s);
+        let plausibility = match input.imu {
+            Some(m) if !imu.stale && !imu.invalid => self.imu_checks.check_sample(&m),
+            _ => {
+                self.imu_checks.reset_sample_history();
+                self.imu_checks.checks()
+            }
+        };
         match input.imu {
-            Some(m) if !imu.stale && !imu.invalid => {
+            Some(m) if !imu.stale && !imu.invalid && !plausibility.any() => {
                 let window = window_for_tail_hz(&cfg.navigation, motors.tail_hz_for_nav);
                 self.filter.push(&m, window, motors.tail_hz_for_nav);
             }
@@ -392,6 +414,7 @@ impl Core {
         self.dr.update(heading_rad, speed_m_s, dt);
         Navigation {
             imu,
+            plausibility,
             heading_rad,
             yaw_rate_rad_s,
             speed_m_s,
@@ -412,7 +435,23 @@ impl Core {
             loop_overrun: input.now_s < self.overrun_until_s,
             driver_temperature_c: input.driver_temperature_c,
         };
-        let (faults, reactions) = failsafe::evaluate(&self.cfg.failsafe, &mut self.monitors, &obs);
+        let (mut faults, mut reactions) =
+            failsafe::evaluate(&self.cfg.failsafe, &mut self.monitors, &obs);
+        // Implausible IMU data is treated as an invalid IMU (same configured reaction).
+        let plausibility = nav.plausibility;
+        faults.set(
+            Fault::ImuYawRateImplausible,
+            plausibility.yaw_rate_implausible,
+        );
+        faults.set(
+            Fault::ImuHeadingInconsistent,
+            plausibility.heading_inconsistent,
+        );
+        faults.set(Fault::ImuExtraPublisher, plausibility.extra_publisher);
+        faults.set(Fault::ImuSampleRate, plausibility.sample_rate_too_high);
+        if self.cfg.failsafe.imu == Reaction::Failsafe && plausibility.any() {
+            reactions.enter_failsafe_heading_modes = true;
+        }
         self.reactions = reactions;
         let heading_mode = matches!(self.mode, Mode::HeadingHold | Mode::Mission);
         let moving = heading_mode || self.mode == Mode::Manual;
@@ -628,6 +667,7 @@ struct MotorSpeeds {
 #[derive(Debug, Clone, Copy)]
 struct Navigation {
     imu: ImuStatus,
+    plausibility: ImuChecks,
     heading_rad: f64,
     yaw_rate_rad_s: f64,
     speed_m_s: f64,

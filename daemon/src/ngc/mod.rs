@@ -4,7 +4,8 @@
 //! - [`config`]: typed, validated configuration ([`NgcConfig`]); [`config_validate`]: its
 //!   parameter table ([`config_validate::PARAMS`]: key, unit, range, meaning) and checks.
 //! - [`navigation`]: heading filter tuned to the tail-beat frequency ([`heading_kf`]: Kalman
-//!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning.
+//!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning;
+//!   [`imu_plausibility`]: yaw-rate limit from the map, heading against the gyro, the feed.
 //! - [`guidance`]: line-of-sight waypoint following; [`mission`]: waypoint lists.
 //! - [`heading_control`]: heading error and yaw rate -> signed fin frequency (map
 //!   feed-forward, rate feedback, braking curve).
@@ -32,6 +33,7 @@ pub mod fin_scheduler;
 pub mod guidance;
 pub mod heading_control;
 pub mod heading_kf;
+pub mod imu_plausibility;
 pub mod interface;
 pub mod mission;
 pub mod navigation;

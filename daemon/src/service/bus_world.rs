@@ -72,6 +72,10 @@ impl<S: Service + 'static> BusWorld<S> {
 }
 
 impl<S: Service> ControlWorld for BusWorld<S> {
+    fn imu_feed(&self) -> Option<(usize, u64)> {
+        Some((self.bus.imu_publishers(), self.bus.stats().imu_received))
+    }
+
     fn latest_imu(&mut self) -> Option<ImuMeasurement> {
         match self.bus.latest_imu() {
             Ok(sample) => sample.map(|s| ImuMeasurement {

@@ -186,6 +186,9 @@ impl<W: ControlWorld> ControlLoop<W> {
         let link = self.world.link();
         self.serve_commands(now_ns);
 
+        if let Some((publishers, received)) = self.world.imu_feed() {
+            self.core.observe_imu_feed(now_s, publishers, received);
+        }
         let input = CoreInput {
             now_s,
             imu: self.last_imu,

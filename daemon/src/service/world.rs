@@ -22,6 +22,11 @@ pub trait ControlWorld {
     /// The newest IMU sample received since the last call, if any (the core ignores a repeated
     /// stamp and raises IMU stale after its timeout).
     fn latest_imu(&mut self) -> Option<ImuMeasurement>;
+    /// The IMU feed as the shell sees it: publishers attached and samples received since start
+    /// (`None` where there is no bus, e.g. a harness with one simulated IMU).
+    fn imu_feed(&self) -> Option<(usize, u64)> {
+        None
+    }
     /// The fin and tail encoder counters, read now.
     fn read_encoders(&mut self) -> (EncoderReading, EncoderReading);
     /// The serial link's state and read-backs.
