@@ -23,8 +23,8 @@ use scomber_daemon::bus::messages::{CommandReply, CommandRequest, Event, Vehicle
 use scomber_daemon::ngc::{
     Command, Core, CoreOutput, EncoderReading, ImuMeasurement, NgcConfig, Rejection,
 };
-use scomber_daemon::sabertooth::link::{LinkCore, LinkEvent, MotorDuties};
 use scomber_daemon::sabertooth::Channel;
+use scomber_daemon::sabertooth::link::{LinkCore, LinkEvent, MotorDuties};
 use scomber_daemon::service::config::DaemonConfig;
 use scomber_daemon::service::control_thread::ControlLoop;
 use scomber_daemon::service::state::LinkSnapshot;

@@ -360,8 +360,10 @@ impl Core {
         } else {
             (0.0, 0.0)
         };
-        self.fin_enc.update(input.fin_encoder, applied_fin, elapsed_s);
-        self.tail_enc.update(input.tail_encoder, applied_tail, elapsed_s);
+        self.fin_enc
+            .update(input.fin_encoder, applied_fin, elapsed_s);
+        self.tail_enc
+            .update(input.tail_encoder, applied_tail, elapsed_s);
         let fin_hz = if self.fin_enc.valid() {
             self.fin_enc.speed_hz()
         } else {

@@ -12,8 +12,8 @@
 pub mod calibration;
 pub mod mission_plot;
 pub mod mission_run;
-pub mod progress;
 pub mod ngc_maps;
+pub mod progress;
 pub mod step_response;
 pub mod sweep;
 pub mod sweep_plot;
