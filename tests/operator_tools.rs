@@ -4,8 +4,9 @@
 //! `scomberctl record` file whose every message satisfies the JSON Schema it carries.
 //!
 //! The interpreter is the one `SCOMBER_PYTHON` names (`.ci/run` makes a virtual environment with
-//! `iceoryx2==0.10.0` and exports it). Unset, or without the bindings, the test FAILS: a skipped
-//! client test would let the documented Python path rot unnoticed.
+//! `iceoryx2==0.10.0` and exports it); unset, the test makes that environment itself in
+//! `target/python-venv`. Without the bindings the test FAILS: a skipped client test would let the
+//! documented Python path rot unnoticed.
 
 mod hil_support;
 
@@ -121,17 +122,17 @@ fn python_layout(json: &Value) -> Layout {
     }
 }
 
-/// The interpreter named by `SCOMBER_PYTHON`, checked to import the bindings; panics otherwise.
+/// The interpreter named by `SCOMBER_PYTHON`, or, when it is unset, the repository's own
+/// virtual environment `target/python-venv`, made here once with `iceoryx2==0.10.0` from PyPI
+/// if it is missing (what `.ci/run` makes too), so `cargo test --workspace` needs nothing set up
+/// by hand. Checked to import the bindings; panics otherwise (never a skip).
 fn python() -> PathBuf {
-    let Some(python) = std::env::var_os("SCOMBER_PYTHON") else {
-        panic!(
-            "SCOMBER_PYTHON is not set: point it at a python3 with the iceoryx2 0.10 bindings, e.g.\n  \
-             python3 -m venv /tmp/scomber-venv && /tmp/scomber-venv/bin/pip install iceoryx2==0.10.0\n  \
-             SCOMBER_PYTHON=/tmp/scomber-venv/bin/python cargo test --test operator_tools\n\
-             (.ci/run does this)"
-        );
+    static PROVISIONED: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    let python = match std::env::var_os("SCOMBER_PYTHON") {
+        Some(p) => PathBuf::from(p),
+        None => PROVISIONED.get_or_init(provision_venv).clone(),
     };
-    let python = PathBuf::from(python);
+
     let out = Command::new(&python)
         .args([
             "-c",
@@ -149,6 +150,46 @@ fn python() -> PathBuf {
     assert!(
         version.starts_with("0.10."),
         "the bindings must match the iceoryx2 crate (0.10.x), found {version}"
+    );
+    python
+}
+
+/// `target/python-venv` with the iceoryx2 0.10 bindings, made if missing; panics if it cannot be.
+fn provision_venv() -> PathBuf {
+    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/python-venv");
+    let python = venv.join("bin/python");
+    let has_bindings = |python: &Path| {
+        Command::new(python)
+            .args(["-c", "import iceoryx2"])
+            .output()
+            .is_ok_and(|o| o.status.success())
+    };
+    if has_bindings(&python) {
+        return python;
+    }
+    let run = |cmd: &mut Command, what: &str| {
+        let out = cmd
+            .output()
+            .unwrap_or_else(|e| panic!("SCOMBER_PYTHON is unset and {what} could not run: {e}"));
+        assert!(
+            out.status.success(),
+            "SCOMBER_PYTHON is unset and {what} failed (set SCOMBER_PYTHON to a python3 with \
+             iceoryx2==0.10.0 instead):\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    run(
+        Command::new("python3").arg("-m").arg("venv").arg(&venv),
+        "`python3 -m venv target/python-venv`",
+    );
+    run(
+        Command::new(venv.join("bin/pip")).args([
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+            "iceoryx2==0.10.0",
+        ]),
+        "`pip install iceoryx2==0.10.0` into target/python-venv",
     );
     python
 }

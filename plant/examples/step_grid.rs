@@ -3,6 +3,7 @@
 //! `min_time_s`, their ratio, overshoot and fin engagements per cell.
 
 use scomber_plant::sim_config::SimConfig;
+use scomber_plant::studies::progress::{self, Progress};
 use scomber_plant::studies::step_response::run_step;
 
 fn main() {
@@ -25,14 +26,20 @@ fn main() {
         .ok()
         .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
         .unwrap_or_else(|| vec![0.125, 0.25, 0.5, 1.0]);
-    println!(
-        "| heading deg | speed BL/s | settle s | min s | ratio | overshoot deg | engagements |"
+    // Rows are printed once the grid is done, so the progress bar (stderr, terminals only)
+    // and the table (stdout) never interleave.
+    let progress = Progress::new(
+        (speeds.len() * headings.len()) as u64,
+        "step grid",
+        "steps",
+        progress::wanted(false),
     );
-    println!("|---|---|---|---|---|---|---|");
+    let mut rows = Vec::new();
     for &v in &speeds {
         for &h in &headings {
-            match run_step(&setup, h, v, 60.0) {
-                Ok(r) => println!(
+            progress.say(&format!("{h} deg at {v} BL/s"));
+            rows.push(match run_step(&setup, h, v, 60.0) {
+                Ok(r) => format!(
                     "| {h} | {v} | {} | {} | {} | {:.2} | {} |",
                     r.settling_time_s
                         .map_or("never".into(), |x| format!("{x:.2}")),
@@ -41,8 +48,17 @@ fn main() {
                     r.overshoot_deg,
                     r.fin_engagements
                 ),
-                Err(e) => println!("| {h} | {v} | error: {e} |"),
-            }
+                Err(e) => format!("| {h} | {v} | error: {e} |"),
+            });
+            progress.inc();
         }
+    }
+    progress.finish();
+    println!(
+        "| heading deg | speed BL/s | settle s | min s | ratio | overshoot deg | engagements |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for row in rows {
+        println!("{row}");
     }
 }
