@@ -456,7 +456,8 @@ fn the_sweep_shows_progress_on_a_terminal_and_nothing_in_a_pipe() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(
-        !stderr.contains("cells ") && !stderr.contains('\r'),
+        // The bar's own marks (its prefix and position), not the sweep's summary line.
+        !stderr.contains("sweep [") && !stderr.contains("/2 cells") && !stderr.contains('\r'),
         "no bar when stderr is a pipe: {stderr:?}"
     );
     assert_eq!(
