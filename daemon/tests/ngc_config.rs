@@ -63,19 +63,9 @@ fn out_of_range_values_name_key_value_and_range() {
             "navigation.imu_stale_s",
         ),
         (
-            "tail_hz   = [0.0, 0.1898, 0.3797, 0.7594, 1.1391, 1.5187, 2.2781, 3.0375, 3.7968]\nspeed_m_s",
-            "tail_hz   = [0.0, 0.1898, 0.1, 0.7594, 1.1391, 1.5187, 2.2781, 3.0375, 3.7968]\nspeed_m_s",
-            "navigation.cruise_map.tail_hz[2]",
-        ),
-        (
             "motor_hz  = [0.5, 1.0, 1.5, 2.0, 3.0]",
             "motor_hz  = [0.5, 1.0, 1.5, 2.0, 2.5]",
             "heading_control.manoeuvring_map.motor_hz",
-        ),
-        (
-            "  [0.0259, 0.0515, 0.0861, 0.1294, 0.2439],",
-            "  [0.0259, 0.0515, 0.0861, 0.1294],",
-            "heading_control.manoeuvring_map.turn_rate_rad_s[3]",
         ),
         (
             "counter_modulus = 4294967296  #",
@@ -83,6 +73,47 @@ fn out_of_range_values_name_key_value_and_range() {
             "encoders.fin.counter_modulus",
         ),
     ];
+    // The cruise map is written by `scomber-plant calibrate`: break its order wherever it is.
+    let cruise_from = EXAMPLE
+        .lines()
+        .find(|l| l.starts_with("tail_hz   = ["))
+        .expect("the cruise map's tail_hz line")
+        .to_string();
+    let mut values: Vec<String> = cruise_from["tail_hz   = [".len()..cruise_from.len() - 1]
+        .split(',')
+        .map(|v| v.trim().to_string())
+        .collect();
+    values[2] = "0.0001".into();
+    let cruise_to = format!("tail_hz   = [{}]", values.join(", "));
+    // And drop a value from the manoeuvring map's fourth row, whatever the plant made it.
+    let lines: Vec<&str> = EXAMPLE.lines().collect();
+    let start = lines
+        .iter()
+        .position(|l| l.starts_with("turn_rate_rad_s = ["))
+        .expect("the manoeuvring map's turn_rate_rad_s");
+    let row_from = format!("{}\n", lines[start + 4]);
+    let cut = row_from
+        .rfind(',')
+        .and_then(|end| row_from[..end].rfind(','));
+    let row_to = match cut {
+        Some(i) => format!("{}],\n", &row_from[..i]),
+        None => panic!("row {row_from:?} has fewer than two values"),
+    };
+    let cases: Vec<(&str, &str, &str)> = cases
+        .into_iter()
+        .chain([
+            (
+                cruise_from.as_str(),
+                cruise_to.as_str(),
+                "navigation.cruise_map.tail_hz[2]",
+            ),
+            (
+                row_from.as_str(),
+                row_to.as_str(),
+                "heading_control.manoeuvring_map.turn_rate_rad_s[3]",
+            ),
+        ])
+        .collect();
     for (from, to, key) in cases {
         let text = replace(from, to);
         match parse(&text) {
