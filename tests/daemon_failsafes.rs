@@ -1,4 +1,4 @@
-//! scomberd's failsafes with the daemon as a real process (issue 4, item 7 and "Done when"):
+//! scomberd's failsafes with the daemon as a real process:
 //! it starts, publishes, answers commands, reacts to each failsafe and shuts down cleanly.
 //!
 //! No plant process: the test plays the hardware itself ([`hil_support::hardware::Hardware`]:
@@ -8,6 +8,9 @@
 //! Bounds: every wait is bounded by a configured timeout (imu_stale_s, frozen_s, the link's
 //! telemetry/reply/backoff times) plus [`SLACK`] for a loaded 2-core machine; the only time
 //! asserted is the issue's "exit within one second" after SIGTERM (plus [`SIGNAL_SLACK`]).
+
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
 
 mod hil_support;
 

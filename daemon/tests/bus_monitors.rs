@@ -1,9 +1,12 @@
-//! Monitors do no harm (issue 6 item 3): eight monitors that never read, a reference monitor
+//! Monitors do no harm: eight monitors that never read, a reference monitor
 //! that reads everything and one monitor attaching and leaving a hundred times (thirty over
 //! shared memory) leave the
 //! publisher's sequence numbers gap-free, every publish delivered to every attached monitor
 //! (full queues lose their *oldest* sample instead of holding the publisher back), and the
 //! counts of attached ports exact. Counts and sequence numbers only, no timings.
+
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 

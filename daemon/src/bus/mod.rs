@@ -1,5 +1,6 @@
 //! The vehicle bus contract (iceoryx2 0.10): the message types every process shares, their
-//! service names and QoS, and typed endpoints for the daemon, the IMU publisher and monitors.
+//! service names and QoS, the one generic topic endpoint ([`endpoint`]), and the daemon's, the
+//! IMU publisher's and the monitors' sides built from it.
 //! See `README.md` in this directory for the contract as third-party tools see it.
 //!
 //! Endpoints are generic over the iceoryx2 service variant: `ipc::Service` between processes,
@@ -8,16 +9,19 @@
 
 pub mod client_side;
 pub mod daemon_side;
+pub mod endpoint;
 pub mod error;
+pub mod iox_config;
 pub mod messages;
 pub mod node;
 pub mod plant_side;
 pub mod services;
 
 /// The bus time base (CLOCK_MONOTONIC, ns), the shell's clock.
-pub use crate::service::clock::monotonic_ns;
+pub use crate::time::monotonic_ns;
 pub use client_side::{CommandBus, MonitorBus};
-pub use daemon_side::{DaemonBus, DaemonBusStats, Published};
+pub use daemon_side::{DaemonBus, DaemonBusStats};
+pub use endpoint::{Published, Sequenced, TopicPublisher, TopicSubscriber};
 pub use error::BusError;
 pub use messages::{
     Command, CommandKind, CommandReply, CommandRequest, Event, EventKind, ImuSample, MAX_WAYPOINTS,

@@ -1,12 +1,13 @@
 //! Recording the bus to MCAP and exporting recordings.
 //!
 //! Each state and event is written as a JSON message (the objects of [`super::view`]) on the
-//! topics `/scomber/state` and `/scomber/events`, with a JSON Schema derived from those objects,
-//! so Foxglove Studio opens the file as it is. MCAP `log_time` is the wall-clock time of the
-//! message's own stamp (CLOCK_REALTIME ns, so viewers show real dates: `stamp_ns` moved to the
-//! wall clock by the current offset between the two clocks), so the event history a recording
-//! starts with keeps the times the events happened, before the recording began;
-//! `publish_time` is the message's CLOCK_MONOTONIC `stamp_ns`.
+//! topics `/scomber/state` and `/scomber/events`, in their recorded form with their JSON Schemas
+//! ([`super::schema`]: unknown values omitted, one type per field), so Foxglove Studio opens
+//! the file as it is. MCAP `log_time` is the wall-clock time of the message's own stamp
+//! (CLOCK_REALTIME ns, so viewers show real dates: `stamp_ns` moved to the wall clock by the
+//! current offset between the two clocks), so the event history a recording starts with keeps
+//! the times the events happened, before the recording began; `publish_time` is the message's
+//! CLOCK_MONOTONIC `stamp_ns`.
 //!
 //! Crash safety: messages go into MCAP chunks of at most [`CHUNK_MAX_MESSAGES`] messages or
 //! [`CHUNK_MAX_AGE`] of recording, whichever comes first; each chunk is written and flushed to
@@ -21,11 +22,11 @@ use std::collections::BTreeMap;
 use std::io::{BufWriter, Seek, Write};
 use std::path::Path;
 
-use serde_json::{Map, Value, json};
+use serde_json::Value;
 
 use crate::bus::{Event, VehicleState};
 
-use super::view;
+use super::{schema, view};
 
 /// A chunk is closed and flushed after this many messages.
 pub const CHUNK_MAX_MESSAGES: u32 = 250;
@@ -61,21 +62,6 @@ pub enum RecordError {
         sequence: u32,
         detail: String,
     },
-}
-
-/// JSON Schema of a JSON value's shape (numbers may be null: NaN is "unknown").
-pub fn schema_of(value: &Value) -> Value {
-    match value {
-        Value::Null | Value::Number(_) => json!({"type": ["number", "null"]}),
-        Value::Bool(_) => json!({"type": "boolean"}),
-        Value::String(_) => json!({"type": "string"}),
-        Value::Array(_) => json!({"type": "array", "items": {"type": "string"}}),
-        Value::Object(map) => {
-            let props: Map<String, Value> =
-                map.iter().map(|(k, v)| (k.clone(), schema_of(v))).collect();
-            json!({"type": "object", "properties": props})
-        }
-    }
 }
 
 fn realtime_ns() -> u64 {
@@ -155,12 +141,12 @@ impl<W: Write + Seek> Recorder<W> {
             .chunk_size(None)
             .create(out)
             .map_err(mcap_err)?;
-        let state_schema = schema_of(&view::state_json(&VehicleState::unknown())).to_string();
-        let event_schema = schema_of(&view::event_json(&Event::default())).to_string();
+        let state_schema = schema::state_schema().to_string();
+        let event_schema = schema::event_schema().to_string();
         let no_metadata = BTreeMap::new();
         let s = writer
             .add_schema(
-                "scomber.VehicleState",
+                schema::STATE_SCHEMA_NAME,
                 "jsonschema",
                 state_schema.as_bytes(),
             )
@@ -169,7 +155,11 @@ impl<W: Write + Seek> Recorder<W> {
             .add_channel(s, STATE_TOPIC, "json", &no_metadata)
             .map_err(mcap_err)?;
         let e = writer
-            .add_schema("scomber.Event", "jsonschema", event_schema.as_bytes())
+            .add_schema(
+                schema::EVENT_SCHEMA_NAME,
+                "jsonschema",
+                event_schema.as_bytes(),
+            )
             .map_err(mcap_err)?;
         let events_channel = writer
             .add_channel(e, EVENTS_TOPIC, "json", &no_metadata)
@@ -227,13 +217,15 @@ impl<W: Write + Seek> Recorder<W> {
     pub fn state(&mut self, state: &VehicleState) -> Result<(), RecordError> {
         self.states += 1;
         let (channel, seq) = (self.state_channel, self.states);
-        self.write(channel, seq, state.stamp_ns, &view::state_json(state))
+        let message = schema::recorded(&view::state_json(state));
+        self.write(channel, seq, state.stamp_ns, &message)
     }
 
     pub fn event(&mut self, event: &Event) -> Result<(), RecordError> {
         self.events += 1;
         let (channel, seq) = (self.events_channel, self.events);
-        self.write(channel, seq, event.stamp_ns, &view::event_json(event))
+        let message = schema::recorded(&view::event_json(event));
+        self.write(channel, seq, event.stamp_ns, &message)
     }
 
     /// (states, events) written so far.
@@ -342,15 +334,24 @@ fn csv_field(text: &str) -> String {
     }
 }
 
-/// Writes messages as CSV: a header of flattened keys (from the first message; unknown
-/// values empty), one row per message.
+/// Writes messages as CSV: a header of flattened keys (every key of any message, in order of
+/// first appearance: a recording omits unknown values), one row per message, unknown values
+/// empty.
 pub fn write_csv(messages: &[Value], out: &mut dyn Write) -> std::io::Result<()> {
-    let Some(first) = messages.first() else {
+    if messages.is_empty() {
         return Ok(());
-    };
-    let mut columns = Vec::new();
-    flatten("", first, &mut columns);
-    let keys: Vec<String> = columns.into_iter().map(|(k, _)| k).collect();
+    }
+    let mut keys: Vec<String> = Vec::new();
+    let mut seen = std::collections::BTreeSet::new();
+    for message in messages {
+        let mut columns = Vec::new();
+        flatten("", message, &mut columns);
+        for (k, _) in columns {
+            if seen.insert(k.clone()) {
+                keys.push(k);
+            }
+        }
+    }
     writeln!(
         out,
         "{}",
@@ -414,6 +415,18 @@ mod tests {
         assert_eq!(lines[3].split(',').nth(col), Some("3.0"));
         assert!(header.contains(&"fin.motor_hz_commanded"));
         let _ = std::fs::remove_file(&dir);
+
+        // A field unknown in the first message (omitted) still gets its column.
+        let later = vec![
+            serde_json::json!({"a": 1}),
+            serde_json::json!({"a": 2, "battery_v": 12.5}),
+        ];
+        let mut csv = Vec::new();
+        write_csv(&later, &mut csv).expect("csv");
+        assert_eq!(
+            String::from_utf8(csv).expect("utf-8"),
+            "a,battery_v\n1,\n2,12.5\n"
+        );
     }
 
     /// A file as the kernel has it: what the process wrote, whatever it still buffered.
@@ -523,19 +536,5 @@ mod tests {
         assert_eq!(logged.len(), 1);
         let age_s = wall_now.saturating_sub(logged[0]) as f64 * 1e-9;
         assert!((age_s - 10.0).abs() < 5.0, "logged {age_s} s ago");
-    }
-
-    #[test]
-    fn schemas_cover_every_field() {
-        let s = schema_of(&view::state_json(&VehicleState::unknown()));
-        assert_eq!(
-            s["properties"]["heading_rad"]["type"],
-            json!(["number", "null"])
-        );
-        assert_eq!(
-            s["properties"]["fin"]["properties"]["engaged"]["type"],
-            "boolean"
-        );
-        assert_eq!(s["properties"]["mode"]["type"], "string");
     }
 }

@@ -1,7 +1,8 @@
-//! Navigation, guidance and control core (issue 4, items 2-5): plain structs stepped with
+//! Navigation, guidance and control core: plain structs stepped with
 //! measurements and `dt`; no clocks, no I/O.
 //!
-//! - [`config`]: typed, validated configuration ([`NgcConfig`]).
+//! - [`config`]: typed, validated configuration ([`NgcConfig`]); [`config_validate`]: its
+//!   parameter table ([`config_validate::PARAMS`]: key, unit, range, meaning) and checks.
 //! - [`navigation`]: heading filter tuned to the tail-beat frequency ([`heading_kf`]: Kalman
 //!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning;
 //!   [`imu_plausibility`]: yaw-rate limit from the map, heading against the gyro, the feed.
@@ -24,7 +25,7 @@
 //! [`FinDirection::Port`]: crate::vocabulary::FinDirection::Port
 
 pub mod config;
-mod config_validate;
+pub mod config_validate;
 pub mod core;
 pub mod encoder;
 pub mod failsafe;

@@ -98,42 +98,45 @@ impl Channel {
     }
 }
 
-/// What a packet-serial Set/Get addresses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Target {
-    /// 'M': motor output.
-    Motor,
-    /// 'P': power output.
-    Power,
-    /// 'R': ramping.
-    Ramp,
-    /// 'Q': freewheel.
-    Freewheel,
-    /// 'T': current limit.
-    CurrentLimit,
+/// `1`, `2` or `*`, as the driver's documentation and the configuration files write them.
+impl std::fmt::Display for Channel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Channel::One => "1",
+            Channel::Two => "2",
+            Channel::All => "*",
+        })
+    }
 }
 
-impl Target {
-    pub const ALL: [Target; 5] = [
-        Target::Motor,
-        Target::Power,
-        Target::Ramp,
-        Target::Freewheel,
-        Target::CurrentLimit,
-    ];
-
-    pub fn byte(self) -> u8 {
-        match self {
-            Target::Motor => b'M',
-            Target::Power => b'P',
-            Target::Ramp => b'R',
-            Target::Freewheel => b'Q',
-            Target::CurrentLimit => b'T',
+/// A motor channel in a configuration file is the integer `1` or `2` (one motor each; `All`
+/// is no motor's channel, so it cannot be configured).
+impl<'de> serde::Deserialize<'de> for Channel {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        match i64::deserialize(deserializer)? {
+            1 => Ok(Channel::One),
+            2 => Ok(Channel::Two),
+            n => Err(serde::de::Error::custom(format!(
+                "motor channel {n} is out of range: allowed 1 or 2"
+            ))),
         }
     }
+}
 
-    pub fn from_byte(byte: u8) -> Option<Target> {
-        Self::ALL.into_iter().find(|t| t.byte() == byte)
+wire_enum! {
+    /// What a packet-serial Set/Get addresses; the wire value is its letter.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum Target: u8, decode from_byte, encode byte {
+        /// 'M': motor output.
+        Motor = b'M',
+        /// 'P': power output.
+        Power = b'P',
+        /// 'R': ramping.
+        Ramp = b'R',
+        /// 'Q': freewheel.
+        Freewheel = b'Q',
+        /// 'T': current limit.
+        CurrentLimit = b'T',
     }
 }
 

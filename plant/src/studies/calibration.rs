@@ -1,5 +1,6 @@
-//! Calibration of the controller's maps on the simulated plant (the provenance of the
-//! `[ngc.*]` maps in configs/ngc.toml; on the vehicle the same quantities come from trials).
+//! Measurements of the plant for the controller (the maps in configs/ngc.toml are written by
+//! [`crate::studies::ngc_maps`] from the sweep and [`cruise_tail_hz`]; on the vehicle the same
+//! quantities come from trials), and the one calibrated scalar of the plant itself.
 //!
 //! Everything is measured the way the controller experiences it: the tail at the constant
 //! frequency that trims straight cruise at the speed ([`Vehicle::trim_cruise`], paper Eq. 12/13
@@ -8,7 +9,7 @@
 //! - [`cruise_tail_hz`]: tail Hz that trims straight cruise at each speed (cruise map and its
 //!   inverse, the tail map).
 //! - [`steady_turn_rate_rad_s`]: the steady yaw rate with the fins at `motor_hz` and the tail
-//!   held at the cruise trim (manoeuvring map). Unlike the Table 3 sweep (plant/src/sweep.rs)
+//!   held at the cruise trim (manoeuvring map). Unlike the Table 3 sweep (plant/src/studies/sweep.rs)
 //!   the tail is not re-trimmed to hold the speed in the turn: the daemon holds the tail
 //!   frequency, and indexes the map by the speed of that tail frequency.
 //! - [`yaw_accel_rad_s2`]: the mean yaw acceleration over the first `window_s` of a turn from
@@ -18,6 +19,33 @@
 use std::f64::consts::TAU;
 
 use crate::physics::params::VehicleParams;
+
+/// The one cell of Table 3 the paper gives: 1 Hz, 0.25 BL/s → 3.15 BL.
+pub const CALIBRATION_CELL: (f64, f64) = (1.0, 0.25);
+/// The paper's radius at [`CALIBRATION_CELL`] (BL).
+pub const CALIBRATION_RADIUS_BL: f64 = 3.15;
+
+/// The one parameter calibrated on [`CALIBRATION_CELL`]: its key in `configs/vehicle.toml`
+/// and how to read and set it. Shipped: the forebody radius R of Table 2's cylinder (the paper
+/// gives no diameter: the least certain body parameter; reasons and range in
+/// `configs/vehicle.toml`).
+pub struct CalibratedScalar {
+    /// `section.key` in `configs/vehicle.toml`.
+    pub key: &'static str,
+    pub get: fn(&VehicleParams) -> f64,
+    pub set: fn(&mut VehicleParams, f64),
+}
+
+impl CalibratedScalar {
+    /// The scalar calibrated in the shipped `configs/vehicle.toml`.
+    pub fn shipped() -> Self {
+        CalibratedScalar {
+            key: "body.forebody_radius_m",
+            get: |p| p.body.forebody_radius_m,
+            set: |p, k| p.body.forebody_radius_m = k,
+        }
+    }
+}
 use crate::physics::vehicle::{FinDriveMode, PlantError, PlantInput, TailDriveMode, Vehicle};
 
 /// A vehicle in trimmed straight cruise at `speed_m_s`, tail at constant frequency, fins
@@ -214,35 +242,5 @@ mod tests {
         let f1 = cruise_tail_hz(&p, 0.1).unwrap();
         let f2 = cruise_tail_hz(&p, 0.2).unwrap();
         assert!(f2 > 1.5 * f1, "{f1} {f2}");
-    }
-
-    /// The shipped configs/ngc.toml carries this module's measurements (its provenance): the
-    /// cruise map, the 3 Hz column of the manoeuvring map and the gear ratios.
-    #[test]
-    fn the_shipped_maps_match_the_plant() {
-        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/sim.toml");
-        let cfg = crate::sim_config::SimConfig::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        let ngc = cfg.lockstep_setup().ngc;
-        let p = &cfg.vehicle;
-        assert_eq!(ngc.encoders.fin.gear_ratio, p.fin_motor.gear_ratio);
-        assert_eq!(ngc.encoders.tail.gear_ratio, p.tail_motor.gear_ratio);
-        let cm = &ngc.navigation.cruise_map;
-        for (f, v) in cm.tail_hz.iter().zip(&cm.speed_m_s).skip(1).step_by(3) {
-            let trim = cruise_tail_hz(p, *v).unwrap();
-            assert!(
-                (trim - f).abs() < 0.01 * f,
-                "{v} m/s: map {f} Hz, plant {trim} Hz"
-            );
-        }
-        let m = &ngc.heading_control.manoeuvring_map;
-        let j = m.motor_hz.len() - 1;
-        for (i, v) in m.speed_m_s.iter().enumerate().step_by(2) {
-            let r = steady_turn_rate_rad_s(p, m.motor_hz[j], *v, 15.0, 10.0).unwrap();
-            let map = m.turn_rate_rad_s[i][j];
-            assert!(
-                (r - map).abs() < 0.02 * map,
-                "{v} m/s: map {map}, plant {r}"
-            );
-        }
     }
 }

@@ -1,4 +1,4 @@
-//! Runs a mission file in lockstep and reports how it went (issue 5, item 2).
+//! Runs a mission file in lockstep and reports how it went.
 //!
 //! The vehicle starts at the mission's start pose in a trimmed straight cruise at the mission's
 //! speed, holding its start heading for a warm-up (the heading filter and the speed loops
@@ -102,7 +102,7 @@ pub fn run_mission(
     mut progress: impl FnMut(f64),
 ) -> Result<(MissionReport, Trace), MissionRunError> {
     let mut setup = setup.clone();
-    setup.imu.seed = seed;
+    setup.hardware.imu.seed = seed;
     let start = mission.start;
     let mut sim = start_cruise(
         &setup,
@@ -226,6 +226,7 @@ pub fn run_mission(
         }
     }
     let tel = sim.output().telemetry;
+    trace.wire = sim.wire_log().to_vec();
     let n_f = n.max(1) as f64;
     let (heading_rmse_deg, heading_rmse_raw_deg) = heading_rmse_deg(&trace, sim.control_dt_s());
     let report = MissionReport {

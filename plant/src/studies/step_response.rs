@@ -1,4 +1,4 @@
-//! A heading step at a steady cruise, judged against the physical limit (issue 5, item 3).
+//! A heading step at a steady cruise, judged against the physical limit.
 //!
 //! The controller's run: trimmed straight cruise at the requested speed, heading hold at 0 for
 //! the warm-up, then a step to the target heading. Settling time is the time from the step to
@@ -268,7 +268,7 @@ mod tests {
         assert_eq!(never, None);
     }
 
-    /// Issue 5's grid on the shipped configuration: every step of ±30°, ±90°, ±170° at
+    /// The acceptance grid on the shipped configuration: every step of ±30°, ±90°, ±170° at
     /// 0.125-1 BL/s settles within 3x the plant's own limit with at most 5° overshoot (measured
     /// with `cargo run -p scomber-plant --example step_grid`: ratios 1.16-1.57, overshoot
     /// <= 4.5°).

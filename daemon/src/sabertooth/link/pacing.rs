@@ -7,7 +7,9 @@
 //! written only while what is still on its way is at most [`MAX_BACKLOG_BYTES`]. Frames not yet
 //! written stay in [`super::LinkCore`]'s queue, where a newer motor command replaces an older one.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+use crate::time::Mono;
 
 use super::budget::BITS_PER_BYTE;
 use crate::sabertooth::frame::MAX_FRAME_LEN;
@@ -20,7 +22,7 @@ pub const MAX_BACKLOG_BYTES: f64 = 2.0 * MAX_FRAME_LEN as f64;
 pub struct LineClock {
     bytes_per_s: f64,
     /// When the line will have sent everything written so far.
-    busy_until: Option<Instant>,
+    busy_until: Option<Mono>,
 }
 
 impl LineClock {
@@ -32,19 +34,19 @@ impl LineClock {
     }
 
     /// Bytes written but, by the line's rate, not yet sent at `now`.
-    pub fn backlog_bytes(&self, now: Instant) -> f64 {
+    pub fn backlog_bytes(&self, now: Mono) -> f64 {
         self.busy_until.map_or(0.0, |t| {
             t.saturating_duration_since(now).as_secs_f64() * self.bytes_per_s
         })
     }
 
     /// Whether a frame may be written at `now`.
-    pub fn may_write(&self, now: Instant) -> bool {
+    pub fn may_write(&self, now: Mono) -> bool {
         self.backlog_bytes(now) <= MAX_BACKLOG_BYTES
     }
 
     /// When a frame may be written next (`now` if it may already).
-    pub fn next_write(&self, now: Instant) -> Instant {
+    pub fn next_write(&self, now: Mono) -> Mono {
         let excess = self.backlog_bytes(now) - MAX_BACKLOG_BYTES;
         if excess <= 0.0 {
             now
@@ -54,7 +56,7 @@ impl LineClock {
     }
 
     /// `n` bytes were written at `now`.
-    pub fn wrote(&mut self, n: usize, now: Instant) {
+    pub fn wrote(&mut self, n: usize, now: Mono) {
         let start = self.busy_until.map_or(now, |t| t.max(now));
         self.busy_until = Some(start + Duration::from_secs_f64(n as f64 / self.bytes_per_s));
     }
@@ -71,7 +73,7 @@ mod tests {
 
     #[test]
     fn writes_are_held_back_to_the_line_rate() {
-        let t0 = Instant::now();
+        let t0 = Mono::now();
         let mut line = LineClock::new(9600); // 960 bytes/s
         let mut written = 0usize;
         let mut t = t0;
@@ -91,7 +93,7 @@ mod tests {
 
     #[test]
     fn next_write_is_when_the_backlog_has_drained() {
-        let t0 = Instant::now();
+        let t0 = Mono::now();
         let mut line = LineClock::new(9600);
         line.wrote(96, t0); // 100 ms of line time
         assert!(!line.may_write(t0));
@@ -99,7 +101,7 @@ mod tests {
         assert!(line.may_write(next));
         // 96 - 20 bytes at 960 bytes/s.
         let expect = Duration::from_secs_f64(76.0 / 960.0);
-        assert!((next - t0).as_secs_f64() - expect.as_secs_f64() < 1e-6);
+        assert!(next.saturating_duration_since(t0).as_secs_f64() - expect.as_secs_f64() < 1e-6);
         line.reset();
         assert!(line.may_write(t0));
     }

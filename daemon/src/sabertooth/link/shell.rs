@@ -22,7 +22,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use serialport::SerialPort;
 use tokio::sync::{oneshot, watch};
@@ -31,6 +31,7 @@ use super::core::{LinkCore, LinkEvent, MotorDuties};
 use super::pacing::LineClock;
 use super::supervisor::{HEALTHY_PERIOD, Supervisor};
 use super::{LinkConfig, LinkError, LinkStatus};
+use crate::time::Mono;
 use crate::vocabulary::LinkState;
 
 /// Read timeout of the reader thread; bounds how long it takes to notice a session end.
@@ -57,7 +58,7 @@ enum Msg {
 
 #[derive(Default)]
 struct Slot {
-    latest: Mutex<Option<(MotorDuties, Instant)>>,
+    latest: Mutex<Option<(MotorDuties, Mono)>>,
 }
 
 /// Hands motor duties to the link from any thread (clone it into the control loop).
@@ -70,7 +71,7 @@ pub struct DutySender {
 impl DutySender {
     /// Non-blocking; the latest duties win; timestamped here.
     pub fn set_duties(&self, duties: MotorDuties) {
-        let at = Instant::now();
+        let at = Mono::now();
         let previous = {
             let mut latest = self.slot.latest.lock().unwrap_or_else(|p| p.into_inner());
             latest.replace((duties, at))
@@ -289,7 +290,7 @@ impl Runner {
         self.publish();
     }
 
-    fn take_duties(&mut self, now: Instant) {
+    fn take_duties(&mut self, now: Mono) {
         let latest = self
             .slot
             .latest
@@ -346,7 +347,7 @@ impl Runner {
     /// likely wrong, not once per reconnect).
     fn session_lost(&mut self, error: String) {
         let was_up = self.supervisor.state().is_up();
-        let (state, diagnosis) = self.supervisor.on_session_end(Instant::now());
+        let (state, diagnosis) = self.supervisor.on_session_end(Mono::now());
         if let Some(d) = diagnosis {
             tracing::warn!("sabertooth link: {d}");
             self.status.last_error = Some(d);
@@ -382,15 +383,15 @@ impl Runner {
 
     /// Wait out a backoff while keeping the latest duties; `Some` if shutdown was asked.
     fn wait_backoff(&mut self, backoff: Duration) -> Option<Option<ShutdownReply>> {
-        let until = Instant::now() + backoff;
+        let until = Mono::now() + backoff;
         loop {
-            let left = until.saturating_duration_since(Instant::now());
+            let left = until.saturating_duration_since(Mono::now());
             if left.is_zero() {
                 return None;
             }
             let msg = self.rx.recv_timeout(left);
             // Whatever woke us, take the latest duties (a dropped wake-up loses nothing).
-            self.take_duties(Instant::now());
+            self.take_duties(Mono::now());
             match msg {
                 Ok(Msg::Duties) => {}
                 Ok(Msg::Shutdown(reply)) => return Some(reply),
@@ -404,7 +405,7 @@ impl Runner {
     /// Shutdown asked while the line is down: one attempt to open it and write stop.
     fn stop_while_down(&mut self) -> Result<(), LinkError> {
         let mut port = open(&self.cfg).map_err(LinkError::StopNotWritten)?;
-        let now = Instant::now();
+        let now = Mono::now();
         self.core.on_connect(now);
         self.core.shutdown(now);
         self.write_stop(port.as_mut())
@@ -420,11 +421,11 @@ impl Runner {
         }
         self.line.reset();
         self.write_pending(port)?;
-        let until = Instant::now() + STOP_DRAIN_LIMIT;
+        let until = Mono::now() + STOP_DRAIN_LIMIT;
         loop {
             match port.bytes_to_write() {
                 Ok(0) => break,
-                Ok(n) if Instant::now() >= until => {
+                Ok(n) if Mono::now() >= until => {
                     return Err(format!(
                         "{n} bytes of stop still unsent after {} ms",
                         STOP_DRAIN_LIMIT.as_millis()
@@ -442,7 +443,7 @@ impl Runner {
         while let Some(t) = self.core.poll_transmit() {
             port.write_all(&t.bytes)
                 .map_err(|e| format!("write: {e}"))?;
-            self.line.wrote(t.bytes.len(), Instant::now());
+            self.line.wrote(t.bytes.len(), Mono::now());
             self.status.frames_sent += 1;
         }
         Ok(())
@@ -451,13 +452,13 @@ impl Runner {
     /// Write queued frames no faster than the line carries them ([`super::pacing`]); the rest
     /// stays queued in the core, where newer motor commands replace older ones.
     fn write_paced(&mut self, port: &mut dyn SerialPort) -> Result<(), String> {
-        while self.core.has_transmit() && self.line.may_write(Instant::now()) {
+        while self.core.has_transmit() && self.line.may_write(Mono::now()) {
             let Some(t) = self.core.poll_transmit() else {
                 break;
             };
             port.write_all(&t.bytes)
                 .map_err(|e| format!("write: {e}"))?;
-            self.line.wrote(t.bytes.len(), Instant::now());
+            self.line.wrote(t.bytes.len(), Mono::now());
             self.status.frames_sent += 1;
         }
         Ok(())
@@ -473,7 +474,7 @@ impl Runner {
             },
             Err(e) => return SessionEnd::Lost(format!("clone port: {e}")),
         };
-        let opened = Instant::now();
+        let opened = Mono::now();
         self.line.reset();
         self.core.on_connect(opened);
         let state = self.supervisor.on_open(opened);
@@ -494,7 +495,7 @@ impl Runner {
                         tracing::debug!("sabertooth link: {e}");
                     }
                     LinkEvent::Telemetry => {
-                        let state = self.supervisor.on_answer(Instant::now());
+                        let state = self.supervisor.on_answer(Mono::now());
                         self.status.state = state;
                     }
                 }
@@ -503,7 +504,7 @@ impl Runner {
             if let Some(e) = lost {
                 break SessionEnd::Lost(e);
             }
-            let now = Instant::now();
+            let now = Mono::now();
             let mut wait = self
                 .core
                 .poll_timeout()
@@ -513,18 +514,18 @@ impl Runner {
             }
             let msg = self.rx.recv_timeout(wait);
             // Whatever woke us, take the latest duties (a dropped wake-up loses nothing).
-            self.take_duties(Instant::now());
+            self.take_duties(Mono::now());
             match msg {
                 Ok(Msg::Duties) => {}
                 Ok(Msg::Bytes { session: s, bytes }) if s == session => {
-                    self.core.handle_input(&bytes, Instant::now())
+                    self.core.handle_input(&bytes, Mono::now())
                 }
                 Ok(Msg::ReadFailed { session: s, error }) if s == session => {
                     break SessionEnd::Lost(error);
                 }
                 Ok(Msg::Bytes { .. } | Msg::ReadFailed { .. }) => {}
                 Ok(Msg::Shutdown(reply)) => {
-                    let now = Instant::now();
+                    let now = Mono::now();
                     self.core.shutdown(now);
                     let result = self.write_stop(port.as_mut());
                     reader.stop();
@@ -534,14 +535,14 @@ impl Runner {
                 Err(RecvTimeoutError::Timeout) => {}
                 // Cannot happen (the runner holds a sender); end as a shutdown would.
                 Err(RecvTimeoutError::Disconnected) => {
-                    self.core.shutdown(Instant::now());
+                    self.core.shutdown(Mono::now());
                     let result = self
                         .write_stop(port.as_mut())
                         .map_err(LinkError::StopNotWritten);
                     break SessionEnd::Shutdown(None, result);
                 }
             }
-            self.core.handle_timeout(Instant::now());
+            self.core.handle_timeout(Mono::now());
         };
         reader.stop();
         drop(port);

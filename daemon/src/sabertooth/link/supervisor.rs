@@ -14,7 +14,9 @@
 //!   healthy period: a driver that answers once and then falls silent cannot make the link
 //!   reconnect at the shortest backoff forever.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+use crate::time::Mono;
 
 use crate::vocabulary::LinkState;
 
@@ -28,7 +30,7 @@ pub const HEALTHY_PERIOD: Duration = Duration::from_secs(5);
 #[derive(Debug, Clone, Copy)]
 struct Session {
     /// When the port was opened (legacy) or the driver first answered (packet).
-    up_since: Option<Instant>,
+    up_since: Option<Mono>,
 }
 
 /// The supervision state of one link.
@@ -80,7 +82,7 @@ impl Supervisor {
     }
 
     /// The port was opened at `now`.
-    pub fn on_open(&mut self, now: Instant) -> LinkState {
+    pub fn on_open(&mut self, now: Mono) -> LinkState {
         if self.read_back {
             self.session = Some(Session { up_since: None });
         } else {
@@ -94,7 +96,7 @@ impl Supervisor {
     }
 
     /// The driver answered at `now` (a reply to a request of ours).
-    pub fn on_answer(&mut self, now: Instant) -> LinkState {
+    pub fn on_answer(&mut self, now: Mono) -> LinkState {
         if let Some(session) = &mut self.session
             && session.up_since.is_none()
         {
@@ -113,7 +115,7 @@ impl Supervisor {
     /// The session ended at `now` (line lost, write failed, no reply). Returns the new state
     /// and, when the driver has now been silent for [`NO_REPLY_AFTER_CONNECTS`] connects (said
     /// once, on reaching it), the diagnosis to log.
-    pub fn on_session_end(&mut self, now: Instant) -> (LinkState, Option<String>) {
+    pub fn on_session_end(&mut self, now: Mono) -> (LinkState, Option<String>) {
         let Some(session) = self.session.take() else {
             return (self.state, None);
         };
@@ -182,7 +184,7 @@ mod tests {
 
     #[test]
     fn an_opened_port_is_not_up_until_the_driver_answers() {
-        let t0 = Instant::now();
+        let t0 = Mono::now();
         let mut s = packet();
         assert_eq!(s.on_open(t0), LinkState::Connecting);
         assert_eq!(s.on_answer(t0 + ms(5)), LinkState::Up);
@@ -190,7 +192,7 @@ mod tests {
 
     #[test]
     fn a_silent_driver_never_shows_up_and_is_diagnosed_once() {
-        let mut t = Instant::now();
+        let mut t = Mono::now();
         let mut s = packet();
         let mut states = Vec::new();
         let mut diagnoses = Vec::new();
@@ -214,7 +216,7 @@ mod tests {
 
     #[test]
     fn backoff_grows_while_sessions_are_short_and_resets_after_a_healthy_one() {
-        let mut t = Instant::now();
+        let mut t = Mono::now();
         let mut s = packet();
         let mut waits = Vec::new();
         for _ in 0..8 {
@@ -247,7 +249,7 @@ mod tests {
 
     #[test]
     fn legacy_is_up_unverified_while_the_port_is_open() {
-        let t0 = Instant::now();
+        let t0 = Mono::now();
         let mut s = Supervisor::new(false, 128, ms(100), ms(5000), ms(5000));
         assert_eq!(s.on_open(t0), LinkState::UpUnverified);
         assert_eq!(s.on_session_end(t0 + ms(50)).0, LinkState::Down);
@@ -256,7 +258,7 @@ mod tests {
 
     #[test]
     fn an_answer_after_silence_clears_the_diagnosis() {
-        let mut t = Instant::now();
+        let mut t = Mono::now();
         let mut s = packet();
         for _ in 0..NO_REPLY_AFTER_CONNECTS {
             s.on_open(t);
