@@ -174,17 +174,7 @@ mod tests {
     use super::*;
 
     fn drive() -> FinDrive {
-        let motor = GearmotorParams {
-            supply_voltage_v: 12.0,
-            winding_resistance_ohm: 2.2,
-            torque_constant_nm_a: 0.0112,
-            gear_ratio: 30.0,
-            rotor_inertia_kg_m2: 6.0e-6,
-            coulomb_friction_nm: 0.04,
-            viscous_friction_nm_s_rad: 0.0005,
-            gearbox_efficiency: 0.75,
-            counts_per_rev: 64,
-        };
+        let motor = crate::physics::motor::tests::fin_motor();
         FinDrive::new(
             &crate::physics::mechanism::tests::paper_params(),
             &crate::physics::fin::tests::paper_fin(),

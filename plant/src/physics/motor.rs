@@ -226,10 +226,11 @@ impl Gearmotor {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn fin_motor() -> GearmotorParams {
+    /// The fin gearmotor of configs/vehicle.toml, as a fixture for the fin drive's tests too.
+    pub(crate) fn fin_motor() -> GearmotorParams {
         GearmotorParams {
             supply_voltage_v: 12.0,
             winding_resistance_ohm: 2.2,
