@@ -17,6 +17,7 @@ use scomber_daemon::params::{MARKDOWN_HEADER, Param, markdown_rows};
 use scomber_daemon::sabertooth::link::config::PARAMS as LINK;
 use scomber_daemon::service::config::{BUS_PARAMS, ENCODER_FILES_PARAMS, MOTORS_PARAMS};
 use scomber_daemon::service::realtime::PARAMS as REALTIME;
+use scomber_plant::physics::imu::IMU_PARAMS as PLANT_IMU;
 use scomber_plant::sim_config::PARAMS as PLANT;
 
 const START: &str = "<!-- config-reference:start -->";
@@ -38,9 +39,10 @@ fn reference() -> String {
     format!(
         "\n\n`configs/onboard.toml`, `configs/sim.toml` (scomberd)\n\n{MARKDOWN_HEADER}{daemon}\n\
          `[plant]` of `configs/sim.toml` (scomber-plant `hil`, `sim`, `step`; ignored by scomberd)\n\n\
-         {MARKDOWN_HEADER}{}\n\
+         {MARKDOWN_HEADER}{}{}\n\
          `configs/ngc.toml` (the controller, `[ngc.*]`, included by both)\n\n{MARKDOWN_HEADER}{}",
         markdown_rows("plant.", PLANT),
+        markdown_rows("plant.imu.", PLANT_IMU),
         markdown_rows("ngc.", NGC),
     )
 }
@@ -57,6 +59,7 @@ fn table_keys() -> BTreeSet<String> {
     keys("realtime.", REALTIME, &mut out);
     keys("link.", LINK, &mut out);
     keys("plant.", PLANT, &mut out);
+    keys("plant.imu.", PLANT_IMU, &mut out);
     keys("ngc.", NGC, &mut out);
     out
 }

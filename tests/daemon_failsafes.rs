@@ -1,9 +1,9 @@
 //! scomberd's failsafes with the daemon as a real process:
 //! it starts, publishes, answers commands, reacts to each failsafe and shuts down cleanly.
 //!
-//! No plant process: the test plays the hardware itself ([`hil_support::hardware::Hardware`]:
+//! No plant process: the test plays the hardware itself ([`scomber_rig::hardware::Hardware`]:
 //! emulated Sabertooth behind a pty, ideal-motor counter files, IMU at 100 Hz) and reads the
-//! motor commands off the wire. Each test has its own bus prefix and paths (see `hil_support`).
+//! motor commands off the wire. Each test has its own bus prefix and paths (see `scomber_rig`).
 //!
 //! Bounds: every wait is bounded by a configured timeout (imu_stale_s, frozen_s, the link's
 //! telemetry/reply/backoff times) plus [`SLACK`] for a loaded 2-core machine; the only time
@@ -12,18 +12,16 @@
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
 
-mod hil_support;
-
 use std::time::{Duration, Instant};
 
-use hil_support::Rig;
-use hil_support::hardware::{CounterFile, Hardware, WireDuty};
 use scomber_daemon::bus::messages::{CommandKind, EventKind};
 use scomber_daemon::bus::{CommandRequest, Event, VehicleState};
 use scomber_daemon::ngc::config::Reaction;
-use scomber_daemon::service::clock::monotonic_ns;
 use scomber_daemon::service::config::DaemonConfig;
+use scomber_daemon::time::monotonic_ns;
 use scomber_daemon::vocabulary::{Fault, FinDirection, LinkState, Mode, RejectReason};
+use scomber_rig::Rig;
+use scomber_rig::hardware::{CounterFile, Hardware, WireDuty};
 
 /// Scheduling allowance added to every configured bound (the daemon, the player and this test
 /// are ordinary processes on a shared 2-core box).

@@ -1,5 +1,5 @@
 //! Across processes: `scomber-plant hil` and `scomberd` as real processes over the pty
-//! and shared memory, each test on its own bus prefix and paths (see `hil_support`).
+//! and shared memory, each test on its own bus prefix and paths (see `scomber_rig`).
 //!
 //! Bounds: every wait is bounded; the only time bound asserted is the serial-timeout stop,
 //! derived from the configured `link.serial_timeout_ms` plus one truth period and one plant
@@ -9,16 +9,14 @@
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
 
-mod hil_support;
-
 use std::f64::consts::FRAC_PI_2;
 use std::time::Duration;
 
-use hil_support::{Rig, angle_diff, wait_until};
 use scomber_daemon::bus::CommandRequest;
 use scomber_daemon::bus::messages::link_state_from_u32;
-use scomber_daemon::service::clock::monotonic_ns;
+use scomber_daemon::time::monotonic_ns;
 use scomber_daemon::vocabulary::{LinkState, Mode};
+use scomber_rig::{Rig, angle_diff, wait_until};
 
 /// Heading tolerance for "reached", rad (5°, the band the step-response study settles into).
 const REACHED_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;

@@ -338,24 +338,51 @@ fn a_300_ms_stall_at_fin_plus_one_hz_does_not_reverse_the_fin_motor_and_raises_l
         before > 0.0,
         "fin driven forward before the stall: {before}"
     );
+    let before_out = sim.output();
+    assert!(!before_out.telemetry.faults.contains(Fault::LoopOverrun));
     // SIGSTOP of the daemon: neither the loop nor the link runs; the driver holds its duty.
     sim.stall(300_000_000, false);
+    // The first step after the stall sees the whole stall's count change over the time that
+    // really elapsed: the speed is the one before it, not a reversal.
+    let first = sim.step();
+    let dt = sim.control_dt_s();
+    assert!(first.telemetry.faults.contains(Fault::LoopOverrun));
+    assert!((first.telemetry.loop_overrun_s - (0.3 + dt)).abs() < 1e-9);
+    assert!(
+        first.telemetry.fin_hz_measured > 0.5 && first.telemetry.fin_hz_measured < 1.5,
+        "fin speed over the stall: {} Hz",
+        first.telemetry.fin_hz_measured
+    );
     let mut min_target = f64::INFINITY;
-    let mut min_duty = f64::INFINITY;
-    for _ in 0..100 {
+    let mut min_duty = first.fin_duty;
+    let mut min_tail = first.tail_duty;
+    for _ in 0..99 {
         let out = sim.step();
         min_duty = min_duty.min(out.fin_duty);
+        min_tail = min_tail.min(out.tail_duty);
         min_target = min_target.min(sim.emulator().driver().target(fin));
     }
     assert!(
         min_duty > 0.0 && min_target > 0.0,
         "fin reversed after the stall: min duty {min_duty}, min driver target {min_target} (before {before})"
     );
+    assert!(
+        min_tail > 0.5 * before_out.tail_duty,
+        "tail duty collapsed after the stall: min {min_tail} (before {})",
+        before_out.tail_duty
+    );
     let raised = sim.events().iter().any(|e| {
         e.kind() == Some(EventKind::FaultRaised) && e.fault_bit == Fault::LoopOverrun as u32
     });
     assert!(raised, "no loop-overrun event");
+    // Held, then cleared; the warn reaction keeps the mode.
+    assert!(sim.output().telemetry.faults.contains(Fault::LoopOverrun));
     assert_eq!(sim.core().mode(), Mode::Manual, "configured reaction: warn");
+    let hold_s = sim.core().config().failsafe.loop_overrun_hold_s;
+    for _ in 0..((hold_s + 0.1) / dt) as usize {
+        sim.step();
+    }
+    assert!(!sim.output().telemetry.faults.contains(Fault::LoopOverrun));
 }
 
 #[test]

@@ -8,8 +8,6 @@
 //! `target/python-venv`. Without the bindings the test FAILS: a skipped client test would let the
 //! documented Python path rot unnoticed.
 
-mod hil_support;
-
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -19,10 +17,10 @@ use core::mem::{align_of, offset_of, size_of};
 use iceoryx2::prelude::ZeroCopySend;
 use serde_json::Value;
 
-use hil_support::{Rig, bin_dir};
 use scomber_daemon::bus::{CommandReply, CommandRequest, Event, ImuSample, VehicleState};
-use scomber_daemon::service::clock::monotonic_ns;
+use scomber_daemon::time::monotonic_ns;
 use scomber_plant::hil::PlantTruth;
+use scomber_rig::{Rig, bin_dir};
 
 /// iceoryx2's notice when it looks for a config file and finds none.
 const CONFIG_NOTICE: &str = "No config file was loaded";

@@ -138,6 +138,12 @@ impl Emulator {
         self.update_read_back();
     }
 
+    /// Changes the read-back pack voltage (a flat battery, for fault tests), V.
+    pub fn set_battery_v(&mut self, battery_v: f64) {
+        self.hw.battery_v = battery_v;
+        self.update_read_back();
+    }
+
     pub fn vehicle(&self) -> &Vehicle {
         &self.vehicle
     }

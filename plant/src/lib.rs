@@ -14,7 +14,6 @@
 //!   heading steps, missions, their plots.
 //! - [`sim_config`]: `configs/sim.toml` as the plant reads it.
 
-pub mod bench;
 pub mod emulator;
 pub mod hil;
 pub mod ideal_hardware;

@@ -87,6 +87,17 @@ impl WireWrite {
     }
 }
 
+/// What the control loop's sources hand it in one period, as a test may edit it before the
+/// tick (fault injection: a missing, invalid or implausible IMU sample, a frozen or unreadable
+/// encoder; see [`Lockstep::step_with`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensed {
+    /// The IMU sample that arrived this period (`None`: none did).
+    pub imu: Option<ImuMeasurement>,
+    pub fin_encoder: EncoderReading,
+    pub tail_encoder: EncoderReading,
+}
+
 /// One direction of an 8N1 serial line: a byte takes 10 bits / baud; frames queue behind
 /// each other.
 #[derive(Debug)]
@@ -208,11 +219,16 @@ pub struct SimWorld {
     replies: VecDeque<CommandReply>,
     last_state: Option<VehicleState>,
     events: Vec<Event>,
+    imu_feed: Option<(usize, u64)>,
 }
 
 impl ControlWorld for SimWorld {
     fn latest_imu(&mut self) -> Option<ImuMeasurement> {
         self.imu.take()
+    }
+
+    fn imu_feed(&self) -> Option<(usize, u64)> {
+        self.imu_feed
     }
 
     fn read_encoders(&mut self) -> (EncoderReading, EncoderReading) {
@@ -259,6 +275,7 @@ pub struct Lockstep {
     substeps: u64,
     now_ns: u64,
     replies: Vec<u8>,
+    line_cut: bool,
 }
 
 impl Lockstep {
@@ -298,6 +315,7 @@ impl Lockstep {
             replies: VecDeque::new(),
             last_state: None,
             events: Vec::new(),
+            imu_feed: None,
         };
         let control = ControlLoop::new(&daemon, world)?;
         let period_ns = control.period_ns();
@@ -310,6 +328,7 @@ impl Lockstep {
             substeps,
             now_ns: 0,
             replies: Vec::with_capacity(64),
+            line_cut: false,
         };
         // The connect frames go out at once.
         sim.run_link_and_hardware(0, 1, 0);
@@ -429,25 +448,47 @@ impl Lockstep {
 
     /// One control period.
     pub fn step(&mut self) -> CoreOutput {
+        self.step_with(|_| {})
+    }
+
+    /// One control period, `edit` changing what the loop's sources hand it first (the plant
+    /// and the emulated hardware are not touched).
+    pub fn step_with(&mut self, edit: impl FnOnce(&mut Sensed)) -> CoreOutput {
         let now_ns = self.now_ns;
         let now_s = now_ns as f64 * 1e-9;
-        let imu = self.emulator.sample_imu(now_s);
         let (fin, tail) = self.emulator.encoder_counts();
-        let world = self.control.world_mut();
-        world.now = Mono::from_ns(now_ns);
-        if let Some(r) = imu {
-            world.imu = Some(ImuMeasurement {
+        let mut sensed = Sensed {
+            imu: self.emulator.sample_imu(now_s).map(|r| ImuMeasurement {
                 stamp_s: now_s,
                 heading_rad: r.heading_rad,
                 yaw_rate_rad_s: r.yaw_rate_rad_s,
                 valid: true,
-            });
-        }
-        world.encoders = (EncoderReading::Count(fin), EncoderReading::Count(tail));
+            }),
+            fin_encoder: EncoderReading::Count(fin),
+            tail_encoder: EncoderReading::Count(tail),
+        };
+        edit(&mut sensed);
+        let world = self.control.world_mut();
+        world.now = Mono::from_ns(now_ns);
+        world.imu = sensed.imu;
+        world.encoders = (sensed.fin_encoder, sensed.tail_encoder);
         self.control.tick(now_ns);
         self.run_link_and_hardware(now_ns, self.substeps, self.period_ns);
         self.now_ns = now_ns + self.period_ns;
         self.output()
+    }
+
+    /// The IMU feed the loop sees from now on: `Some((publishers, samples received))` as the
+    /// bus would report it (a second publisher, a sample-rate excess), `None` (the default):
+    /// one simulated IMU, no bus.
+    pub fn set_imu_feed(&mut self, feed: Option<(usize, u64)>) {
+        self.control.world_mut().imu_feed = feed;
+    }
+
+    /// Cuts the serial line to the driver (`true`: nothing the link writes arrives, so the
+    /// driver neither obeys nor answers) or mends it.
+    pub fn set_line_cut(&mut self, cut: bool) {
+        self.line_cut = cut;
     }
 
     /// The whole daemon stops for `duration_ns` (SIGSTOP: neither the loop nor the link runs)
@@ -504,6 +545,9 @@ impl Lockstep {
             let Some((_, bytes)) = link.to_driver.receive(t_ns + half_sub_ns) else {
                 break;
             };
+            if self.line_cut {
+                continue;
+            }
             self.replies.clear();
             self.emulator
                 .receive(&bytes, t_ns as f64 * 1e-9, &mut self.replies);

@@ -211,7 +211,8 @@ const fn n(v: f64) -> Bound {
 /// At most one sample per physics tick.
 const PER_TICK: Allowed = Allowed::Closed(n(1.0), Bound::InverseOf("step_s"));
 
-/// Every key of `[plant]` (keys relative to `plant.`): unit, allowed values, meaning.
+/// Every key of `[plant]` (keys relative to `plant.`) but its `[plant.imu]` table
+/// ([`crate::physics::imu::IMU_PARAMS`]): unit, allowed values, meaning.
 /// [`PlantTable::validate`] checks these and the README's reference is generated from them.
 pub const PARAMS: &[Param<PlantTable>] = &[
     Param {
@@ -261,48 +262,6 @@ pub const PARAMS: &[Param<PlantTable>] = &[
         meaning: "driver temperature it reads back",
         get: Get::Num(|p| p.driver_temperature_c),
     },
-    Param {
-        key: "imu.rate_hz",
-        unit: "Hz",
-        allowed: &[Allowed::Closed(n(1.0), n(1000.0)), PER_TICK],
-        meaning: "IMU sample rate",
-        get: Get::Num(|p| p.imu.rate_hz),
-    },
-    Param {
-        key: "imu.heading_noise_deg",
-        unit: "deg",
-        allowed: &[Allowed::Closed(n(0.0), n(20.0))],
-        meaning: "heading white noise, 1σ",
-        get: Get::Num(|p| p.imu.heading_noise_deg),
-    },
-    Param {
-        key: "imu.heading_bias_deg",
-        unit: "deg",
-        allowed: &[Allowed::Closed(n(-30.0), n(30.0))],
-        meaning: "constant heading bias",
-        get: Get::Num(|p| p.imu.heading_bias_deg),
-    },
-    Param {
-        key: "imu.yaw_rate_noise_deg_s",
-        unit: "deg/s",
-        allowed: &[Allowed::Closed(n(0.0), n(50.0))],
-        meaning: "yaw-rate white noise, 1σ",
-        get: Get::Num(|p| p.imu.yaw_rate_noise_deg_s),
-    },
-    Param {
-        key: "imu.yaw_rate_bias_deg_s",
-        unit: "deg/s",
-        allowed: &[Allowed::Closed(n(-10.0), n(10.0))],
-        meaning: "constant yaw-rate bias",
-        get: Get::Num(|p| p.imu.yaw_rate_bias_deg_s),
-    },
-    Param {
-        key: "imu.seed",
-        unit: "",
-        allowed: &[Allowed::Rule("an unsigned 64-bit integer")],
-        meaning: "seed of the noise (`sim --seed` overrides it)",
-        get: Get::Other,
-    },
 ];
 
 impl PlantTable {
@@ -312,7 +271,16 @@ impl PlantTable {
         if self.vehicle.as_os_str().is_empty() {
             return Err("plant.vehicle = \"\" is not allowed: a file name".to_string());
         }
-        check(PARAMS, self).map_err(|v| v.message("plant."))
+        check(PARAMS, self).map_err(|v| v.message("plant."))?;
+        self.imu.validate()?;
+        if self.imu.rate_hz > 1.0 / self.step_s {
+            return Err(format!(
+                "plant.imu.rate_hz = {} is out of range: allowed at most 1 / step_s = {} Hz (one sample per physics tick)",
+                self.imu.rate_hz,
+                1.0 / self.step_s
+            ));
+        }
+        Ok(())
     }
 }
 

@@ -32,8 +32,104 @@ const fn n(v: f64) -> Bound {
     Bound::Num(v)
 }
 
+/// Builds the `[ngc.*]` table: plain entries are copied, and `@speed_loop m` / `@encoder m`
+/// expand to the entries of motor `m`'s speed loop and encoder (the fin and tail halves are
+/// written once).
+macro_rules! ngc_params {
+    (@acc [$($done:expr,)*]) => { &[$($done,)*] };
+    (@acc [$($done:expr,)*] @speed_loop $m:ident, $($rest:tt)*) => {
+        ngc_params!(@acc [$($done,)*
+            Param {
+                key: concat!("speed_loops.", stringify!($m), ".hz_per_duty"),
+                unit: "Hz",
+                allowed: &[Allowed::Closed(n(0.1), n(1000.0))],
+                meaning: concat!(stringify!($m), " speed loop: feed-forward, crank Hz per unit duty"),
+                get: Get::Num(|c| c.speed_loops.$m.hz_per_duty),
+            },
+            Param {
+                key: concat!("speed_loops.", stringify!($m), ".kp_duty_per_hz"),
+                unit: "1/Hz",
+                allowed: &[Allowed::Closed(n(0.0), n(100.0))],
+                meaning: "proportional gain, duty per Hz",
+                get: Get::Num(|c| c.speed_loops.$m.kp_duty_per_hz),
+            },
+            Param {
+                key: concat!("speed_loops.", stringify!($m), ".ki_duty_per_hz_s"),
+                unit: "1/(Hz s)",
+                allowed: &[Allowed::Closed(n(0.0), n(1000.0))],
+                meaning: "integral gain, duty per Hz s",
+                get: Get::Num(|c| c.speed_loops.$m.ki_duty_per_hz_s),
+            },
+            Param {
+                key: concat!("speed_loops.", stringify!($m), ".integral_limit_duty"),
+                unit: "",
+                allowed: &[Allowed::Closed(n(0.0), n(1.0))],
+                meaning: "anti-windup clamp of the integral, duty",
+                get: Get::Num(|c| c.speed_loops.$m.integral_limit_duty),
+            },
+            Param {
+                key: concat!("speed_loops.", stringify!($m), ".setpoint_rate_hz_s"),
+                unit: "Hz/s",
+                allowed: &[Allowed::Closed(n(0.01), n(1e4))],
+                meaning: "setpoint slew limit",
+                get: Get::Num(|c| c.speed_loops.$m.setpoint_rate_hz_s),
+            },
+        ] $($rest)*)
+    };
+    (@acc [$($done:expr,)*] @encoder $m:ident, $($rest:tt)*) => {
+        ngc_params!(@acc [$($done,)*
+            Param {
+                key: concat!("encoders.", stringify!($m), ".counts_per_rev"),
+                unit: "",
+                allowed: &[Allowed::Int(n(1.0), n(1_000_000.0))],
+                meaning: concat!(stringify!($m), " encoder counts per motor revolution (before the gearbox)"),
+                get: Get::Num(|c| f64::from(c.encoders.$m.counts_per_rev)),
+            },
+            Param {
+                key: concat!("encoders.", stringify!($m), ".gear_ratio"),
+                unit: "",
+                allowed: &[Allowed::Closed(n(0.01), n(10_000.0))],
+                meaning: "gearbox ratio, motor revs per crank rev",
+                get: Get::Num(|c| c.encoders.$m.gear_ratio),
+            },
+            Param {
+                key: concat!("encoders.", stringify!($m), ".counter_modulus"),
+                unit: "",
+                allowed: &[Allowed::Rule("0 (no wrap) or ≥ 4 crank revolutions of counts")],
+                meaning: "counter wraps at this value",
+                get: Get::Other,
+            },
+            Param {
+                key: concat!("encoders.", stringify!($m), ".speed_filter_s"),
+                unit: "s",
+                allowed: &[Allowed::Closed(n(0.0), n(5.0))],
+                meaning: "speed-estimate filter time",
+                get: Get::Num(|c| c.encoders.$m.speed_filter_s),
+            },
+            Param {
+                key: concat!("encoders.", stringify!($m), ".frozen_duty"),
+                unit: "",
+                allowed: &[Allowed::Closed(n(0.0), n(1.0))],
+                meaning: "duty above which the encoder must move …",
+                get: Get::Num(|c| c.encoders.$m.frozen_duty),
+            },
+            Param {
+                key: concat!("encoders.", stringify!($m), ".frozen_s"),
+                unit: "s",
+                allowed: &[Allowed::Closed(n(0.01), n(60.0))],
+                meaning: "… within this, else encoder-frozen fault",
+                get: Get::Num(|c| c.encoders.$m.frozen_s),
+            },
+        ] $($rest)*)
+    };
+    (@acc [$($done:expr,)*] $next:expr, $($rest:tt)*) => {
+        ngc_params!(@acc [$($done,)* $next,] $($rest)*)
+    };
+    [$($body:tt)*] => { ngc_params!(@acc [] $($body)*) };
+}
+
 /// Every key of `[ngc.*]` (keys relative to `ngc.`): unit, allowed values, meaning.
-pub const PARAMS: &[Param<NgcConfig>] = &[
+pub const PARAMS: &[Param<NgcConfig>] = ngc_params![
     Param {
         key: "rates.control_hz",
         unit: "Hz",
@@ -354,164 +450,10 @@ pub const PARAMS: &[Param<NgcConfig>] = &[
         meaning: "highest tail-beat frequency commanded",
         get: Get::Num(|c| c.tail.max_hz),
     },
-    Param {
-        key: "speed_loops.fin.hz_per_duty",
-        unit: "Hz",
-        allowed: &[Allowed::Closed(n(0.1), n(1000.0))],
-        meaning: "fin speed loop: feed-forward, crank Hz per unit duty",
-        get: Get::Num(|c| c.speed_loops.fin.hz_per_duty),
-    },
-    Param {
-        key: "speed_loops.fin.kp_duty_per_hz",
-        unit: "1/Hz",
-        allowed: &[Allowed::Closed(n(0.0), n(100.0))],
-        meaning: "proportional gain, duty per Hz",
-        get: Get::Num(|c| c.speed_loops.fin.kp_duty_per_hz),
-    },
-    Param {
-        key: "speed_loops.fin.ki_duty_per_hz_s",
-        unit: "1/(Hz s)",
-        allowed: &[Allowed::Closed(n(0.0), n(1000.0))],
-        meaning: "integral gain, duty per Hz s",
-        get: Get::Num(|c| c.speed_loops.fin.ki_duty_per_hz_s),
-    },
-    Param {
-        key: "speed_loops.fin.integral_limit_duty",
-        unit: "",
-        allowed: &[Allowed::Closed(n(0.0), n(1.0))],
-        meaning: "anti-windup clamp of the integral, duty",
-        get: Get::Num(|c| c.speed_loops.fin.integral_limit_duty),
-    },
-    Param {
-        key: "speed_loops.fin.setpoint_rate_hz_s",
-        unit: "Hz/s",
-        allowed: &[Allowed::Closed(n(0.01), n(1e4))],
-        meaning: "setpoint slew limit",
-        get: Get::Num(|c| c.speed_loops.fin.setpoint_rate_hz_s),
-    },
-    Param {
-        key: "speed_loops.tail.hz_per_duty",
-        unit: "Hz",
-        allowed: &[Allowed::Closed(n(0.1), n(1000.0))],
-        meaning: "tail speed loop: feed-forward, crank Hz per unit duty",
-        get: Get::Num(|c| c.speed_loops.tail.hz_per_duty),
-    },
-    Param {
-        key: "speed_loops.tail.kp_duty_per_hz",
-        unit: "1/Hz",
-        allowed: &[Allowed::Closed(n(0.0), n(100.0))],
-        meaning: "proportional gain, duty per Hz",
-        get: Get::Num(|c| c.speed_loops.tail.kp_duty_per_hz),
-    },
-    Param {
-        key: "speed_loops.tail.ki_duty_per_hz_s",
-        unit: "1/(Hz s)",
-        allowed: &[Allowed::Closed(n(0.0), n(1000.0))],
-        meaning: "integral gain, duty per Hz s",
-        get: Get::Num(|c| c.speed_loops.tail.ki_duty_per_hz_s),
-    },
-    Param {
-        key: "speed_loops.tail.integral_limit_duty",
-        unit: "",
-        allowed: &[Allowed::Closed(n(0.0), n(1.0))],
-        meaning: "anti-windup clamp of the integral, duty",
-        get: Get::Num(|c| c.speed_loops.tail.integral_limit_duty),
-    },
-    Param {
-        key: "speed_loops.tail.setpoint_rate_hz_s",
-        unit: "Hz/s",
-        allowed: &[Allowed::Closed(n(0.01), n(1e4))],
-        meaning: "setpoint slew limit",
-        get: Get::Num(|c| c.speed_loops.tail.setpoint_rate_hz_s),
-    },
-    Param {
-        key: "encoders.fin.counts_per_rev",
-        unit: "",
-        allowed: &[Allowed::Int(n(1.0), n(1_000_000.0))],
-        meaning: "fin encoder counts per motor revolution (before the gearbox)",
-        get: Get::Num(|c| f64::from(c.encoders.fin.counts_per_rev)),
-    },
-    Param {
-        key: "encoders.fin.gear_ratio",
-        unit: "",
-        allowed: &[Allowed::Closed(n(0.01), n(10_000.0))],
-        meaning: "gearbox ratio, motor revs per crank rev",
-        get: Get::Num(|c| c.encoders.fin.gear_ratio),
-    },
-    Param {
-        key: "encoders.fin.counter_modulus",
-        unit: "",
-        allowed: &[Allowed::Rule(
-            "0 (no wrap) or ≥ 4 crank revolutions of counts",
-        )],
-        meaning: "counter wraps at this value",
-        get: Get::Other,
-    },
-    Param {
-        key: "encoders.fin.speed_filter_s",
-        unit: "s",
-        allowed: &[Allowed::Closed(n(0.0), n(5.0))],
-        meaning: "speed-estimate filter time",
-        get: Get::Num(|c| c.encoders.fin.speed_filter_s),
-    },
-    Param {
-        key: "encoders.fin.frozen_duty",
-        unit: "",
-        allowed: &[Allowed::Closed(n(0.0), n(1.0))],
-        meaning: "duty above which the encoder must move …",
-        get: Get::Num(|c| c.encoders.fin.frozen_duty),
-    },
-    Param {
-        key: "encoders.fin.frozen_s",
-        unit: "s",
-        allowed: &[Allowed::Closed(n(0.01), n(60.0))],
-        meaning: "… within this, else encoder-frozen fault",
-        get: Get::Num(|c| c.encoders.fin.frozen_s),
-    },
-    Param {
-        key: "encoders.tail.counts_per_rev",
-        unit: "",
-        allowed: &[Allowed::Int(n(1.0), n(1_000_000.0))],
-        meaning: "tail encoder counts per motor revolution (before the gearbox)",
-        get: Get::Num(|c| f64::from(c.encoders.tail.counts_per_rev)),
-    },
-    Param {
-        key: "encoders.tail.gear_ratio",
-        unit: "",
-        allowed: &[Allowed::Closed(n(0.01), n(10_000.0))],
-        meaning: "gearbox ratio, motor revs per crank rev",
-        get: Get::Num(|c| c.encoders.tail.gear_ratio),
-    },
-    Param {
-        key: "encoders.tail.counter_modulus",
-        unit: "",
-        allowed: &[Allowed::Rule(
-            "0 (no wrap) or ≥ 4 crank revolutions of counts",
-        )],
-        meaning: "counter wraps at this value",
-        get: Get::Other,
-    },
-    Param {
-        key: "encoders.tail.speed_filter_s",
-        unit: "s",
-        allowed: &[Allowed::Closed(n(0.0), n(5.0))],
-        meaning: "speed-estimate filter time",
-        get: Get::Num(|c| c.encoders.tail.speed_filter_s),
-    },
-    Param {
-        key: "encoders.tail.frozen_duty",
-        unit: "",
-        allowed: &[Allowed::Closed(n(0.0), n(1.0))],
-        meaning: "duty above which the encoder must move …",
-        get: Get::Num(|c| c.encoders.tail.frozen_duty),
-    },
-    Param {
-        key: "encoders.tail.frozen_s",
-        unit: "s",
-        allowed: &[Allowed::Closed(n(0.01), n(60.0))],
-        meaning: "… within this, else encoder-frozen fault",
-        get: Get::Num(|c| c.encoders.tail.frozen_s),
-    },
+    @speed_loop fin,
+    @speed_loop tail,
+    @encoder fin,
+    @encoder tail,
     Param {
         key: "failsafe.imu",
         unit: "",

@@ -15,8 +15,9 @@
 //! - [`failsafe`]: faults and their configured reactions.
 //! - [`core`]: [`Core`], the whole pipeline; [`interface`]: its [`Command`]s, inputs,
 //!   outputs and [`Telemetry`].
-//! - [`sim_test`]: a deliberately simple yaw/motor plant for closed-loop tests (not the
-//!   physics plant of `scomber-plant`).
+//!
+//! The closed-loop tests of the core run on the plant's lockstep (`tests/ngc_lockstep.rs` of
+//! the root package), which drives scomberd's own control loop and link.
 //!
 //! Conventions: world x, y in metres; heading counter-clockwise from +x (z up), rad; yaw rate
 //! positive counter-clockwise; fin motor forward (positive duty) = [`FinDirection::Port`] =
@@ -37,7 +38,6 @@ pub mod imu_plausibility;
 pub mod interface;
 pub mod mission;
 pub mod navigation;
-pub mod sim_test;
 pub mod speed_loop;
 pub mod table;
 pub mod tail;

@@ -3,7 +3,6 @@
 //! [`crate::ngc`].
 
 pub mod bus_world;
-pub mod clock;
 pub mod config;
 pub mod control_thread;
 pub mod encoder_file;

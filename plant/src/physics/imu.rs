@@ -5,6 +5,7 @@ use serde::Deserialize;
 
 use crate::rng::SplitMix64;
 pub use scomber_daemon::ngc::table::wrap_pi;
+use scomber_daemon::params::{Allowed, Bound, Get, Param, check};
 
 /// IMU error model (`[imu]` of sim.toml).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -24,21 +25,65 @@ pub struct ImuModel {
     pub seed: u64,
 }
 
+const fn n(v: f64) -> Bound {
+    Bound::Num(v)
+}
+
+/// Every key of `[plant.imu]`: unit, allowed values, meaning. [`ImuModel::validate`] checks
+/// these and the README's reference is generated from them.
+pub const IMU_PARAMS: &[Param<ImuModel>] = &[
+    Param {
+        key: "rate_hz",
+        unit: "Hz",
+        allowed: &[
+            Allowed::Closed(n(1.0), n(1000.0)),
+            Allowed::Rule("at most 1 / `plant.step_s` (one sample per physics tick)"),
+        ],
+        meaning: "IMU sample rate",
+        get: Get::Num(|m| m.rate_hz),
+    },
+    Param {
+        key: "heading_noise_deg",
+        unit: "deg",
+        allowed: &[Allowed::Closed(n(0.0), n(20.0))],
+        meaning: "heading white noise, 1σ",
+        get: Get::Num(|m| m.heading_noise_deg),
+    },
+    Param {
+        key: "heading_bias_deg",
+        unit: "deg",
+        allowed: &[Allowed::Closed(n(-30.0), n(30.0))],
+        meaning: "constant heading bias",
+        get: Get::Num(|m| m.heading_bias_deg),
+    },
+    Param {
+        key: "yaw_rate_noise_deg_s",
+        unit: "deg/s",
+        allowed: &[Allowed::Closed(n(0.0), n(50.0))],
+        meaning: "yaw-rate white noise, 1σ",
+        get: Get::Num(|m| m.yaw_rate_noise_deg_s),
+    },
+    Param {
+        key: "yaw_rate_bias_deg_s",
+        unit: "deg/s",
+        allowed: &[Allowed::Closed(n(-10.0), n(10.0))],
+        meaning: "constant yaw-rate bias",
+        get: Get::Num(|m| m.yaw_rate_bias_deg_s),
+    },
+    Param {
+        key: "seed",
+        unit: "",
+        allowed: &[Allowed::Rule("an unsigned 64-bit integer")],
+        meaning: "seed of the noise (`sim --seed` overrides it)",
+        get: Get::Other,
+    },
+];
+
 impl ImuModel {
-    /// Checks every value; the error names the key, the value and the allowed range.
+    /// Checks every value against [`IMU_PARAMS`]; the error names `plant.imu.<key>`, the value
+    /// and the allowed range.
     pub fn validate(&self) -> Result<(), String> {
-        let check = |key: &str, v: f64, lo: f64, hi: f64| {
-            if v.is_finite() && (lo..=hi).contains(&v) {
-                Ok(())
-            } else {
-                Err(format!("imu.{key} = {v} is outside [{lo}, {hi}]"))
-            }
-        };
-        check("rate_hz", self.rate_hz, 1.0, 1000.0)?;
-        check("heading_noise_deg", self.heading_noise_deg, 0.0, 20.0)?;
-        check("heading_bias_deg", self.heading_bias_deg, -30.0, 30.0)?;
-        check("yaw_rate_noise_deg_s", self.yaw_rate_noise_deg_s, 0.0, 50.0)?;
-        check("yaw_rate_bias_deg_s", self.yaw_rate_bias_deg_s, -10.0, 10.0)
+        check(IMU_PARAMS, self).map_err(|v| v.message("plant.imu."))
     }
 }
 

@@ -174,23 +174,9 @@ pub struct Readings {
 impl ModelParams {
     /// A profile with the paper profile's default readings.
     pub fn profile(profile: Profile) -> Self {
-        let d = ModelOptions::defaults(Profile::Paper);
         ModelParams {
             profile,
-            paper: Readings {
-                fin_force: d.fin_force,
-                fin_cn: d.fin_cn,
-                fin_gate: d.fin_gate,
-                fin_added_mass: d.fin_added_mass,
-                fin_body_yaw_rate: d.fin_body_yaw_rate,
-                fin_net_force: d.fin_net_force,
-                eq9_rate: d.eq9_rate,
-                chord_layout: d.chord_layout,
-                element_radius: d.element_radius,
-                coupling: d.coupling,
-                damping_length: d.damping_length,
-                caudal_thrust: d.caudal_thrust,
-            },
+            paper: ModelOptions::defaults(Profile::Paper).readings,
         }
     }
 
@@ -204,24 +190,10 @@ impl ModelParams {
     pub fn resolve(&self) -> ModelOptions {
         match self.profile {
             Profile::Corrected => ModelOptions::defaults(Profile::Corrected),
-            Profile::Paper => {
-                let r = &self.paper;
-                ModelOptions {
-                    profile: Profile::Paper,
-                    fin_force: r.fin_force,
-                    fin_cn: r.fin_cn,
-                    fin_gate: r.fin_gate,
-                    fin_added_mass: r.fin_added_mass,
-                    fin_body_yaw_rate: r.fin_body_yaw_rate,
-                    fin_net_force: r.fin_net_force,
-                    eq9_rate: r.eq9_rate,
-                    chord_layout: r.chord_layout,
-                    element_radius: r.element_radius,
-                    coupling: r.coupling,
-                    damping_length: r.damping_length,
-                    caudal_thrust: r.caudal_thrust,
-                }
-            }
+            Profile::Paper => ModelOptions {
+                profile: Profile::Paper,
+                readings: self.paper,
+            },
         }
     }
 }
@@ -230,18 +202,7 @@ impl ModelParams {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ModelOptions {
     pub profile: Profile,
-    pub fin_force: FinForce,
-    pub fin_cn: FinCn,
-    pub fin_gate: FinGate,
-    pub fin_added_mass: FinAddedMass,
-    pub fin_body_yaw_rate: bool,
-    pub fin_net_force: bool,
-    pub eq9_rate: Eq9Rate,
-    pub chord_layout: ChordLayout,
-    pub element_radius: ElementRadius,
-    pub coupling: Coupling,
-    pub damping_length: DampingLength,
-    pub caudal_thrust: CaudalThrust,
+    pub readings: Readings,
 }
 
 /// One alternative reading: the key, its value as written in the file, and the options with it.
@@ -258,33 +219,37 @@ impl ModelOptions {
         match profile {
             Profile::Paper => ModelOptions {
                 profile,
-                fin_force: FinForce::StrokeMagnitude,
-                fin_cn: FinCn::ConstantOnStroke,
-                fin_gate: FinGate::PowerStroke,
-                fin_added_mass: FinAddedMass::Gated,
-                fin_body_yaw_rate: false,
-                fin_net_force: false,
-                eq9_rate: Eq9Rate::GlyphLength,
-                chord_layout: ChordLayout::TrapezoidTip,
-                element_radius: ElementRadius::Centroid,
-                coupling: Coupling::Printed,
-                damping_length: DampingLength::PerBody,
-                caudal_thrust: CaudalThrust::CosSquared,
+                readings: Readings {
+                    fin_force: FinForce::StrokeMagnitude,
+                    fin_cn: FinCn::ConstantOnStroke,
+                    fin_gate: FinGate::PowerStroke,
+                    fin_added_mass: FinAddedMass::Gated,
+                    fin_body_yaw_rate: false,
+                    fin_net_force: false,
+                    eq9_rate: Eq9Rate::GlyphLength,
+                    chord_layout: ChordLayout::TrapezoidTip,
+                    element_radius: ElementRadius::Centroid,
+                    coupling: Coupling::Printed,
+                    damping_length: DampingLength::PerBody,
+                    caudal_thrust: CaudalThrust::CosSquared,
+                },
             },
             Profile::Corrected => ModelOptions {
                 profile,
-                fin_force: FinForce::SignedNormal,
-                fin_cn: FinCn::AlphaRamp,
-                fin_gate: FinGate::PitchProjection,
-                fin_added_mass: FinAddedMass::Gated,
-                fin_body_yaw_rate: true,
-                fin_net_force: true,
-                eq9_rate: Eq9Rate::GlyphLength,
-                chord_layout: ChordLayout::TrapezoidTip,
-                element_radius: ElementRadius::Midpoint,
-                coupling: Coupling::Kirchhoff,
-                damping_length: DampingLength::PerBody,
-                caudal_thrust: CaudalThrust::CosSquared,
+                readings: Readings {
+                    fin_force: FinForce::SignedNormal,
+                    fin_cn: FinCn::AlphaRamp,
+                    fin_gate: FinGate::PitchProjection,
+                    fin_added_mass: FinAddedMass::Gated,
+                    fin_body_yaw_rate: true,
+                    fin_net_force: true,
+                    eq9_rate: Eq9Rate::GlyphLength,
+                    chord_layout: ChordLayout::TrapezoidTip,
+                    element_radius: ElementRadius::Midpoint,
+                    coupling: Coupling::Kirchhoff,
+                    damping_length: DampingLength::PerBody,
+                    caudal_thrust: CaudalThrust::CosSquared,
+                },
             },
         }
     }
@@ -391,7 +356,7 @@ mod tests {
         let mut p = ModelParams::profile(Profile::Paper);
         assert_eq!(p.resolve(), ModelOptions::defaults(Profile::Paper));
         p.paper.fin_cn = FinCn::AlphaRamp;
-        assert_eq!(p.resolve().fin_cn, FinCn::AlphaRamp);
+        assert_eq!(p.resolve().readings.fin_cn, FinCn::AlphaRamp);
         let alts = p.alternatives();
         // Twelve keys, each with exactly one other value.
         assert_eq!(alts.len(), 12);
@@ -399,18 +364,18 @@ mod tests {
             let o = a.params.resolve();
             let base = p.resolve();
             let differing = [
-                o.fin_force != base.fin_force,
-                o.fin_cn != base.fin_cn,
-                o.fin_gate != base.fin_gate,
-                o.fin_added_mass != base.fin_added_mass,
-                o.fin_body_yaw_rate != base.fin_body_yaw_rate,
-                o.fin_net_force != base.fin_net_force,
-                o.eq9_rate != base.eq9_rate,
-                o.chord_layout != base.chord_layout,
-                o.element_radius != base.element_radius,
-                o.coupling != base.coupling,
-                o.damping_length != base.damping_length,
-                o.caudal_thrust != base.caudal_thrust,
+                o.readings.fin_force != base.readings.fin_force,
+                o.readings.fin_cn != base.readings.fin_cn,
+                o.readings.fin_gate != base.readings.fin_gate,
+                o.readings.fin_added_mass != base.readings.fin_added_mass,
+                o.readings.fin_body_yaw_rate != base.readings.fin_body_yaw_rate,
+                o.readings.fin_net_force != base.readings.fin_net_force,
+                o.readings.eq9_rate != base.readings.eq9_rate,
+                o.readings.chord_layout != base.readings.chord_layout,
+                o.readings.element_radius != base.readings.element_radius,
+                o.readings.coupling != base.readings.coupling,
+                o.readings.damping_length != base.readings.damping_length,
+                o.readings.caudal_thrust != base.readings.caudal_thrust,
             ];
             assert_eq!(differing.iter().filter(|d| **d).count(), 1, "{a:?}");
         }

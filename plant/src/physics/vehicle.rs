@@ -147,7 +147,7 @@ impl Vehicle {
         let b = &params.body;
         let cyl = |l: f64, r: f64| Cylinder {
             munk_moment_factor: b.munk_moment_factor,
-            coupling: options.coupling,
+            coupling: options.readings.coupling,
             ..Cylinder::new(
                 l,
                 r,
@@ -158,7 +158,7 @@ impl Vehicle {
             )
         };
         let mut forebody = cyl(b.forebody_length_m, b.forebody_radius_m);
-        if options.damping_length == DampingLength::BodyLength {
+        if options.readings.damping_length == DampingLength::BodyLength {
             // Table 2's N_r|r| = ρ A_l c_D,l L³/16, A_l = 2RL, with L the robot's length.
             let l = b.body_length_m;
             forebody.damping_r_kg_m2 =
@@ -189,7 +189,7 @@ impl Vehicle {
             chord_m: c.chord_m,
             water_density_kg_m3: rho,
             tip_phase_rad: wave.tip_phase_rad,
-            thrust_wave: options.caudal_thrust,
+            thrust_wave: options.readings.caudal_thrust,
         };
         let fin_drive = FinDrive::with_law(
             &params.mechanism,

@@ -38,6 +38,11 @@ pub struct StepReport {
     /// Largest excursion past the target in the direction of the turn, degrees (≥ 0).
     pub overshoot_deg: f64,
     pub fin_engagements: u32,
+    /// Shortest time between two fin engagements after the step, s (`None`/null with fewer
+    /// than two): chatter shows as engagements a fraction of a second apart.
+    pub min_engagement_gap_s: Option<f64>,
+    /// Heading error at the end of the run (tail-beat average), degrees.
+    pub final_error_deg: f64,
     /// The fastest the same plant makes the turn (see the module doc), s.
     pub min_time_s: Option<f64>,
     /// settling_time_s / min_time_s.
@@ -74,13 +79,25 @@ pub fn run_step(
     let dt = sim.control_dt_s();
     let mut headings = Vec::with_capacity((run_s / dt) as usize + 1);
     let mut tail_hz_sum = 0.0;
+    let mut engagements = engagements0;
+    let mut last_engaged_s: Option<f64> = None;
+    let mut min_gap_s: Option<f64> = None;
     while sim.time_s() - t0 < run_s {
         sim.step();
+        let e = sim.output().telemetry.fin_engagements;
+        if e != engagements {
+            engagements = e;
+            let t = sim.time_s();
+            if let Some(last) = last_engaged_s {
+                min_gap_s = Some(min_gap_s.map_or(t - last, |g: f64| g.min(t - last)));
+            }
+            last_engaged_s = Some(t);
+        }
         headings.push(sim.plant().heading_rad);
         tail_hz_sum += sim.plant().tail_crank_rate_rad_s / TAU;
     }
     let mean_tail_hz = tail_hz_sum / headings.len().max(1) as f64;
-    let (settled_at, overshoot) = judge(
+    let (settled_at, overshoot, final_error_deg) = judge(
         &headings,
         target_unwrapped,
         turn_sign,
@@ -98,22 +115,25 @@ pub fn run_step(
         speed_bl_s,
         settling_time_s: settled,
         overshoot_deg: overshoot,
-        fin_engagements: sim.output().telemetry.fin_engagements - engagements0,
+        fin_engagements: engagements - engagements0,
+        min_engagement_gap_s: min_gap_s,
+        final_error_deg,
         min_time_s: min_time,
         ratio_to_min: settled.zip(min_time).map(|(s, m)| s / m),
         run_s,
     })
 }
 
-/// Settling time (entering the band for good; `None` if outside at the end) and overshoot of a
-/// heading series sampled every `dt_s`, judged on its tail-beat average.
+/// Settling time (entering the band for good; `None` if outside at the end), overshoot and
+/// final error (degrees) of a heading series sampled every `dt_s`, judged on its tail-beat
+/// average.
 fn judge(
     headings: &[f64],
     target_rad: f64,
     turn_sign: f64,
     window: usize,
     dt_s: f64,
-) -> (Option<f64>, f64) {
+) -> (Option<f64>, f64, f64) {
     let band = SETTLE_BAND_DEG.to_radians();
     let averaged = beat_average(headings, window);
     let mut last_outside = Some(0.0);
@@ -131,7 +151,12 @@ fn judge(
     {
         last_outside = None;
     }
-    (last_outside, overshoot.to_degrees())
+    let final_error = averaged.last().map_or(f64::NAN, |h| h - target_rad);
+    (
+        last_outside,
+        overshoot.to_degrees(),
+        final_error.to_degrees(),
+    )
 }
 
 /// The ideal bang-bang turn with a reversal at `switch_s` after the start: the heading where it
@@ -253,7 +278,8 @@ mod tests {
         // averaging.
         let mut h: Vec<f64> = (0..100).map(|k| k as f64 * 0.0105).collect();
         h.extend((0..50).map(|_| 1.0));
-        let (settle, over) = judge(&h, 1.0, 1.0, 1, 0.1);
+        let (settle, over, final_err) = judge(&h, 1.0, 1.0, 1, 0.1);
+        assert!(final_err.abs() < 1e-9, "{final_err}");
         let band = SETTLE_BAND_DEG.to_radians();
         let first_inside = h.iter().position(|x| (x - 1.0).abs() <= band).unwrap();
         assert!(
@@ -264,7 +290,7 @@ mod tests {
             (over - (99.0f64 * 0.0105 - 1.0).to_degrees()).abs() < 1e-6,
             "{over}"
         );
-        let (never, _) = judge(&[0.0, 0.0], 1.0, 1.0, 1, 0.1);
+        let (never, _, _) = judge(&[0.0, 0.0], 1.0, 1.0, 1, 0.1);
         assert_eq!(never, None);
     }
 

@@ -150,15 +150,15 @@ impl FinLaw {
     /// The fin readings of a resolved `[model]`.
     pub fn from_options(o: &ModelOptions) -> Self {
         FinLaw {
-            force: o.fin_force,
-            cn: o.fin_cn,
-            gate: o.fin_gate,
-            added_mass: o.fin_added_mass,
-            body_yaw_rate: o.fin_body_yaw_rate,
-            net_force: o.fin_net_force,
-            eq9_rate: o.eq9_rate,
-            chord_layout: o.chord_layout,
-            element_radius: o.element_radius,
+            force: o.readings.fin_force,
+            cn: o.readings.fin_cn,
+            gate: o.readings.fin_gate,
+            added_mass: o.readings.fin_added_mass,
+            body_yaw_rate: o.readings.fin_body_yaw_rate,
+            net_force: o.readings.fin_net_force,
+            eq9_rate: o.readings.eq9_rate,
+            chord_layout: o.readings.chord_layout,
+            element_radius: o.readings.element_radius,
         }
     }
 

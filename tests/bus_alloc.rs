@@ -1,5 +1,5 @@
-//! What the control loop's bus calls allocate in steady state (counting global allocator, armed
-//! on the publishing thread only): polling the IMU and the command server, nothing; publishing a
+//! What the control loop's bus calls allocate in steady state (the rig's counting global allocator,
+//! armed on the publishing thread only): polling the IMU and the command server, nothing; publishing a
 //! sample, exactly one small allocation, which is iceoryx2 0.10's own: `Publisher::loan_uninit`
 //! wraps every loaned chunk in a reference-counted shared state (`ChunkMutSharedState::new`,
 //! an `Rc` of 48 bytes, freed when the sample is sent). Anything beyond that is ours and fails
@@ -12,9 +12,10 @@ use scomber_daemon::bus::daemon_side::DaemonBus;
 use scomber_daemon::bus::messages::{Event, VehicleState};
 use scomber_daemon::vocabulary::Mode;
 
-#[path = "support/counting_alloc.rs"]
-mod counting_alloc;
-use counting_alloc::count;
+use scomber_rig::alloc::{CountingAlloc, count};
+
+#[global_allocator]
+static ALLOC: CountingAlloc = CountingAlloc;
 
 #[test]
 fn state_and_event_publishing_do_not_allocate() {

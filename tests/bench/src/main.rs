@@ -1,5 +1,5 @@
 //! scomber-bench: the real-time evidence benchmark. Prints the machine and one table;
-//! every figure is measured next to its baseline in the same run. See plant/README-bench.md.
+//! every figure is measured next to its baseline in the same run. See tests/bench/README.md.
 //!
 //! Needs `scomberd` from the same cargo profile next to this executable (exit 2 with the build
 //! command otherwise). `--quick` runs tiny sample counts (a smoke run, figures meaningless).
@@ -7,14 +7,14 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use scomber_plant::bench::alloc_check::CountingAlloc;
-use scomber_plant::bench::monitor_child::{self, Transport};
-use scomber_plant::bench::table::{self, Row, Value};
-use scomber_plant::bench::{
+use scomber_bench::monitor_child::{self, Transport};
+use scomber_bench::table::{self, Row, Value};
+use scomber_bench::{
     Sizes, alloc_check, bus_latency, daemon, footprint, loop_timing, machine, plant_speed,
     sensor_actuator,
 };
 use scomber_plant::studies::progress::{self, Progress};
+use scomber_rig::alloc::CountingAlloc;
 
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;

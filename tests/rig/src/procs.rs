@@ -1,8 +1,10 @@
-//! Processes the bench starts and the files it makes, each cleaned up on drop (also when a
-//! scenario fails half-way), and reading a process's CPU time and resident memory from `/proc`.
+//! Processes a suite or the benchmark starts and the files it makes, each cleaned up on drop
+//! (also when a test or a scenario fails half-way), and reading a process's CPU time and
+//! resident memory from `/proc`.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
 
 /// A child process killed (SIGKILL) and reaped when dropped.
 pub struct ChildGuard {
@@ -30,22 +32,37 @@ impl ChildGuard {
         self.child.as_mut()
     }
 
-    /// SIGTERM, then wait up to `grace` for a clean exit before the drop's SIGKILL.
-    pub fn terminate(&mut self, grace: std::time::Duration) -> Option<std::process::ExitStatus> {
-        let child = self.child.as_mut()?;
-        // SAFETY: plain kill(2) on our own child's pid.
-        unsafe {
-            libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
+    /// Sends `signal` (libc::SIGTERM, SIGKILL, ...) to the child, if it was not reaped.
+    pub fn signal(&self, signal: i32) {
+        if let Some(child) = &self.child {
+            // SAFETY: plain kill(2) on our own child's pid; it is not reaped yet, so the pid is
+            // ours.
+            unsafe {
+                libc::kill(child.id() as libc::pid_t, signal);
+            }
         }
-        let end = std::time::Instant::now() + grace;
-        while std::time::Instant::now() < end {
+    }
+
+    /// Waits up to `timeout` (polling every `poll`) for the child to exit; `None` if it did not.
+    pub fn wait_exit(&mut self, timeout: Duration, poll: Duration) -> Option<ExitStatus> {
+        let child = self.child.as_mut()?;
+        let end = Instant::now() + timeout;
+        loop {
             if let Ok(Some(status)) = child.try_wait() {
                 self.child = None;
                 return Some(status);
             }
-            std::thread::sleep(std::time::Duration::from_millis(5));
+            if Instant::now() >= end {
+                return None;
+            }
+            std::thread::sleep(poll);
         }
-        None
+    }
+
+    /// SIGTERM, then wait up to `grace` for a clean exit before the drop's SIGKILL.
+    pub fn terminate(&mut self, grace: Duration) -> Option<ExitStatus> {
+        self.signal(libc::SIGTERM);
+        self.wait_exit(grace, Duration::from_millis(5))
     }
 
     /// Takes the child out (the caller waits for it).
@@ -94,11 +111,8 @@ pub struct TempDir {
 
 impl TempDir {
     pub fn new(tag: &str) -> std::io::Result<TempDir> {
-        let path = std::env::temp_dir().join(format!(
-            "scomber-bench-{}-{tag}-{}",
-            std::process::id(),
-            crate::bench::procs::unique()
-        ));
+        let path =
+            std::env::temp_dir().join(format!("scomber-{}-{tag}-{}", std::process::id(), unique()));
         std::fs::create_dir_all(&path)?;
         Ok(TempDir { path })
     }

@@ -12,12 +12,12 @@ use std::process::{ChildStdout, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use scomber_daemon::bus::{DaemonBus, Ipc, VehicleState, monotonic_ns};
-use scomber_daemon::service::clock::sleep_until_ns;
+use scomber_daemon::time::sleep_until_ns;
 
 use super::monitor_child::Transport;
-use super::procs::{ChildGuard, unique};
 use super::stats::summarize;
 use super::table::{Row, Value};
+use scomber_rig::procs::{ChildGuard, unique};
 
 /// Interval between publishes, ns (500 Hz: ten times the daemon's state rate).
 pub const PUBLISH_PERIOD_NS: u64 = 2_000_000;

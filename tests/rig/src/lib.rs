@@ -1,22 +1,28 @@
-//! Support for the cross-process HIL suite: builds `scomberd` and `scomber-plant` once, writes a
-//! per-test sim config (unique bus prefix, pty and counter paths, so tests run in parallel),
-//! runs both as real processes, and watches the daemon's `VehicleState` and the plant's truth.
+//! The one test rig of the suites (`tests/*.rs`) and the benchmark (`tests/bench`):
+//!
+//! - this module: builds `scomberd` and `scomber-plant` once ([`bin_dir`]), writes a per-test
+//!   sim config (unique bus prefix, pty and counter paths, so tests run in parallel: [`Rig`]),
+//!   runs both as real processes, and watches the daemon's `VehicleState` and the plant's truth;
+//! - [`hardware`]: the ideal-motor player (emulated driver behind a pty, counter files, IMU) for
+//!   a real `scomberd` without the physics;
+//! - [`procs`]: process guards, busy-loop load, temp dirs, `/proc` readings;
+//! - [`alloc`]: the counting allocator.
 //!
 //! Binaries: the root package cannot use `CARGO_BIN_EXE_*` for other packages' binaries, so
 //! the first test runs `cargo build -p scomber-daemon -p scomber-plant --bins` once (same
 //! cargo, same profile, same target directory as this test executable, found from its path)
 //! and runs them from there. Always fresh, whatever `cargo test` invocation started us.
 //!
-//! Everything a test starts, it stops: [`Proc`] kills (SIGKILL) and reaps its child on drop,
-//! also while unwinding from a failed assertion (then it prints the child's log tail), and
-//! [`Rig`] removes its directory.
+//! Everything a test starts, it stops: [`Proc`] kills (SIGKILL) and reaps its child on drop
+//! (a [`procs::ChildGuard`]), also while unwinding from a failed assertion (then it prints the
+//! child's log tail), and [`Rig`] removes its directory.
 
-#![allow(dead_code)]
-
+pub mod alloc;
 pub mod hardware;
+pub mod procs;
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::{Command, ExitStatus, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
@@ -24,9 +30,11 @@ use scomber_daemon::bus::messages::link_state_from_u32;
 use scomber_daemon::bus::{
     BusError, CommandReply, CommandRequest, Event, Ipc, MonitorBus, VehicleState,
 };
-use scomber_daemon::service::clock::monotonic_ns;
+use scomber_daemon::time::monotonic_ns;
 use scomber_daemon::vocabulary::LinkState;
 use scomber_plant::hil::{PlantTruth, TruthSubscriber};
+
+use crate::procs::ChildGuard;
 
 /// Poll period of every wait, ms.
 const POLL: Duration = Duration::from_millis(10);
@@ -81,13 +89,21 @@ pub fn bin_dir() -> &'static Path {
 
 /// The workspace's configs/ directory (absolute).
 pub fn configs_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("configs")
+    repo().join("configs")
 }
 
-/// A child process that is killed and reaped when dropped.
+/// The repository root (this crate lives in `tests/rig`).
+pub fn repo() -> PathBuf {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .canonicalize()
+        .unwrap_or_else(|_| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")))
+}
+
+/// A child process with its log, killed and reaped when dropped (its [`ChildGuard`]); its log
+/// tail is printed when the test fails.
 pub struct Proc {
     pub name: String,
-    child: Option<Child>,
+    child: ChildGuard,
     log: PathBuf,
 }
 
@@ -105,37 +121,23 @@ impl Proc {
             .unwrap_or_else(|e| panic!("spawn {}: {e}", exe.display()));
         Proc {
             name: name.to_string(),
-            child: Some(child),
+            child: ChildGuard::new(child, name),
             log,
         }
     }
 
     pub fn pid(&self) -> i32 {
-        self.child.as_ref().map_or(0, |c| c.id() as i32)
+        self.child.pid() as i32
     }
 
     /// Sends `signal` (libc::SIGTERM, SIGKILL, ...).
     pub fn signal(&self, signal: i32) {
-        if let Some(c) = &self.child {
-            // SAFETY: kill(2) on our own child's pid; it is not reaped yet, so the pid is ours.
-            unsafe { libc::kill(c.id() as i32, signal) };
-        }
+        self.child.signal(signal);
     }
 
     /// Waits up to `timeout` for the child to exit; `None` if it did not.
     pub fn wait_exit(&mut self, timeout: Duration) -> Option<ExitStatus> {
-        let child = self.child.as_mut()?;
-        let end = Instant::now() + timeout;
-        loop {
-            if let Ok(Some(status)) = child.try_wait() {
-                self.child = None;
-                return Some(status);
-            }
-            if Instant::now() >= end {
-                return None;
-            }
-            std::thread::sleep(POLL);
-        }
+        self.child.wait_exit(timeout, POLL)
     }
 
     /// The last `n` lines of the child's log.
@@ -150,10 +152,6 @@ impl Drop for Proc {
     fn drop(&mut self) {
         if std::thread::panicking() {
             eprintln!("---- {} log (tail) ----\n{}", self.name, self.log_tail(25));
-        }
-        if let Some(mut c) = self.child.take() {
-            let _ = c.kill();
-            let _ = c.wait();
         }
     }
 }
@@ -427,13 +425,9 @@ impl Rig {
             .into_iter()
             .flatten()
         {
-            if let Some(c) = p.child.as_mut()
-                && let Ok(Some(status)) = c.try_wait()
-            {
+            if let Some(status) = p.child.wait_exit(Duration::ZERO, POLL) {
                 let tail = p.log_tail(25);
-                let name = p.name.clone();
-                p.child = None;
-                panic!("{name} exited unexpectedly ({status}):\n{tail}");
+                panic!("{} exited unexpectedly ({status}):\n{tail}", p.name);
             }
         }
     }

@@ -32,9 +32,9 @@ use super::daemon::{DaemonPaths, DaemonRun};
 use super::footprint::Footprint;
 use super::stats::{Summary, summarize};
 use super::table::{Row, Value};
-use crate::hil::pty::EmulatedPort;
-use crate::ideal_hardware::IdealHardware;
-pub use crate::ideal_hardware::IdealMotors;
+use scomber_plant::hil::pty::EmulatedPort;
+use scomber_plant::ideal_hardware::IdealHardware;
+pub use scomber_plant::ideal_hardware::IdealMotors;
 
 /// Player loop period, ns (the time resolution of the last-byte stamp).
 const POLL_NS: u64 = 100_000;

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use scomber_daemon::bus::{Ipc, MonitorBus, VehicleState};
 
-use super::procs::{ChildGuard, TempDir, unique};
+use scomber_rig::procs::{ChildGuard, TempDir, unique};
 
 const SIM_TOML: &str = include_str!("../../../configs/sim.toml");
 const NGC_TOML: &str = include_str!("../../../configs/ngc.toml");
@@ -218,8 +218,11 @@ mod tests {
         assert_eq!(cfg.ngc.speed_loops.fin.setpoint_rate_hz_s, 1e4);
         // The rest of the fin loop still comes from the included ngc.toml.
         let shipped: toml::Table = toml::from_str(
-            &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/ngc.toml"))
-                .unwrap(),
+            &std::fs::read_to_string(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../configs/ngc.toml"
+            ))
+            .unwrap(),
         )
         .unwrap();
         let shipped_hz_per_duty = shipped["ngc"]["speed_loops"]["fin"]["hz_per_duty"]

@@ -7,9 +7,9 @@ use std::time::Instant;
 
 use super::Sizes;
 use super::table::{Row, Value};
-use crate::physics::params::VehicleParams;
-use crate::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
-use crate::studies::sweep::{self, SweepSettings};
+use scomber_plant::physics::params::VehicleParams;
+use scomber_plant::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
+use scomber_plant::studies::sweep::{self, SweepSettings};
 
 /// Simulated seconds per wall second over `sim_s` simulated seconds.
 pub fn real_time_factor(params: &VehicleParams, sim_s: f64) -> Result<f64, String> {

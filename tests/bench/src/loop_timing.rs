@@ -10,13 +10,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use scomber_daemon::bus::{Ipc, MonitorBus};
-use scomber_daemon::service::clock::{monotonic_ns, sleep_until_ns};
+use scomber_daemon::time::{monotonic_ns, sleep_until_ns};
 
 use super::Sizes;
 use super::daemon::DaemonRun;
-use super::procs::LoadGuard;
 use super::stats::{Summary, summarize};
 use super::table::{Row, Value};
+use scomber_rig::procs::LoadGuard;
 
 /// Control period, ns (ngc.rates.control_hz = 100 in configs/ngc.toml).
 pub const PERIOD_NS: u64 = 10_000_000;

@@ -1,5 +1,6 @@
 //! `scomber-bench`: the real-time evidence, each figure measured side by side with a
-//! baseline in the same run and printed as one table (see `plant/README-bench.md`).
+//! baseline in the same run and printed as one table (see `tests/bench/README.md`). Process
+//! guards, temp dirs and the counting allocator are the test rig's (`scomber-rig`).
 //!
 //! Scenarios, one file each: [`loop_timing`] (scomberd's 100 Hz loop vs a plain
 //! `clock_nanosleep` thread, idle and loaded), [`alloc_check`] (the shell's tick allocates
@@ -17,7 +18,6 @@ pub mod loop_timing;
 pub mod machine;
 pub mod monitor_child;
 pub mod plant_speed;
-pub mod procs;
 pub mod sensor_actuator;
 pub mod stats;
 pub mod table;

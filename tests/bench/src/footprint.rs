@@ -9,8 +9,8 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use super::loop_timing::{PERIOD_NS, deadline_thread};
-use super::procs::{ChildGuard, cpu_seconds, rss_mib};
 use super::table::{Row, Value};
+use scomber_rig::procs::{ChildGuard, cpu_seconds, rss_mib};
 
 /// A measurement window over the daemon and the baseline ticker.
 pub struct Footprint {

@@ -1,13 +1,11 @@
-//! The control loop allocates nothing in steady state: a counting global allocator (installed
+//! The control loop allocates nothing in steady state: the rig's counting global allocator (installed
 //! by the `scomber-bench` binary) counts allocations made on the calling thread while it drives
 //! the daemon's real shell tick, `ControlLoop::<Ipc>::tick` (IMU receive from the bus, two
 //! counter-file reads, link status copy, command service, `Core::step`, duty hand-over to a real
 //! `LinkHandle`, state translation and publish), in heading hold, after a warm-up; and, as the
-//! baseline, `Core::step` alone on the same inputs (daemon/tests/ngc_alloc.rs asserts 0 there).
+//! baseline, `Core::step` alone on the same inputs (tests/ngc_alloc.rs asserts 0 there).
 //! Times are simulated (`now_ns` advances 10 ms per tick, no sleeping).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::time::Duration;
 
 use scomber_daemon::bus::{
@@ -22,53 +20,14 @@ use scomber_daemon::service::control_thread::ControlLoop;
 use scomber_daemon::service::encoder_file::{EncoderFile, write_count_atomically};
 use scomber_daemon::vocabulary::Mode;
 
-use super::procs::TempDir;
 use super::table::{Row, Value};
+use scomber_rig::alloc::count;
+use scomber_rig::procs::TempDir;
 
-thread_local! {
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<u64> = const { Cell::new(0) };
-}
-
-/// Counts allocations (and reallocations) of threads that armed counting.
-pub struct CountingAlloc;
-
-fn note() {
-    let _ = ARMED.try_with(|a| {
-        if a.get() {
-            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-        }
-    });
-}
-
-// SAFETY: forwards to the system allocator; the bookkeeping is a const-initialised
-// thread-local that never allocates.
-unsafe impl GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-/// Allocations made by `f` on this thread (0 unless [`CountingAlloc`] is the global allocator).
+/// Allocations made by `f` on this thread (the rig's counting allocator, which the
+/// `scomber-bench` binary installs).
 pub fn count_allocations(f: impl FnOnce()) -> u64 {
-    let before = COUNT.with(Cell::get);
-    ARMED.with(|a| a.set(true));
-    f();
-    ARMED.with(|a| a.set(false));
-    COUNT.with(Cell::get) - before
-}
-
-/// Whether the counting allocator is installed (an allocation is seen).
-pub fn counting_installed() -> bool {
-    count_allocations(|| drop(std::hint::black_box(Box::new(1u8)))) > 0
+    count(f).1
 }
 
 const TICK_NS: u64 = 10_000_000;
@@ -210,7 +169,7 @@ pub fn breakdown(calls: usize) -> Result<String, String> {
 }
 
 pub fn run(ticks: usize) -> Result<Vec<Row>, String> {
-    if !counting_installed() {
+    if !scomber_rig::alloc::installed() {
         return Err("the counting allocator is not installed".into());
     }
     let (shell, core) = measure(ticks)?;

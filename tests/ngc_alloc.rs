@@ -1,0 +1,64 @@
+//! `Core::step` allocates nothing in steady state (the rig's counting global allocator): a
+//! copy of the lockstep's core, stepped on the very measurements the lockstep's loop was handed
+//! on a mission, after a warm-up.
+
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
+mod common;
+
+use scomber_daemon::ngc::{Command, CoreInput, Waypoint};
+use scomber_daemon::vocabulary::Mode;
+use scomber_plant::lockstep::{Lockstep, Sensed};
+use scomber_rig::alloc::{CountingAlloc, count};
+
+#[global_allocator]
+static ALLOC: CountingAlloc = CountingAlloc;
+
+#[test]
+fn step_does_not_allocate() {
+    assert!(
+        scomber_rig::alloc::installed(),
+        "the counting allocator counts"
+    );
+    let setup = common::setup();
+    let mut sim = Lockstep::new(&setup).unwrap();
+    sim.step();
+    sim.command(Command::UploadMission {
+        waypoints: vec![
+            Waypoint { x_m: 5.0, y_m: 0.0 },
+            Waypoint { x_m: 5.0, y_m: 5.0 },
+        ],
+    })
+    .unwrap();
+    sim.command(Command::SetSpeed { speed_bl_s: 0.5 }).unwrap();
+    sim.command(Command::SetMode(Mode::Mission)).unwrap();
+    // Warm up (the first steps fill buffers that were allocated in Core::new).
+    for _ in 0..100 {
+        sim.step();
+    }
+    let mut core = sim.core().clone();
+    let dt = sim.control_dt_s();
+    let mut engaged = false;
+    let mut allocations = 0;
+    for _ in 0..6000 {
+        let now_s = sim.time_s();
+        let mut sensed: Option<Sensed> = None;
+        sim.step_with(|s| sensed = Some(*s));
+        let s = sensed.unwrap();
+        let input = CoreInput {
+            now_s,
+            imu: s.imu,
+            fin_encoder: s.fin_encoder,
+            tail_encoder: s.tail_encoder,
+            link_up: true,
+            battery_v: Some(setup.hardware.battery_v),
+            driver_temperature_c: Some(setup.hardware.driver_temperature_c),
+        };
+        let (out, n) = count(|| core.step(&input, dt));
+        allocations += n;
+        engaged |= out.telemetry.fin_engaged;
+    }
+    assert!(engaged, "the run exercised the fin drive");
+    assert_eq!(allocations, 0, "allocations during step");
+}

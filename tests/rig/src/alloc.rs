@@ -1,0 +1,56 @@
+//! The one counting allocator of the suites and the benchmark: counts allocations and
+//! reallocations made on a thread while it has counting armed ([`count`]); other threads (the
+//! test harness's, a bus's background threads) are not counted.
+//!
+//! A binary installs it with
+//! `#[global_allocator] static ALLOC: scomber_rig::alloc::CountingAlloc = scomber_rig::alloc::CountingAlloc;`.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+/// Counts allocations (and reallocations) of threads that armed counting.
+pub struct CountingAlloc;
+
+fn note() {
+    let _ = ARMED.try_with(|a| {
+        if a.get() {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        }
+    });
+}
+
+// SAFETY: forwards to the system allocator; the bookkeeping is a const-initialised
+// thread-local that never allocates.
+unsafe impl GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+/// Runs `f` and returns its result with the allocations it made on this thread (0 unless
+/// [`CountingAlloc`] is the global allocator: see [`installed`]).
+pub fn count<T>(f: impl FnOnce() -> T) -> (T, u64) {
+    let before = COUNT.with(Cell::get);
+    ARMED.with(|a| a.set(true));
+    let out = f();
+    ARMED.with(|a| a.set(false));
+    (out, COUNT.with(Cell::get) - before)
+}
+
+/// Whether the counting allocator is installed (an allocation is seen).
+pub fn installed() -> bool {
+    count(|| drop(std::hint::black_box(Box::new(1u8)))).1 > 0
+}
