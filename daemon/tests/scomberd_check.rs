@@ -52,3 +52,32 @@ fn check_refuses_a_baud_rate_that_cannot_carry_the_default_rates() {
         }
     }
 }
+
+#[test]
+fn check_says_what_the_control_thread_would_be_granted() {
+    // sim.toml with onboard.toml's real-time requests (no pinning: CI may have one CPU).
+    let rt = variant("rt", "fifo_priority = 0", "fifo_priority = 40\ncpu = 0");
+    let out = Command::new(env!("CARGO_BIN_EXE_scomberd"))
+        .arg("--config")
+        .arg(&rt)
+        .arg("--check")
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run scomberd: {e}"));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("scomberd: real-time: "))
+        .unwrap_or_else(|| panic!("no real-time line: {stdout}"));
+    assert!(line.contains("timer slack 1 ns"), "{line}");
+    // Granted as root (CI, this machine), refused with its reason otherwise: either is said.
+    assert!(
+        line.contains("SCHED_FIFO priority 40 granted")
+            || line.contains("SCHED_FIFO priority 40 REFUSED ("),
+        "{line}"
+    );
+    assert!(line.contains("pinning CPU 0"), "{line}");
+    if let Some(dir) = rt.parent() {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}

@@ -33,6 +33,9 @@ fn main() -> ExitCode {
     };
     if args.check {
         println!("scomberd: {} is valid", args.config.display());
+        // What the control thread would be granted here (tried on a short-lived thread).
+        let granted = cfg.realtime.probe();
+        println!("scomberd: real-time: {}", granted.describe(&cfg.realtime));
         return ExitCode::SUCCESS;
     }
     let runtime = match tokio::runtime::Builder::new_multi_thread()

@@ -166,6 +166,24 @@ impl DaemonRun {
         lines[lines.len().saturating_sub(15)..].join("\n")
     }
 
+    /// What the daemon's control thread was granted, as it logged it at start ("timer slack 1
+    /// ns; SCHED_FIFO …; mlockall …; pinning …"), or "unknown".
+    pub fn realtime_granted(&self) -> String {
+        const MARK: &str = "real-time set-up: ";
+        let text = std::fs::read_to_string(&self.paths.log).unwrap_or_default();
+        text.lines()
+            .find_map(|l| l.split_once(MARK).map(|(_, rest)| rest))
+            .map_or_else(
+                || "unknown".to_string(),
+                |rest| {
+                    rest.split(" timer_slack=")
+                        .next()
+                        .unwrap_or(rest)
+                        .to_string()
+                },
+            )
+    }
+
     /// Waits up to `timeout` for a state on `monitor`.
     pub fn wait_for_state(
         &mut self,

@@ -80,5 +80,5 @@ pub fn ticker_child() {
         std::thread::sleep(std::time::Duration::from_secs(600));
         s.store(true, std::sync::atomic::Ordering::Release);
     });
-    let _ = deadline_thread(PERIOD_NS, stop);
+    let _ = deadline_thread(PERIOD_NS, None, stop);
 }

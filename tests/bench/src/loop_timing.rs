@@ -3,6 +3,14 @@
 //! thread in the bench sleeping to absolute `CLOCK_MONOTONIC` deadlines (`clock_nanosleep`
 //! `TIMER_ABSTIME`), measured over the same window; idle, then with every core loaded by busy
 //! processes. Lateness = wake time - ideal tick time (the deviation from the ideal tick).
+//!
+//! Two settings, each pair with the same settings on both sides: the default (sim.toml's
+//! `[realtime]`: normal scheduler; the daemon's thread still sets its 1 ns timer slack, the
+//! plain thread keeps the kernel's default 50 µs), and onboard.toml's (`SCHED_FIFO` 40 and
+//! `mlockall`, applied to the plain thread by the daemon's own
+//! [`RealtimeConfig::apply_to_current_thread`], timer slack 1 ns on both). Pinning is left out
+//! of the pair: onboard.toml pins to CPU 1, and the two threads pinned to one CPU would delay
+//! each other.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -13,7 +21,9 @@ use scomber_daemon::bus::{Ipc, MonitorBus};
 use scomber_daemon::time::{monotonic_ns, sleep_until_ns};
 
 use super::Sizes;
-use super::daemon::DaemonRun;
+use scomber_daemon::service::realtime::RealtimeConfig;
+
+use super::daemon::{DaemonRun, set};
 use super::stats::{Summary, summarize};
 use super::table::{Row, Value};
 use scomber_rig::procs::LoadGuard;
@@ -21,8 +31,16 @@ use scomber_rig::procs::LoadGuard;
 /// Control period, ns (ngc.rates.control_hz = 100 in configs/ngc.toml).
 pub const PERIOD_NS: u64 = 10_000_000;
 
-/// Lateness samples (µs) of a thread ticking at `period_ns` on absolute deadlines until `stop`.
-pub fn deadline_thread(period_ns: u64, stop: Arc<AtomicBool>) -> Vec<f64> {
+/// Lateness samples (µs) of a thread ticking at `period_ns` on absolute deadlines until `stop`,
+/// after applying `rt` to itself (`None`: the default settings, default timer slack too).
+pub fn deadline_thread(
+    period_ns: u64,
+    rt: Option<RealtimeConfig>,
+    stop: Arc<AtomicBool>,
+) -> Vec<f64> {
+    if let Some(rt) = rt {
+        rt.apply_to_current_thread();
+    }
     let mut out = Vec::with_capacity(4096);
     let mut deadline = monotonic_ns();
     while !stop.load(Ordering::Acquire) {
@@ -39,6 +57,7 @@ fn phase(
     monitor: &mut MonitorBus<Ipc>,
     phase_s: f64,
     loaded: bool,
+    rt: Option<RealtimeConfig>,
 ) -> Result<(Value, Value), String> {
     let _load = if loaded {
         let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
@@ -51,7 +70,7 @@ fn phase(
         let stop = stop.clone();
         std::thread::Builder::new()
             .name("bench-deadline".into())
-            .spawn(move || deadline_thread(PERIOD_NS, stop))
+            .spawn(move || deadline_thread(PERIOD_NS, rt, stop))
             .map_err(|e| format!("baseline thread: {e}"))?
     };
     let _ = monitor.states();
@@ -73,31 +92,66 @@ fn phase(
     Ok((Value::Dist(d), b))
 }
 
-/// Rows: idle and loaded, daemon vs plain deadline thread.
+/// onboard.toml's real-time requests without its pinning (see the module doc).
+pub const ONBOARD_RT: RealtimeConfig = RealtimeConfig {
+    fifo_priority: 40,
+    cpu: None,
+    lock_memory: true,
+};
+
+/// Rows: for the default and the onboard settings, idle and loaded, daemon vs plain deadline
+/// thread with the same settings.
 pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
-    let mut daemon = DaemonRun::start(scomberd, "loop", |_| {})?;
-    for p in [&daemon.paths.fin_count, &daemon.paths.tail_count] {
-        std::fs::write(p, "0\n").map_err(|e| format!("encoder file: {e}"))?;
-    }
-    let mut monitor = MonitorBus::<Ipc>::open(&daemon.paths.prefix, "bench-loop-monitor")
-        .map_err(|e| e.to_string())?;
-    daemon.wait_for_state(&mut monitor, Duration::from_secs(10))?;
     let mut rows = Vec::new();
-    for (loaded, label) in [(false, "idle"), (true, "all cores loaded")] {
-        let (d, b) = phase(&mut daemon, &mut monitor, sizes.loop_phase_s, loaded)?;
-        rows.push(Row {
-            figure: format!("scomberd 100 Hz loop wake lateness, {label}"),
-            value: d,
-            baseline_name: "plain thread, clock_nanosleep TIMER_ABSTIME".into(),
-            baseline: b,
-            unit: "µs",
-            note: if loaded {
-                "busy `sh` loop per core; daemon: normal scheduler (sim.toml realtime)".into()
-            } else {
-                "daemon: its LoopStats over the last 1024 ticks".into()
-            },
-        });
+    for rt in [None, Some(ONBOARD_RT)] {
+        let mut daemon = DaemonRun::start(scomberd, "loop", |t| {
+            if let Some(rt) = rt {
+                let int = |v: i32| toml::Value::Integer(i64::from(v));
+                set(t, &["realtime"], "fifo_priority", int(rt.fifo_priority));
+                set(
+                    t,
+                    &["realtime"],
+                    "lock_memory",
+                    toml::Value::Boolean(rt.lock_memory),
+                );
+            }
+        })?;
+        for p in [&daemon.paths.fin_count, &daemon.paths.tail_count] {
+            std::fs::write(p, "0\n").map_err(|e| format!("encoder file: {e}"))?;
+        }
+        let mut monitor = MonitorBus::<Ipc>::open(&daemon.paths.prefix, "bench-loop-monitor")
+            .map_err(|e| e.to_string())?;
+        daemon.wait_for_state(&mut monitor, Duration::from_secs(10))?;
+        let granted = daemon.realtime_granted();
+        for (loaded, label) in [(false, "idle"), (true, "all cores loaded")] {
+            let (d, b) = phase(&mut daemon, &mut monitor, sizes.loop_phase_s, loaded, rt)?;
+            let (settings, baseline_name) = match rt {
+                None => (
+                    "default settings",
+                    "plain thread, default settings (timer slack 50 µs)",
+                ),
+                Some(_) => (
+                    "SCHED_FIFO 40 + mlockall + slack 1 ns",
+                    "plain thread, same settings",
+                ),
+            };
+            rows.push(Row {
+                figure: format!("scomberd 100 Hz loop wake lateness, {settings}, {label}"),
+                value: d,
+                baseline_name: baseline_name.into(),
+                baseline: b,
+                unit: "µs",
+                note: format!(
+                    "{}daemon: {granted}",
+                    if loaded {
+                        "busy `sh` loop per core; "
+                    } else {
+                        ""
+                    }
+                ),
+            });
+        }
+        daemon.stop();
     }
-    daemon.stop();
     Ok(rows)
 }
