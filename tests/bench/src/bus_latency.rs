@@ -1,9 +1,17 @@
-//! Scenario 2: publish-to-receive latency of a `VehicleState` to monitor processes over
-//! iceoryx2 (`DaemonBus::publish_state`, the daemon's own publisher), against UDP loopback
-//! datagrams of the same size, with one and with eight monitors attached. The publisher stamps
-//! each message with `CLOCK_MONOTONIC` just before the send (one stamp per publish, also for
-//! eight UDP receivers, as one iceoryx2 publish reaches them all); the monitors (child processes
-//! of this executable, see [`super::monitor_child`]) subtract it from their receive time.
+//! Scenario 2: publish-to-receive latency of a `VehicleState` to monitor processes, with one
+//! and with eight monitors attached, three ways in the same run:
+//!
+//! - the daemon's state path: handed to scomberd's own [`PublisherThread`] as its control
+//!   thread does (`send(Outgoing::State)`), which publishes it (`DaemonOutputs::publish_state`)
+//!   on its own thread — the hop included;
+//! - raw iceoryx2: the same service (`STATE_QOS`) and payload, one `Publisher::send_copy` on the
+//!   calling thread (no hop, no event-history update);
+//! - UDP loopback datagrams of the same size.
+//!
+//! The publisher stamps each message with `CLOCK_MONOTONIC` just before the hand-over (one
+//! stamp per publish, also for eight UDP receivers, as one iceoryx2 publish reaches them all);
+//! the monitors (child processes of this executable, see [`super::monitor_child`], the same
+//! receiver loop for both iceoryx2 paths) subtract it from their receive time.
 
 use std::io::{BufRead, BufReader};
 use std::net::UdpSocket;
@@ -11,7 +19,10 @@ use std::path::Path;
 use std::process::{ChildStdout, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use scomber_daemon::bus::{DaemonBus, Ipc, VehicleState, monotonic_ns};
+use iceoryx2::service::port_factory::PortFactory as _;
+use scomber_daemon::bus::services::STATE_QOS;
+use scomber_daemon::bus::{Ipc, ServiceNames, VehicleState, monotonic_ns, node};
+use scomber_daemon::service::publisher_thread::{Outgoing, PublisherThread};
 use scomber_daemon::time::sleep_until_ns;
 
 use super::monitor_child::Transport;
@@ -94,35 +105,73 @@ fn collect(monitors: Vec<Monitor>) -> Result<(Vec<f64>, usize), String> {
     Ok((all, per_monitor_min))
 }
 
-fn run_iox(n_monitors: usize, messages: usize) -> Result<(Vec<f64>, usize), String> {
+/// How a state reaches iceoryx2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum IoxPath {
+    /// scomberd's publisher thread (the control thread's hand-over, then its publish).
+    Daemon,
+    /// One `send_copy` on a plain publisher of the state service.
+    Raw,
+}
+
+fn run_iox(path: IoxPath, n_monitors: usize, messages: usize) -> Result<(Vec<f64>, usize), String> {
     let prefix = format!("scomber-bench-{}-bus-{}", std::process::id(), unique());
-    let mut bus = DaemonBus::<Ipc>::open(&prefix, "bench-publisher").map_err(|e| e.to_string())?;
+    let names = ServiceNames::new(&prefix).map_err(|e| e.to_string())?;
+    // The service handle is opened in both cases (it counts the attached monitors); the state
+    // service takes one publisher: the raw one or the daemon's.
+    let raw_node = node::create_node::<Ipc>("bench-raw-publisher").map_err(|e| e.to_string())?;
+    let service = node::open_pubsub::<Ipc, VehicleState>(&raw_node, &names.state, &STATE_QOS)
+        .map_err(|e| e.to_string())?;
+    let (raw, mut daemon) = match path {
+        IoxPath::Raw => (
+            Some(node::publisher(&service, &names.state).map_err(|e| e.to_string())?),
+            None,
+        ),
+        IoxPath::Daemon => (
+            None,
+            Some(
+                PublisherThread::start::<Ipc>(&prefix, "bench-publisher")
+                    .map_err(|e| e.to_string())?,
+            ),
+        ),
+    };
     let monitors: Vec<Monitor> = (0..n_monitors)
         .map(|k| spawn_monitor(Transport::Iox, &prefix, k))
         .collect::<Result<_, _>>()?;
     let end = Instant::now() + Duration::from_secs(10);
-    while bus.state_subscribers() < n_monitors {
+    while service.dynamic_config().number_of_subscribers() < n_monitors {
         if Instant::now() > end {
             return Err("monitors did not attach to the state service".into());
         }
         std::thread::sleep(Duration::from_millis(1));
     }
+    let mut publish = |state: VehicleState| -> Result<(), String> {
+        if let Some(d) = daemon.as_mut() {
+            d.send(Outgoing::State(state));
+        }
+        if let Some(r) = &raw {
+            r.send_copy(state).map_err(|e| format!("{e:?}"))?;
+        }
+        Ok(())
+    };
     let mut deadline = monotonic_ns();
     for _ in 0..messages {
         deadline += PUBLISH_PERIOD_NS;
         sleep_until_ns(deadline);
-        let state = VehicleState {
+        publish(VehicleState {
             stamp_ns: monotonic_ns(),
             ..VehicleState::default()
-        };
-        bus.publish_state(&state).map_err(|e| e.to_string())?;
+        })?;
     }
     for _ in 0..5 {
         std::thread::sleep(Duration::from_millis(20));
-        bus.publish_state(&VehicleState::default())
-            .map_err(|e| e.to_string())?;
+        publish(VehicleState::default())?;
     }
-    collect(monitors)
+    let out = collect(monitors);
+    if let Some(mut d) = daemon.take() {
+        d.finish();
+    }
+    out
 }
 
 fn run_udp(n_monitors: usize, messages: usize) -> Result<(Vec<f64>, usize), String> {
@@ -152,28 +201,48 @@ fn run_udp(n_monitors: usize, messages: usize) -> Result<(Vec<f64>, usize), Stri
     collect(monitors)
 }
 
-/// Rows: one monitor, eight monitors; iceoryx2 vs UDP.
+/// Rows: one monitor, eight monitors; the daemon's state path against UDP, and against raw
+/// iceoryx2.
 pub fn run(_scomberd: &Path, messages: usize) -> Result<Vec<Row>, String> {
     let mut rows = Vec::new();
     for n in [1usize, 8] {
-        let (iox, iox_min) = run_iox(n, messages)?;
+        let (daemon, daemon_min) = run_iox(IoxPath::Daemon, n, messages)?;
+        let (raw, raw_min) = run_iox(IoxPath::Raw, n, messages)?;
         let (udp, udp_min) = run_udp(n, messages)?;
+        let plural = |one: &str, many: &str| {
+            if n > 1 {
+                many.to_string()
+            } else {
+                one.to_string()
+            }
+        };
+        let figure = format!(
+            "VehicleState publish → receive, daemon's state path (publisher thread), {n} monitor {}",
+            plural("process", "processes")
+        );
+        let value = summarize(&daemon).map_or(Value::Missing, Value::Dist);
+        let received = format!(
+            "{messages} msgs at 500 Hz; received per monitor ≥ {daemon_min} (daemon), ≥ {raw_min} (raw), ≥ {udp_min} (udp); receivers spin with sched_yield"
+        );
         rows.push(Row {
-            figure: format!(
-                "VehicleState publish → receive, iceoryx2, {n} monitor process{}",
-                if n > 1 { "es" } else { "" }
-            ),
-            value: summarize(&iox).map_or(Value::Missing, Value::Dist),
+            figure: figure.clone(),
+            value,
             baseline_name: format!(
-                "UDP loopback, {} B datagram, {n} receiver{}",
+                "UDP loopback, {} B datagram, {n} {}",
                 std::mem::size_of::<VehicleState>(),
-                if n > 1 { "s" } else { "" }
+                plural("receiver", "receivers")
             ),
             baseline: summarize(&udp).map_or(Value::Missing, Value::Dist),
             unit: "µs",
-            note: format!(
-                "{messages} msgs at 500 Hz; received per monitor ≥ {iox_min} (iox), ≥ {udp_min} (udp); receivers spin with sched_yield"
-            ),
+            note: received.clone(),
+        });
+        rows.push(Row {
+            figure,
+            value,
+            baseline_name: "raw iceoryx2 send_copy, same service and payload, no hop".into(),
+            baseline: summarize(&raw).map_or(Value::Missing, Value::Dist),
+            unit: "µs",
+            note: received,
         });
     }
     Ok(rows)
