@@ -643,4 +643,62 @@ fn sigterm_stops_motors_publishes_final_state_and_exits_zero() {
         });
     assert_eq!(s.fin_duty, 0.0, "{s:?}");
     assert_eq!(s.tail_duty, 0.0, "{s:?}");
+    // Every commanded field says stopped, not what was asked before the signal.
+    assert_eq!(s.fin_motor_hz_commanded, 0.0, "{s:?}");
+    assert_eq!(s.tail_hz_commanded, 0.0, "{s:?}");
+    assert_eq!((s.fin_engaged, s.fin_direction), (0, 0), "{s:?}");
+}
+
+/// The stall: scomberd SIGSTOPped for 300 ms (longer than `rates.max_step_s`) while the
+/// fin runs forward at +1 Hz. On the wire the fin channel never goes negative afterwards, the
+/// motors keep running, and loop-overrun is raised (reaction `warn` in configs/ngc.toml).
+#[test]
+fn a_sigstopped_daemon_does_not_reverse_the_fin_and_raises_loop_overrun() {
+    let mut f = Fixture::start("sigstop");
+    let stall = Duration::from_millis(300);
+    assert!(stall.as_secs_f64() > f.cfg.ngc.rates.max_step_s);
+    let t = monotonic_ns();
+    f.rig
+        .command(CommandRequest::manual(1.0, 1.0), COMMAND_TIMEOUT);
+    f.wait_wire(
+        COMMAND_TIMEOUT,
+        "fin forward and tail running",
+        t,
+        |fin, tail| fin.is_some_and(|d| d.duty > RUNNING_DUTY) && running(tail),
+    );
+    // The speed loops settle on the ideal motors.
+    std::thread::sleep(Duration::from_secs(1));
+    let stalled_ns = monotonic_ns();
+    let daemon = f.rig.daemon.as_mut().expect("daemon");
+    daemon.signal(libc::SIGSTOP);
+    std::thread::sleep(stall);
+    daemon.signal(libc::SIGCONT);
+    let mut seen = Vec::new();
+    f.wait_event(
+        SLACK,
+        &mut seen,
+        fault_event(EventKind::FaultRaised, Fault::LoopOverrun),
+        "loop-overrun raised",
+    );
+    // A second of the loop after the stall.
+    std::thread::sleep(Duration::from_secs(1));
+    let fin: Vec<f64> =
+        f.hw.wire_since(stalled_ns)
+            .iter()
+            .filter(|w| w.channel == 1)
+            .map(|w| w.duty)
+            .collect();
+    let min = fin.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(
+        !fin.is_empty() && min >= 0.0,
+        "fin reversed on the wire after the stall: min duty {min} over {} frames",
+        fin.len()
+    );
+    let t = monotonic_ns();
+    f.wait_wire(
+        COMMAND_TIMEOUT,
+        "still running after the stall",
+        t,
+        |fin, tail| running(fin) && running(tail),
+    );
 }

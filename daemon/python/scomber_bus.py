@@ -119,7 +119,7 @@ class ImuSample(_Payload):
 class VehicleState(_Payload):
     """``<prefix>/state``: scomberd's view of the vehicle (NaN = unknown)."""
 
-    TYPE_NAME = "scomber::bus::VehicleState::v1"
+    TYPE_NAME = "scomber::bus::VehicleState::v2"
     PYTHON_STRUCT_FORMAT = "<QQ19d5Q3Ii4I"
     _fields_ = (
         _fields(ctypes.c_uint64, "stamp_ns sequence")
@@ -133,7 +133,7 @@ class VehicleState(_Payload):
         )
         + _fields(
             ctypes.c_uint64,
-            "loop_period_p50_ns loop_period_p99_ns loop_jitter_max_ns loop_overruns loop_count",
+            "loop_lateness_p50_ns loop_lateness_p99_ns loop_lateness_max_ns loop_overruns loop_count",
         )
         + _fields(ctypes.c_uint32, "mode link_state fault_flags")
         + [("fin_direction", ctypes.c_int32)]

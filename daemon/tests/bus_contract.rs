@@ -228,3 +228,85 @@ fn the_contract_works_over_shared_memory() {
     assert!(monitor.daemon_attached().expect("command service"));
     assert_eq!(monitor.state_publishers(), 1);
 }
+
+/// A tool that created a service first with its own limits (the bus README's Python example
+/// once did): the daemon's error names the problem, the existing service's limits and the
+/// processes that hold it.
+#[test]
+fn a_service_created_with_other_limits_is_reported_with_its_limits_and_holders() {
+    use iceoryx2::prelude::{NodeBuilder, NodeName, ServiceName};
+    use scomber_daemon::bus::services::STATE_QOS;
+    let prefix = unique_prefix("foreign");
+    let tool = NodeBuilder::new()
+        .name(&NodeName::new("python-tool").unwrap())
+        .config(scomber_daemon::bus::iox_config::bus_config())
+        .create::<Ipc>()
+        .unwrap();
+    let _foreign = tool
+        .service_builder(&ServiceName::new(&format!("{prefix}/state")).unwrap())
+        .publish_subscribe::<VehicleState>()
+        .enable_safe_overflow(true)
+        .max_publishers(STATE_QOS.max_publishers)
+        .max_subscribers(2)
+        .history_size(STATE_QOS.history_size)
+        .subscriber_max_buffer_size(STATE_QOS.subscriber_buffer)
+        .subscriber_max_borrowed_samples(STATE_QOS.subscriber_max_borrowed)
+        .max_nodes(STATE_QOS.max_nodes)
+        .create()
+        .unwrap();
+    let err = match DaemonBus::<Ipc>::open(&prefix, "daemon") {
+        Err(e) => e,
+        Ok(_) => panic!("the daemon must not run on a service with 2 subscriber slots"),
+    };
+    let BusError::Incompatible {
+        service,
+        problem,
+        existing,
+        requested,
+    } = &err
+    else {
+        panic!("unexpected error {err}");
+    };
+    assert_eq!(service, &format!("{prefix}/state"));
+    assert_eq!(problem, "DoesNotSupportRequestedAmountOfSubscribers");
+    assert!(existing.contains("max_subscribers 2,"), "{existing}");
+    assert!(
+        existing.contains("payload scomber::bus::VehicleState::v2 (240 bytes)"),
+        "{existing}"
+    );
+    let holder = format!("node \"python-tool\" (pid {})", std::process::id());
+    assert!(existing.contains(&holder), "{existing}");
+    assert!(
+        requested.contains(&format!("max_subscribers >= {}", STATE_QOS.max_subscribers)),
+        "{requested}"
+    );
+    let text = err.to_string();
+    assert!(text.contains("never create"), "{text}");
+}
+
+/// The node limit of a service is recognised by iceoryx2's error variant (not its text) and
+/// reported as full, with the limit.
+#[test]
+fn a_service_whose_node_slots_are_taken_is_reported_full() {
+    use scomber_daemon::bus::TopicSubscriber;
+    use scomber_daemon::bus::node::create_node;
+    use scomber_daemon::bus::services::{PubSubQos, STATE_QOS};
+    let topic = format!("{}/state", unique_prefix("nodes"));
+    let qos = PubSubQos {
+        max_nodes: 1,
+        ..STATE_QOS
+    };
+    let first = create_node::<Local>("monitor-1").unwrap();
+    let _held = TopicSubscriber::<Local, VehicleState>::open(&first, &topic, &qos).unwrap();
+    let second = create_node::<Local>("monitor-2").unwrap();
+    match TopicSubscriber::<Local, VehicleState>::open(&second, &topic, &qos) {
+        Err(BusError::Full { service, what, max }) => {
+            assert_eq!(
+                (service.as_str(), what, max),
+                (topic.as_str(), "processes (nodes)", 1)
+            );
+        }
+        Err(other) => panic!("unexpected error {other}"),
+        Ok(_) => panic!("a second node must not open a 1-node service"),
+    }
+}

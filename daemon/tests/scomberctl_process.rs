@@ -167,9 +167,18 @@ fn accepted_and_rejected_commands_print_the_reply_and_set_the_exit_code() {
         "rejected (out-of-range): heading must be within ±180°"
     );
 
-    let out = scomberctl(&prefix, &["speed", "nan"]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(text(&out.stdout).contains("rejected (not-finite)"));
+    // Non-finite numbers are refused before the bus (usage error, exit 2), with or without `--`.
+    for args in [&["speed", "nan"][..], &["heading", "--", "-inf"]] {
+        let out = scomberctl(&prefix, args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(
+            text(&out.stderr).contains("is not finite"),
+            "{args:?}: {}",
+            text(&out.stderr)
+        );
+    }
+    let out = scomberctl(&prefix, &["heading", "--", "-45"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
 
     for args in [
         &["mode", "heading-hold"][..],

@@ -13,6 +13,22 @@ pub enum BusError {
     /// A service could not be opened or created (e.g. incompatible QoS or type of an existing one).
     #[error("cannot open bus service {service:?}: {detail}")]
     Open { service: String, detail: String },
+    /// The service exists with limits (or a type) that do not fit this process's: typically a
+    /// tool created it with its own limits. Says what the existing service has and who holds it.
+    #[error(
+        "bus service {service:?} exists but does not fit this process ({problem}): {existing}; \
+         this process needs {requested}. Close the processes holding it (the service goes with \
+         the last one) and start scomberd first: tools must open the services, never create them"
+    )]
+    Incompatible {
+        service: String,
+        /// iceoryx2's reason, e.g. `DoesNotSupportRequestedAmountOfSubscribers`.
+        problem: String,
+        /// The existing service's limits and the processes attached to it.
+        existing: String,
+        /// The limits this process asked for.
+        requested: String,
+    },
     /// A port (publisher, subscriber, server, ...) could not be created, e.g. the service's limit
     /// of that port kind is reached.
     #[error("cannot create a {port} on bus service {service:?}: {detail}")]

@@ -65,7 +65,7 @@ impl ImuSample {
 /// Speeds are in body lengths per second (BL = 0.8 m), the unit operators command in.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("scomber::bus::VehicleState::v1")]
+#[type_name("scomber::bus::VehicleState::v2")]
 pub struct VehicleState {
     /// CLOCK_MONOTONIC time of this state, ns.
     pub stamp_ns: u64,
@@ -113,12 +113,13 @@ pub struct VehicleState {
     /// Driver temperature at the tail channel, °C (NaN if unknown).
     pub tail_driver_temperature_c: f64,
 
-    /// Control-loop period, median over the statistics window, ns.
-    pub loop_period_p50_ns: u64,
-    /// Control-loop period, 99th percentile over the window, ns.
-    pub loop_period_p99_ns: u64,
-    /// Largest |period − nominal| over the window, ns.
-    pub loop_jitter_max_ns: u64,
+    /// How late the control loop woke after its absolute deadline (tick start − ideal tick
+    /// time), median over the statistics window (the last 1024 ticks), ns.
+    pub loop_lateness_p50_ns: u64,
+    /// Wake lateness, 99th percentile over the window, ns.
+    pub loop_lateness_p99_ns: u64,
+    /// Largest wake lateness over the window, ns.
+    pub loop_lateness_max_ns: u64,
     /// Control-loop deadline overruns since start.
     pub loop_overruns: u64,
     /// Control-loop iterations since start.

@@ -59,7 +59,7 @@ fn python_formats_match_rust_layout_without_padding() {
 fn field_offsets_follow_the_documented_order() {
     use core::mem::offset_of;
     assert_eq!(offset_of!(VehicleState, heading_rad), 16);
-    assert_eq!(offset_of!(VehicleState, loop_period_p50_ns), 16 + 19 * 8);
+    assert_eq!(offset_of!(VehicleState, loop_lateness_p50_ns), 16 + 19 * 8);
     assert_eq!(offset_of!(VehicleState, mode), 16 + 19 * 8 + 5 * 8);
     assert_eq!(
         offset_of!(VehicleState, fin_direction),
@@ -84,8 +84,10 @@ fn type_names_are_versioned_and_distinct() {
         ]
     };
     for (i, n) in names.iter().enumerate() {
+        // v2: VehicleState's loop fields became wake lateness (they were named period/jitter).
+        let version = if i == 1 { "::v2" } else { "::v1" };
         assert!(
-            n.starts_with("scomber::bus::") && n.ends_with("::v1"),
+            n.starts_with("scomber::bus::") && n.ends_with(version),
             "{n}"
         );
         assert!(!names[i + 1..].contains(n));
@@ -218,6 +220,12 @@ fn enums_decode_and_unknowns_are_none() {
     assert_eq!(e.kind(), Some(EventKind::FaultRaised));
     assert_eq!(e.fault_bit, Fault::LinkDown as u32);
     assert_eq!(e.new_value, Fault::LinkDown as i64);
+    // `fault_bit` is the fault's mask `1 << bit`, as bus/README.md says (its example: 128 =
+    // bit 7, battery-low), not the bit index.
+    let battery = Event::fault(5, true, Fault::BatteryLow, FaultSet(0), FaultSet(128));
+    assert_eq!(battery.fault_bit, 1 << 7);
+    let readme = include_str!("README.md");
+    assert!(readme.contains("the fault's mask `1 << bit` (e.g. 128 = bit 7, battery-low)"));
     let unknown = VehicleState::unknown();
     assert!(unknown.battery_v.is_nan() && unknown.heading_rad.is_nan());
     assert_eq!(unknown.mode(), Some(Mode::Idle));

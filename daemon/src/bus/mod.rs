@@ -11,6 +11,7 @@ pub mod client_side;
 pub mod daemon_side;
 pub mod endpoint;
 pub mod error;
+pub mod existing;
 pub mod iox_config;
 pub mod messages;
 pub mod node;

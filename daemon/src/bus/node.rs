@@ -14,11 +14,19 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::server::Server;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::subscriber::SubscriberCreateError;
+use iceoryx2::prelude::MessagingPattern;
 use iceoryx2::prelude::{
     BackpressureStrategy, CallbackProgression, Node, NodeBuilder, NodeName, SignalHandlingMode,
     ZeroCopySend,
 };
 use iceoryx2::service::Service;
+use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
+use iceoryx2::service::builder::request_response::{
+    RequestResponseOpenError, RequestResponseOpenOrCreateError,
+};
 use iceoryx2::service::port_factory::client::ClientCreateError;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
@@ -75,20 +83,82 @@ pub fn open_pubsub<S: Service, T: Debug + ZeroCopySend + 'static>(
         .max_nodes(qos.max_nodes)
         .open_or_create()
         .map_err(|e| {
-            let detail = format!("{e:?}");
-            if detail.contains("ExceedsMaxNumberOfNodes") {
-                BusError::Full {
-                    service: name.to_string(),
-                    what: "processes (nodes)",
-                    max: qos.max_nodes,
-                }
-            } else {
-                BusError::Open {
-                    service: name.to_string(),
-                    detail,
-                }
-            }
+            // SAFETY: only reads the type's name; the layout promise is the implementor's (ours,
+            // checked in messages_tests).
+            let payload = unsafe { <T as ZeroCopySend>::type_name() };
+            let payload = format!("{payload} ({} bytes)", core::mem::size_of::<T>());
+            pubsub_open_error::<S>(name, qos, &payload, e)
         })
+}
+
+/// A publish-subscribe open failure as a [`BusError`], by iceoryx2's typed reason: the node
+/// limit reached is [`BusError::Full`]; an existing service that does not fit is
+/// [`BusError::Incompatible`] with its limits and holders.
+fn pubsub_open_error<S: Service>(
+    name: &str,
+    qos: &PubSubQos,
+    payload: &str,
+    e: PublishSubscribeOpenOrCreateError,
+) -> BusError {
+    use PublishSubscribeOpenError as O;
+    let PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(open) = e else {
+        return open_failed(name, e);
+    };
+    match open {
+        O::ExceedsMaxNumberOfNodes => BusError::Full {
+            service: name.to_string(),
+            what: "processes (nodes)",
+            max: qos.max_nodes,
+        },
+        O::DoesNotSupportRequestedMinBufferSize
+        | O::DoesNotSupportRequestedMinHistorySize
+        | O::DoesNotSupportRequestedMinSubscriberBorrowedSamples
+        | O::DoesNotSupportRequestedAmountOfPublishers
+        | O::DoesNotSupportRequestedAmountOfSubscribers
+        | O::DoesNotSupportRequestedAmountOfNodes
+        | O::IncompatibleOverflowBehavior
+        | O::IncompatibleTypes
+        | O::IncompatibleMessagingPattern => incompatible::<S>(
+            name,
+            MessagingPattern::PublishSubscribe,
+            &open,
+            format!(
+                "payload {payload}, max_publishers >= {}, max_subscribers >= {}, max_nodes >= \
+                 {}, history_size >= {}, subscriber_max_buffer_size >= {}, \
+                 subscriber_max_borrowed_samples >= {}, safe_overflow true",
+                qos.max_publishers,
+                qos.max_subscribers,
+                qos.max_nodes,
+                qos.history_size,
+                qos.subscriber_buffer,
+                qos.subscriber_max_borrowed
+            ),
+        ),
+        other => open_failed(name, other),
+    }
+}
+
+/// [`BusError::Incompatible`] for `name`, with what the existing service is (when readable).
+fn incompatible<S: Service>(
+    name: &str,
+    pattern: MessagingPattern,
+    problem: &impl Debug,
+    requested: String,
+) -> BusError {
+    BusError::Incompatible {
+        service: name.to_string(),
+        problem: format!("{problem:?}"),
+        existing: super::existing::describe::<S>(name, pattern)
+            .unwrap_or_else(|| "its limits could not be read".to_string()),
+        requested,
+    }
+}
+
+fn open_failed(name: &str, e: impl Debug) -> BusError {
+    BusError::Open {
+        service: name.to_string(),
+        detail: format!("{e:?}"),
+    }
 }
 
 /// A publisher that never waits for subscribers (a full queue loses its oldest sample).
@@ -139,9 +209,32 @@ pub fn open_event<S: Service>(node: &Node<S>, name: &str) -> Result<EventFactory
         .max_notifiers(EVENT_NOTIFY_MAX_NOTIFIERS)
         .max_listeners(EVENT_NOTIFY_MAX_LISTENERS)
         .open_or_create()
-        .map_err(|e| BusError::Open {
-            service: name.to_string(),
-            detail: format!("{e:?}"),
+        .map_err(|e| {
+            use EventOpenError as O;
+            match e {
+                EventOpenOrCreateError::EventOpenError(O::ExceedsMaxNumberOfNodes) => {
+                    BusError::Full {
+                        service: name.to_string(),
+                        what: "processes (nodes)",
+                        max: bus_config().defaults.event.max_nodes,
+                    }
+                }
+                EventOpenOrCreateError::EventOpenError(
+                    open @ (O::DoesNotSupportRequestedAmountOfNotifiers
+                    | O::DoesNotSupportRequestedAmountOfListeners
+                    | O::DoesNotSupportRequestedAmountOfNodes
+                    | O::IncompatibleMessagingPattern),
+                ) => incompatible::<S>(
+                    name,
+                    MessagingPattern::Event,
+                    &open,
+                    format!(
+                        "max_notifiers >= {EVENT_NOTIFY_MAX_NOTIFIERS}, max_listeners >= \
+                         {EVENT_NOTIFY_MAX_LISTENERS}"
+                    ),
+                ),
+                e => open_failed(name, e),
+            }
         })
 }
 
@@ -185,9 +278,46 @@ pub fn open_command<S: Service>(node: &Node<S>, name: &str) -> Result<CommandSer
         .max_response_buffer_size(COMMAND_QOS.max_response_buffer_size)
         .max_nodes(COMMAND_QOS.max_nodes)
         .open_or_create()
-        .map_err(|e| BusError::Open {
-            service: name.to_string(),
-            detail: format!("{e:?}"),
+        .map_err(|e| {
+            use RequestResponseOpenError as O;
+            let q = COMMAND_QOS;
+            match e {
+                RequestResponseOpenOrCreateError::RequestResponseOpenError(
+                    O::ExceedsMaxNumberOfNodes,
+                ) => BusError::Full {
+                    service: name.to_string(),
+                    what: "processes (nodes)",
+                    max: q.max_nodes,
+                },
+                RequestResponseOpenOrCreateError::RequestResponseOpenError(
+                    open @ (O::DoesNotSupportRequestedAmountOfClientRequestLoans
+                    | O::DoesNotSupportRequestedAmountOfActiveRequestsPerClient
+                    | O::DoesNotSupportRequestedResponseBufferSize
+                    | O::DoesNotSupportRequestedAmountOfServers
+                    | O::DoesNotSupportRequestedAmountOfClients
+                    | O::DoesNotSupportRequestedAmountOfNodes
+                    | O::DoesNotSupportRequestedAmountOfBorrowedResponsesPerPendingResponse
+                    | O::IncompatibleOverflowBehaviorForRequests
+                    | O::IncompatibleOverflowBehaviorForResponses
+                    | O::IncompatibleRequestOrResponseType
+                    | O::IncompatibleMessagingPattern),
+                ) => incompatible::<S>(
+                    name,
+                    MessagingPattern::RequestResponse,
+                    &open,
+                    format!(
+                        "max_servers >= {}, max_clients >= {}, max_nodes >= {}, \
+                         max_active_requests_per_client >= {}, max_response_buffer_size >= {}, \
+                         safe_overflow requests true responses true",
+                        q.max_servers,
+                        q.max_clients,
+                        q.max_nodes,
+                        q.max_active_requests_per_client,
+                        q.max_response_buffer_size
+                    ),
+                ),
+                e => open_failed(name, e),
+            }
         })
 }
 

@@ -48,12 +48,12 @@ pub enum CtlCommand {
     },
     /// Hold heading DEG (degrees, counter-clockwise from world +x).
     Heading {
-        #[arg(allow_negative_numbers = true)]
+        #[arg(allow_negative_numbers = true, value_parser = finite)]
         deg: f64,
     },
     /// Set the speed setpoint, body lengths per second.
     Speed {
-        #[arg(allow_negative_numbers = true)]
+        #[arg(allow_negative_numbers = true, value_parser = finite)]
         bl_s: f64,
     },
     /// Upload a mission file (TOML: [[waypoint]] x_m = .. y_m = ..).
@@ -63,10 +63,10 @@ pub enum CtlCommand {
     /// Drive the motors directly (mode manual).
     Manual {
         /// Fin-drive motor frequency, Hz; sign = direction (+ port / counter-clockwise).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true, value_parser = finite)]
         fin_hz: f64,
         /// Tail-beat frequency, Hz.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true, value_parser = finite)]
         tail_hz: f64,
     },
     /// Stop both motors, park the fins, mode idle.
@@ -101,6 +101,21 @@ pub enum CtlCommand {
     },
 }
 
+/// A command's number: any finite value; negative numbers with or without `--` (`heading -90`,
+/// `heading -- -90`; what does not look like a number, e.g. `-inf`, needs the `--`). NaN and
+/// infinities are refused here, before the bus.
+fn finite(text: &str) -> Result<f64, String> {
+    let value: f64 = text
+        .trim()
+        .parse()
+        .map_err(|e| format!("{text:?} is not a number ({e})"))?;
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(format!("{text:?} is not finite: give a finite number"))
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ModeArg {
     Idle,
@@ -117,5 +132,51 @@ impl From<ModeArg> for Mode {
             ModeArg::Mission => Mode::Mission,
             ModeArg::Manual => Mode::Manual,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    fn heading(args: &[&str]) -> Result<f64, String> {
+        let argv = [&["scomberctl", "heading"], args].concat();
+        match Cli::try_parse_from(argv)
+            .map_err(|e| e.to_string())?
+            .command
+        {
+            CtlCommand::Heading { deg } => Ok(deg),
+            other => panic!("parsed as {other:?}"),
+        }
+    }
+
+    #[test]
+    fn negative_numbers_parse_with_or_without_a_double_dash() {
+        assert_eq!(heading(&["-90"]), Ok(-90.0));
+        assert_eq!(heading(&["--", "-90"]), Ok(-90.0));
+        assert_eq!(heading(&["-0.001"]), Ok(-0.001));
+        let cli =
+            Cli::try_parse_from(["scomberctl", "manual", "--fin-hz", "-1.5", "--tail-hz", "2"])
+                .expect("negative --fin-hz");
+        assert!(matches!(
+            cli.command,
+            CtlCommand::Manual { fin_hz, tail_hz } if fin_hz == -1.5 && tail_hz == 2.0
+        ));
+    }
+
+    #[test]
+    fn non_finite_numbers_are_refused_with_a_clear_message() {
+        for bad in [&["--", "-inf"][..], &["inf"], &["NaN"], &["--", "-NaN"]] {
+            let err = heading(bad).expect_err("refused");
+            assert!(err.contains("is not finite"), "{bad:?}: {err}");
+        }
+        // Without `--`, clap takes `-inf` for options and says to use `--`.
+        let err = heading(&["-inf"]).expect_err("refused");
+        assert!(err.contains("use '-- "), "{err}");
+        let err = heading(&["north"]).expect_err("refused");
+        assert!(err.contains("is not a number"), "{err}");
+        let speed = Cli::try_parse_from(["scomberctl", "speed", "--", "-inf"]);
+        assert!(speed.is_err_and(|e| e.to_string().contains("is not finite")));
     }
 }

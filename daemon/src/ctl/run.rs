@@ -121,8 +121,15 @@ fn request_for(cli: &Cli) -> Result<Option<CommandRequest>, Failure> {
                     file.display()
                 ))
             })?;
-            CommandRequest::upload_mission(&waypoints)
-                .map_err(|r| Failure::BadInput(format!("mission rejected locally: {}", r.name())))?
+            CommandRequest::upload_mission(&waypoints).map_err(|r| {
+                Failure::BadInput(format!(
+                    "mission file {}: {} waypoints is {}: 1..={} per mission",
+                    file.display(),
+                    waypoints.len(),
+                    r.name(),
+                    crate::bus::messages::MAX_WAYPOINTS
+                ))
+            })?
         }
         CtlCommand::Monitor { .. }
         | CtlCommand::Status { .. }

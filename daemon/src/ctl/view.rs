@@ -91,9 +91,9 @@ pub fn state_json(s: &VehicleState) -> Value {
             "complete": s.mission_complete == 1,
         },
         "loop": {
-            "period_p50_ns": s.loop_period_p50_ns,
-            "period_p99_ns": s.loop_period_p99_ns,
-            "jitter_max_ns": s.loop_jitter_max_ns,
+            "lateness_p50_ns": s.loop_lateness_p50_ns,
+            "lateness_p99_ns": s.loop_lateness_p99_ns,
+            "lateness_max_ns": s.loop_lateness_max_ns,
             "overruns": s.loop_overruns,
             "count": s.loop_count,
         },
@@ -271,10 +271,10 @@ pub fn state_lines(s: &VehicleState) -> Vec<String> {
         lines.push(format!("mission {mission}"));
     }
     lines.push(format!(
-        "loop   p50/p99 {:.2}/{:.2} ms  jitter {:.2} ms  overruns {}  ticks {}",
-        s.loop_period_p50_ns as f64 * 1e-6,
-        s.loop_period_p99_ns as f64 * 1e-6,
-        s.loop_jitter_max_ns as f64 * 1e-6,
+        "loop   late p50/p99/max {:.2}/{:.2}/{:.2} ms  overruns {}  ticks {}",
+        s.loop_lateness_p50_ns as f64 * 1e-6,
+        s.loop_lateness_p99_ns as f64 * 1e-6,
+        s.loop_lateness_max_ns as f64 * 1e-6,
         s.loop_overruns,
         s.loop_count
     ));
@@ -364,9 +364,9 @@ mod tests {
             fin_driver_temperature_c: -40.0,
             tail_driver_temperature_c: 100.0,
             // Ten times the 10 ms period; 115 days at 100 Hz.
-            loop_period_p50_ns: 99_990_000,
-            loop_period_p99_ns: 99_990_000,
-            loop_jitter_max_ns: 99_990_000,
+            loop_lateness_p50_ns: 99_990_000,
+            loop_lateness_p99_ns: 99_990_000,
+            loop_lateness_max_ns: 99_990_000,
             loop_overruns: 99_999,
             loop_count: 999_999_999,
             mission_waypoint_index: 63,

@@ -191,6 +191,9 @@ impl DaemonConfig {
     /// the message names the key, the value and the allowed range. Opens nothing, and refuses
     /// everything the start would refuse: `--check` is exactly as strict as the start.
     pub fn validate(&self) -> Result<(), String> {
+        // The controller first: the bus and link rules below are stated against its rates, so a
+        // bad `ngc.rates.control_hz` must be reported as itself, not as a rate derived from it.
+        self.ngc.validate().map_err(|e| e.to_string())?;
         let control_hz = self.ngc.rates.control_hz;
         // The bus's own rule, so a prefix passes here exactly when the daemon can open it.
         if let Err(e) = ServiceNames::new(&self.bus.prefix) {
@@ -249,7 +252,6 @@ impl DaemonConfig {
         self.link.validate().map_err(|e| e.to_string())?;
         crate::sabertooth::link::budget::LineBudget::check(&self.link, control_hz)
             .map_err(|e| e.to_string())?;
-        self.ngc.validate().map_err(|e| e.to_string())?;
         Ok(())
     }
 
@@ -470,6 +472,24 @@ mod tests {
         }
         let err = DaemonConfig::load(Path::new("/nonexistent/scomber.toml")).unwrap_err();
         assert!(err.to_string().contains("/nonexistent/scomber.toml"));
+    }
+
+    /// A bad control rate is reported under its own key, not as the state rate it bounds.
+    #[test]
+    fn a_bad_control_rate_is_named_as_itself() {
+        let (text, path) = shipped("sim.toml");
+        for hz in ["0.0", "-5.0", "20.0"] {
+            let bad = format!("{text}\n[ngc.rates]\ncontrol_hz = {hz}\n");
+            let err = DaemonConfig::parse(&bad, &path).unwrap_err().to_string();
+            assert!(
+                err.contains(&format!(
+                    "`rates.control_hz` = {}",
+                    hz.trim_end_matches(".0")
+                )),
+                "{err:?}"
+            );
+            assert!(!err.contains("state_rate_hz"), "{err:?}");
+        }
     }
 
     /// What the start would refuse or abort on, `--check` (which is `DaemonConfig::parse`)

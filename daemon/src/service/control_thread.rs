@@ -21,6 +21,7 @@ use crate::ngc::config::Reaction;
 use crate::ngc::{Command, Core, CoreInput, ImuMeasurement, Telemetry};
 use crate::sabertooth::link::{DutySender, LinkStatus, MotorDuties};
 use crate::service::bus_world::BusWorld;
+use crate::service::command_log::{Admit, RepeatLimiter};
 use crate::service::config::DaemonConfig;
 use crate::service::loop_stats::LoopStats;
 use crate::service::state::{self, LinkSnapshot};
@@ -90,6 +91,7 @@ pub struct ControlLoop<W: ControlWorld> {
     last_tick_ns: Option<u64>,
     previous: Telemetry,
     previous_link: LinkState,
+    command_log: RepeatLimiter,
 }
 
 impl<S: Service + 'static> ControlLoop<BusWorld<S>> {
@@ -124,6 +126,7 @@ impl<W: ControlWorld> ControlLoop<W> {
             last_tick_ns: None,
             previous,
             previous_link: LinkState::Connecting,
+            command_log: RepeatLimiter::default(),
         })
     }
 
@@ -159,14 +162,29 @@ impl<W: ControlWorld> ControlLoop<W> {
     /// harness may call it between ticks to get its replies at once).
     pub fn serve_commands(&mut self, now_ns: u64) {
         let core = &mut self.core;
+        let log = &mut self.command_log;
         self.world.serve_commands(&mut |request: &CommandRequest| {
             let outcome = state::core_command(request).and_then(|command| core.command(command));
-            match &outcome {
-                Ok(()) => tracing::info!(kind = ?request.kind(), "command accepted"),
-                Err(r) => tracing::warn!(kind = ?request.kind(), reason = r.reason.name(), "command rejected: {}", r.message),
+            let key = (request.kind, outcome.as_ref().map_or_else(|r| r.reason as u32, |()| 0));
+            if let Admit::Log { suppressed_before } = log.admit(key, now_ns) {
+                if suppressed_before > 0 {
+                    tracing::info!(suppressed = suppressed_before, "identical command outcomes not logged");
+                }
+                match &outcome {
+                    Ok(()) => tracing::info!(kind = ?request.kind(), "command accepted"),
+                    Err(r) => tracing::warn!(kind = ?request.kind(), reason = r.reason.name(), "command rejected: {}", r.message),
+                }
             }
             state::reply(now_ns, outcome, request)
         });
+        if let Some(((kind, reason), suppressed)) = self.command_log.expired(now_ns) {
+            tracing::info!(
+                kind = ?crate::bus::messages::CommandKind::from_u32(kind),
+                reason,
+                suppressed,
+                "repeats of the last logged command outcome not logged"
+            );
+        }
     }
 
     /// One control period at `now_ns` (monotonic, the clock of the IMU stamps).
@@ -238,7 +256,7 @@ impl<W: ControlWorld> ControlLoop<W> {
         self.previous = *tel;
         self.previous_link = link.state;
         if self.ticks.is_multiple_of(self.state_every_ticks) {
-            let vehicle = state::vehicle_state(now_ns, tel, link, &self.stats, self.period_ns);
+            let vehicle = state::vehicle_state(now_ns, tel, link, &self.stats);
             self.world.publish_state(&vehicle);
         }
     }
@@ -248,10 +266,7 @@ impl<W: ControlWorld> ControlLoop<W> {
         let _ = self.core.command(Command::Stop);
         self.world.set_duties(MotorDuties::STOP);
         let link = self.world.link();
-        let mut tel = self.core.last_output().telemetry;
-        tel.mode = self.core.mode();
-        tel.fin_duty = 0.0;
-        tel.tail_duty = 0.0;
+        let tel = stopped(self.core.last_output().telemetry, self.core.mode());
         self.ticks = 0; // force the state out
         self.publish(now_ns, &tel, &link);
         // Publish everything queued before the daemon exits.
@@ -262,6 +277,19 @@ impl<W: ControlWorld> ControlLoop<W> {
             "control loop stopped"
         );
     }
+}
+
+/// `tel` with every commanded quantity saying stopped (the final state on the way out): duties
+/// and commanded frequencies zero, the fin drive disengaged. Measured quantities stay as they were.
+fn stopped(mut tel: Telemetry, mode: crate::vocabulary::Mode) -> Telemetry {
+    tel.mode = mode;
+    tel.fin_duty = 0.0;
+    tel.tail_duty = 0.0;
+    tel.fin_hz_commanded = 0.0;
+    tel.tail_hz_commanded = 0.0;
+    tel.fin_engaged = false;
+    tel.fin_direction = crate::vocabulary::FinDirection::Parked;
+    tel
 }
 
 fn log_event(event: &crate::bus::messages::Event) {
@@ -296,5 +324,44 @@ fn log_event(event: &crate::bus::messages::Event) {
             "event"
         ),
         None => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vocabulary::{FinDirection, Mode};
+
+    #[test]
+    fn the_final_state_says_stopped_in_every_commanded_field() {
+        let driving = Telemetry {
+            mode: Mode::HeadingHold,
+            fin_hz_commanded: -3.0,
+            fin_hz_measured: 2.9,
+            tail_hz_commanded: 1.5,
+            tail_hz_measured: 1.4,
+            fin_duty: -0.6,
+            tail_duty: 0.4,
+            fin_engaged: true,
+            fin_direction: FinDirection::Starboard,
+            ..Telemetry::default()
+        };
+        let s = state::vehicle_state(
+            1,
+            &stopped(driving, Mode::Idle),
+            &LinkSnapshot::default(),
+            &LoopStats::default(),
+        );
+        assert_eq!(s.mode(), Some(Mode::Idle));
+        assert_eq!(
+            (s.fin_motor_hz_commanded, s.tail_hz_commanded),
+            (0.0, 0.0),
+            "{s:?}"
+        );
+        assert_eq!((s.fin_duty, s.tail_duty), (0.0, 0.0), "{s:?}");
+        assert_eq!((s.fin_engaged, s.fin_direction), (0, 0), "{s:?}");
+        assert!(s.heading_setpoint_rad.is_nan() && s.speed_setpoint_bl_s.is_nan());
+        // What was measured is still reported.
+        assert_eq!((s.fin_motor_hz_measured, s.tail_hz_measured), (2.9, 1.4));
     }
 }

@@ -4,6 +4,7 @@
 
 pub mod bus_world;
 pub mod clock;
+pub mod command_log;
 pub mod config;
 pub mod control_thread;
 pub mod encoder_file;

@@ -7,7 +7,7 @@ use crate::bus::messages::{
 use crate::ngc::{BODY_LENGTH_M, Command, Rejection, Telemetry, Waypoint};
 use crate::sabertooth::Channel;
 use crate::service::loop_stats::LoopStats;
-use crate::vocabulary::{Fault, FaultSet, LinkState, Mode};
+use crate::vocabulary::{Fault, FaultSet, LinkState, Mode, RejectReason};
 
 /// What the control loop knows of the link, copied out of the link's status without allocating.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -54,7 +54,6 @@ pub fn vehicle_state(
     tel: &Telemetry,
     link: &LinkSnapshot,
     loop_stats: &LoopStats,
-    period_ns: u64,
 ) -> VehicleState {
     let summary = loop_stats.summary();
     let moving = !matches!(tel.mode, Mode::Idle | Mode::Manual | Mode::Failsafe);
@@ -81,9 +80,9 @@ pub fn vehicle_state(
         tail_current_a: link.tail_current_a.unwrap_or(f64::NAN),
         fin_driver_temperature_c: link.fin_temperature_c.unwrap_or(f64::NAN),
         tail_driver_temperature_c: link.tail_temperature_c.unwrap_or(f64::NAN),
-        loop_period_p50_ns: period_ns + u64::from(summary.p50_ns),
-        loop_period_p99_ns: period_ns + u64::from(summary.p99_ns),
-        loop_jitter_max_ns: u64::from(summary.window_max_ns),
+        loop_lateness_p50_ns: u64::from(summary.p50_ns),
+        loop_lateness_p99_ns: u64::from(summary.p99_ns),
+        loop_lateness_max_ns: u64::from(summary.window_max_ns),
         loop_overruns: loop_stats.overruns,
         loop_count: loop_stats.ticks,
         mode: tel.mode as u32,
@@ -172,23 +171,12 @@ fn push_fault_changes(out: &mut Events, stamp_ns: u64, before: FaultSet, after: 
     }
 }
 
-/// A bus request as a core command; structural problems are rejections.
+/// A bus request as a core command; structural problems are rejections that say which field
+/// held which value.
 pub fn core_command(request: &CommandRequest) -> Result<Command, Rejection> {
     let decoded = request.decode().map_err(|reason| Rejection {
         reason,
-        message: match request.kind() {
-            Some(crate::bus::messages::CommandKind::SetMode) => format!(
-                "set-mode {} is {}: modes are 0 idle, 1 heading-hold, 2 mission, 3 manual, \
-                 4 failsafe",
-                request.mode,
-                reason.name()
-            ),
-            kind => format!(
-                "request of kind {} is {}",
-                kind.map_or("unknown", |k| k.name()),
-                reason.name()
-            ),
-        },
+        message: structural_problem(request, reason),
     })?;
     Ok(match decoded {
         msg::Command::SetMode(mode) => Command::SetMode(mode),
@@ -211,6 +199,53 @@ pub fn core_command(request: &CommandRequest) -> Result<Command, Rejection> {
     })
 }
 
+/// Why [`CommandRequest::decode`] refused `request` with `reason`: the field and its value.
+fn structural_problem(request: &CommandRequest, reason: RejectReason) -> String {
+    use crate::bus::messages::{CommandKind, MAX_WAYPOINTS};
+    let reason = reason.name();
+    match request.kind() {
+        Some(CommandKind::SetMode) => format!(
+            "set-mode {} is {reason}: modes are 0 idle, 1 heading-hold, 2 mission, 3 manual, \
+             4 failsafe",
+            request.mode
+        ),
+        Some(CommandKind::SetHeading) => {
+            format!(
+                "set-heading heading_rad = {} is {reason}",
+                request.heading_rad
+            )
+        }
+        Some(CommandKind::SetSpeed) => {
+            format!("set-speed speed_bl_s = {} is {reason}", request.speed_bl_s)
+        }
+        Some(CommandKind::Manual) => format!(
+            "manual fin_hz_signed = {}, tail_hz = {} is {reason}",
+            request.fin_hz_signed, request.tail_hz
+        ),
+        Some(CommandKind::UploadMission) => {
+            let count = request.waypoint_count as usize;
+            if count == 0 || count > MAX_WAYPOINTS {
+                return format!(
+                    "upload-mission waypoint_count = {count} is {reason}: 1..={MAX_WAYPOINTS} \
+                     waypoints per mission"
+                );
+            }
+            match request.waypoints[..count]
+                .iter()
+                .position(|w| w.iter().any(|v| !v.is_finite()))
+            {
+                Some(i) => format!(
+                    "upload-mission waypoint {i} = ({}, {}) m is {reason}",
+                    request.waypoints[i][0], request.waypoints[i][1]
+                ),
+                None => format!("upload-mission is {reason}"),
+            }
+        }
+        Some(kind) => format!("request of kind {} is {reason}", kind.name()),
+        None => format!("request of kind {} (unknown) is {reason}", request.kind),
+    }
+}
+
 /// The reply for a core command's outcome.
 pub fn reply(
     stamp_ns: u64,
@@ -228,7 +263,6 @@ pub fn reply(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vocabulary::RejectReason;
 
     #[test]
     fn state_carries_telemetry_in_bus_units_and_nan_for_unknowns() {
@@ -249,7 +283,7 @@ mod tests {
         };
         let mut stats = LoopStats::default();
         stats.record(1000, 10_000_000);
-        let s = vehicle_state(5, &tel, &link, &stats, 10_000_000);
+        let s = vehicle_state(5, &tel, &link, &stats);
         assert!((s.speed_bl_s - 0.25).abs() < 1e-12);
         assert!((s.speed_setpoint_bl_s - 0.5).abs() < 1e-12);
         assert_eq!(s.heading_setpoint_rad, 1.0);
@@ -257,9 +291,9 @@ mod tests {
         assert_eq!(s.battery_v, 12.1);
         assert!(s.fin_current_a.is_nan());
         assert_eq!(s.fault_flags, Fault::LinkDown as u32);
-        assert_eq!(s.loop_period_p50_ns, 10_001_000);
+        assert_eq!(s.loop_lateness_p50_ns, 1_000);
         assert_eq!(s.link_state, LinkState::Up as u32);
-        let idle = vehicle_state(5, &Telemetry::default(), &link, &stats, 10_000_000);
+        let idle = vehicle_state(5, &Telemetry::default(), &link, &stats);
         assert!(
             idle.heading_setpoint_rad.is_nan(),
             "idle has no heading setpoint"
@@ -341,5 +375,34 @@ mod tests {
         let r = core_command(&request).expect_err("mode 99 is malformed");
         assert_eq!(r.reason, RejectReason::Malformed);
         assert!(r.message.contains("set-mode 99"), "{}", r.message);
+    }
+
+    /// A structurally bad upload says which field held which value, and fits the reply.
+    #[test]
+    fn a_bad_mission_says_why() {
+        let mut up = CommandRequest::upload_mission(&[[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]]).unwrap();
+        up.waypoints[2][1] = f64::INFINITY;
+        let r = core_command(&up).expect_err("inf waypoint");
+        assert_eq!(r.reason, RejectReason::NotFinite);
+        assert!(r.message.contains("waypoint 2 = (5, inf)"), "{}", r.message);
+        for count in [0, 65] {
+            up.waypoint_count = count;
+            let r = core_command(&up).expect_err("bad count");
+            assert_eq!(r.reason, RejectReason::BadMission);
+            assert!(
+                r.message.contains(&format!("waypoint_count = {count}"))
+                    && r.message.contains("1..=64"),
+                "{}",
+                r.message
+            );
+            let reply = reply(1, Err(r.clone()), &up);
+            assert_eq!(
+                reply.message(),
+                r.message,
+                "the whole reason reaches the client"
+            );
+        }
+        let r = core_command(&CommandRequest::set_heading(f64::NEG_INFINITY)).unwrap_err();
+        assert!(r.message.contains("heading_rad = -inf"), "{}", r.message);
     }
 }

@@ -65,9 +65,9 @@ fn phase(
     let window = (phase_s * 1e9 / PERIOD_NS as f64).round().min(1024.0) as usize;
     let d = Summary {
         n: window,
-        p50: state.loop_period_p50_ns.saturating_sub(PERIOD_NS) as f64 * 1e-3,
-        p99: state.loop_period_p99_ns.saturating_sub(PERIOD_NS) as f64 * 1e-3,
-        max: state.loop_jitter_max_ns as f64 * 1e-3,
+        p50: state.loop_lateness_p50_ns as f64 * 1e-3,
+        p99: state.loop_lateness_p99_ns as f64 * 1e-3,
+        max: state.loop_lateness_max_ns as f64 * 1e-3,
     };
     let b = summarize(&samples).map_or(Value::Missing, Value::Dist);
     Ok((Value::Dist(d), b))
