@@ -66,7 +66,50 @@ fn every_shipped_mission_completes() {
             report.faults
         );
         assert_eq!(report.waypoints_reached, report.waypoints_total);
+        assert_eq!(
+            report.waypoints_reached_true,
+            report.waypoints_total,
+            "{}: the truth missed a waypoint the core believed reached",
+            common::name(&path)
+        );
     }
+}
+
+/// Issue #12 item 11: the core's dead reckoning starts at the `[start]` pose the plant starts
+/// at (before, it started at (0, 0): 68 s for 5 m, a 10 m overshoot, reported complete), and
+/// the report judges the waypoints on the truth.
+#[test]
+fn a_mission_starting_away_from_the_origin_swims_from_its_start_pose_judged_on_the_truth() {
+    let setup = common::setup();
+    let mission = Mission::parse(
+        "name = 'offset'\nspeed_bl_s = 0.25\ntime_limit_s = 120\n[start]\nx_m = 10.0\ny_m = 0.0\nheading_deg = 0.0\n[[waypoint]]\nx_m = 15.0\ny_m = 0.0\n",
+        "offset",
+    )
+    .unwrap();
+    let (r, _) = run_mission(&setup, &mission, 7, |_| {}).unwrap();
+    println!("{}", serde_json::to_string(&r).unwrap());
+    assert!(r.mission_complete, "{r:?}");
+    // 5 m less the last waypoint's acceptance radius at 0.2 m/s: 24 s (68 s before the fix).
+    let radius_m = setup.ngc.guidance.final_acceptance_radius_m;
+    let nominal_s = (5.0 - radius_m) / (0.25 * 0.8);
+    assert!(
+        r.sim_time_s < 1.15 * nominal_s,
+        "took {:.1} s for {nominal_s:.1} s of swimming",
+        r.sim_time_s
+    );
+    assert_eq!(r.waypoints_reached_true, 1, "{r:?}");
+    // Measured 0.36 m: the acceptance radius plus the dead reckoning's error (10 m before).
+    let final_error = r.final_position_error_m.unwrap();
+    assert!(
+        final_error <= 0.5,
+        "ended {final_error:.2} m from the waypoint"
+    );
+    // Measured 0.16 m over 4.7 m swum (3.4 %, the speed estimate's error).
+    assert!(
+        r.position_estimate_error_m < 0.25,
+        "dead reckoning off by {:.2} m",
+        r.position_estimate_error_m
+    );
 }
 
 #[test]

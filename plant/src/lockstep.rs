@@ -352,6 +352,11 @@ impl Lockstep {
         self.period_ns as f64 * 1e-9
     }
 
+    /// Puts the core's dead reckoning at `(x_m, y_m)` (the start pose the plant was given).
+    pub fn set_core_position(&mut self, x_m: f64, y_m: f64) -> Result<(), Rejection> {
+        self.control.set_position(x_m, y_m)
+    }
+
     /// The output of the last control step.
     pub fn output(&self) -> CoreOutput {
         self.control.core().last_output()

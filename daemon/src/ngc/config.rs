@@ -112,6 +112,11 @@ pub struct GuidanceConfig {
     pub lookahead_m: f64,
     /// A waypoint is reached within this distance, m.
     pub acceptance_radius_m: f64,
+    /// The last waypoint is reached within this distance (or when passed), m.
+    pub final_acceptance_radius_m: f64,
+    /// A mission's turns onto the next leg plan this fraction of the manoeuvring map's top
+    /// turn rate at the current speed (the shaped reference's rate and the wheel-over radius).
+    pub turn_rate_fraction: f64,
     /// Action after the last waypoint.
     pub end_of_mission: EndOfMission,
     /// Largest mission accepted, waypoints.

@@ -153,6 +153,23 @@ pub const PARAMS: &[Param<NgcConfig>] = &[
         get: Get::Num(|c| c.guidance.acceptance_radius_m),
     },
     Param {
+        key: "guidance.final_acceptance_radius_m",
+        unit: "m",
+        allowed: &[Allowed::Closed(
+            n(0.01),
+            Bound::Key("guidance.acceptance_radius_m"),
+        )],
+        meaning: "the last waypoint's acceptance radius (it also ends when passed)",
+        get: Get::Num(|c| c.guidance.final_acceptance_radius_m),
+    },
+    Param {
+        key: "guidance.turn_rate_fraction",
+        unit: "",
+        allowed: &[Allowed::Closed(n(0.05), n(1.0))],
+        meaning: "fraction of the map's top turn rate a mission's turns plan (reference rate, wheel-over radius)",
+        get: Get::Num(|c| c.guidance.turn_rate_fraction),
+    },
+    Param {
         key: "guidance.end_of_mission",
         unit: "",
         allowed: &[Allowed::Rule("`idle` or `hold_heading`")],

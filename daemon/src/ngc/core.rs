@@ -11,15 +11,16 @@
 use super::config::{ConfigError, EndOfMission, NgcConfig, Reaction};
 use super::encoder::Encoder;
 use super::failsafe::{self, Monitors, Observations, Reactions};
-use super::fin_scheduler::{FinCommand, FinScheduler};
-use super::guidance::LosGuidance;
-use super::heading_control::turn_demand;
+use super::fin_scheduler::{FinCommand, FinScheduler, Tracking};
+use super::guidance::{LosGuidance, TurnLead};
+use super::heading_control::{turn_demand, turn_rate};
 use super::imu_plausibility::{ImuChecks, ImuPlausibility};
 pub use super::interface::{BODY_LENGTH_M, Command, CoreInput, CoreOutput, Rejection, Telemetry};
 use super::mission::{Waypoint, check_mission};
 use super::navigation::{
     DeadReckoning, HeadingFilter, ImuStatus, SpeedEstimator, check_imu, window_for_tail_hz,
 };
+use super::reference::HeadingReference;
 use super::speed_loop::SpeedLoop;
 use super::table::wrap_pi;
 use super::tail::{max_speed_m_s, tail_hz_for_speed};
@@ -42,6 +43,10 @@ pub struct Core {
     /// The loop-overrun fault is held until this time, s.
     overrun_until_s: f64,
     heading_sp_rad: f64,
+    /// The setpoint's own rate, rad/s: the shaped reference's in a mission, 0 for a held heading.
+    heading_sp_rate_rad_s: f64,
+    /// A mission's shaped heading reference (the setpoint follows it).
+    reference: HeadingReference,
     /// Take the heading setpoint from the first estimate (HeadingHold before any IMU sample).
     hold_pending: bool,
     speed_sp_m_s: f64,
@@ -74,6 +79,8 @@ impl Core {
             monitors: Monitors::default(),
             overrun_until_s: f64::NEG_INFINITY,
             heading_sp_rad: 0.0,
+            heading_sp_rate_rad_s: 0.0,
+            reference: HeadingReference::default(),
             hold_pending: true,
             speed_sp_m_s: 0.0,
             manual_fin_hz: 0.0,
@@ -102,6 +109,27 @@ impl Core {
 
     pub fn mode(&self) -> Mode {
         self.mode
+    }
+
+    /// Puts the dead reckoning at `(x_m, y_m)`, m (the shell's known start pose: the simulated
+    /// vehicle's `[start]`). Not finite or beyond `guidance.max_abs_coord_m` is rejected and
+    /// nothing changes.
+    pub fn set_position(&mut self, x_m: f64, y_m: f64) -> Result<(), Rejection> {
+        if !(x_m.is_finite() && y_m.is_finite()) {
+            return Err(Rejection::new(
+                RejectReason::NotFinite,
+                format!("position ({x_m}, {y_m})"),
+            ));
+        }
+        let limit = self.cfg.guidance.max_abs_coord_m;
+        if x_m.abs() > limit || y_m.abs() > limit {
+            return Err(Rejection::new(
+                RejectReason::OutOfRange,
+                format!("position ({x_m}, {y_m}) m, allowed |x|, |y| <= {limit}"),
+            ));
+        }
+        self.dr = DeadReckoning { x_m, y_m };
+        Ok(())
     }
 
     pub fn config(&self) -> &NgcConfig {
@@ -308,6 +336,8 @@ impl Core {
         self.fin.force_release();
         self.mode = Mode::Mission;
         self.los = LosGuidance::start(self.dr.x_m, self.dr.y_m);
+        self.reference =
+            HeadingReference::at(self.filter.heading_rad(), self.filter.yaw_rate_rad_s());
         self.mission_complete = false;
     }
 
@@ -342,7 +372,7 @@ impl Core {
             self.fin_loop.reset(motors.fin_hz);
             self.tail_loop.reset(motors.tail_hz);
         }
-        self.guide(nav.heading_rad);
+        self.guide(&nav, dt);
         let err = wrap_pi(self.heading_sp_rad - nav.heading_rad);
         let fin_cmd = self.schedule_fin_drive(err, &nav, dt);
         let tail_target_hz = self.tail_target_hz();
@@ -473,10 +503,15 @@ impl Core {
         (faults, reactions)
     }
 
-    /// Guidance: the heading setpoint by mode (line of sight in a mission, which may end it).
-    fn guide(&mut self, heading_rad: f64) {
+    /// Guidance: the heading setpoint by mode. In a mission, line of sight turning onto the
+    /// next leg early by the wheel-over distance of the turn it plans, the setpoint the shaped
+    /// reference that turns at the planned rate ([`Self::planned_turn`]).
+    fn guide(&mut self, nav: &Navigation, dt: f64) {
+        let heading_rad = nav.heading_rad;
+        let (turn_rate_rad_s, accel_rad_s2) = self.planned_turn(nav.speed_m_s);
         let cfg = &self.cfg;
         self.cross_track_m = 0.0;
+        self.heading_sp_rate_rad_s = 0.0;
         match self.mode {
             Mode::Idle | Mode::Failsafe | Mode::Manual => {
                 self.heading_sp_rad = heading_rad;
@@ -488,12 +523,21 @@ impl Core {
                 }
             }
             Mode::Mission => {
+                let speed = nav.speed_m_s.max(0.0);
+                let lead = TurnLead {
+                    radius_m: speed / turn_rate_rad_s,
+                    build_up_m: speed
+                        * (0.5 * turn_rate_rad_s / accel_rad_s2 + cfg.heading_control.brake_lead_s),
+                };
                 match self
                     .los
-                    .step(&cfg.guidance, &self.mission, self.dr.x_m, self.dr.y_m)
+                    .step(&cfg.guidance, &self.mission, self.dr.x_m, self.dr.y_m, lead)
                 {
                     Some(o) => {
-                        self.heading_sp_rad = wrap_pi(o.heading_rad);
+                        self.reference
+                            .step(o.heading_rad, turn_rate_rad_s, accel_rad_s2, dt);
+                        self.heading_sp_rad = self.reference.heading_rad();
+                        self.heading_sp_rate_rad_s = self.reference.rate_rad_s();
                         self.cross_track_m = o.cross_track_m;
                     }
                     None => {
@@ -516,6 +560,18 @@ impl Core {
         }
     }
 
+    /// The turn a mission plans at `speed_m_s`: `guidance.turn_rate_fraction` of the
+    /// manoeuvring map's top rate there (rad/s, > 0), and the planned braking deceleration
+    /// (rad/s², > 0).
+    fn planned_turn(&self, speed_m_s: f64) -> (f64, f64) {
+        let hc = &self.cfg.heading_control;
+        let top = turn_rate(&hc.manoeuvring_map, self.cfg.fin_drive.max_hz, speed_m_s);
+        (
+            (self.cfg.guidance.turn_rate_fraction * top).max(1e-3),
+            (hc.yaw_accel_max_rad_s2 * hc.brake_accel_fraction).max(1e-6),
+        )
+    }
+
     /// Heading control and fin scheduling: the turn demand for heading error `err` (rad),
     /// engaged or parked by the scheduler; manual drive as commanded.
     fn schedule_fin_drive(&mut self, err: f64, nav: &Navigation, dt: f64) -> FinCommand {
@@ -524,12 +580,24 @@ impl Core {
         match self.mode {
             Mode::HeadingHold | Mode::Mission => {
                 let (rate, speed) = (nav.yaw_rate_rad_s, nav.speed_m_s);
-                let d = turn_demand(&cfg.heading_control, cfg.fin_drive.max_hz, err, rate, speed);
+                let sp_rate = self.heading_sp_rate_rad_s;
+                let d = turn_demand(
+                    &cfg.heading_control,
+                    cfg.fin_drive.max_hz,
+                    err,
+                    rate,
+                    speed,
+                    sp_rate,
+                );
+                let tracking = Tracking {
+                    err_rad: err,
+                    rate_rad_s: rate,
+                    setpoint_rate_rad_s: sp_rate,
+                };
                 match self.fin.schedule(
                     &cfg.heading_control,
                     &cfg.fin_drive,
-                    err,
-                    rate,
+                    tracking,
                     d.fin_hz_signed,
                     dt,
                 ) {
@@ -690,4 +758,43 @@ struct Drive {
     /// Tail-beat frequency target, Hz.
     tail_target_hz: f64,
     tail_duty: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ngc::EncoderReading;
+
+    fn core() -> Core {
+        let cfg = NgcConfig::from_daemon_toml_str(include_str!("../../../configs/ngc.toml"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        Core::new(&cfg).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn set_position_moves_the_dead_reckoning_and_refuses_bad_values() {
+        let mut c = core();
+        c.set_position(10.0, -2.5).unwrap();
+        let input = CoreInput {
+            now_s: 1.0,
+            imu: None,
+            fin_encoder: EncoderReading::Count(0),
+            tail_encoder: EncoderReading::Count(0),
+            link_up: true,
+            battery_v: None,
+            driver_temperature_c: None,
+        };
+        let out = c.step(&input, 0.01);
+        assert_eq!((out.telemetry.x_m, out.telemetry.y_m), (10.0, -2.5));
+        for (x, y, reason) in [
+            (f64::NAN, 0.0, RejectReason::NotFinite),
+            (0.0, f64::INFINITY, RejectReason::NotFinite),
+            (1e9, 0.0, RejectReason::OutOfRange),
+        ] {
+            let e = c.set_position(x, y).unwrap_err();
+            assert_eq!(e.reason, reason, "{x}, {y}: {}", e.message);
+        }
+        let out = c.step(&input, 0.01);
+        assert_eq!((out.telemetry.x_m, out.telemetry.y_m), (10.0, -2.5));
+    }
 }

@@ -3,8 +3,10 @@
 //!
 //! The fins only help while they beat; a resting fin should be flat (feathered, paper §2.2
 //! phase 3: the fin lies in the horizontal plane, the low-drag part of the beat). So:
-//! - Engage when |heading error| > `engage_deg`; release when |error| < `release_deg` and
-//!   |yaw rate| < `release_rate_deg_s`. Both transitions wait `min_dwell_s` after the previous
+//! - Engage when |heading error| > `engage_deg`, or when the setpoint itself turns faster than
+//!   `release_rate_deg_s` (a shaped reference: the turn begins with it, not 3° behind it);
+//!   release when |error| < `release_deg`, |yaw rate| < `release_rate_deg_s` and the setpoint
+//!   no longer turns. Both transitions wait `min_dwell_s` after the previous
 //!   one: hysteresis plus dwell means the drive never chatters.
 //! - Engaged: the motor runs at the demand's sign (direction) and magnitude clamped to
 //!   `[min_hz, max_hz]`, the mechanism's design range; a demand below `min_hz / 2` idles the
@@ -24,6 +26,17 @@ pub enum FinCommand {
     Run { hz_signed: f64 },
     /// Parked: duty 0, speed loop reset.
     Hold,
+}
+
+/// How the heading tracks its setpoint, one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tracking {
+    /// Setpoint minus estimate, wrapped, rad.
+    pub err_rad: f64,
+    /// Estimated yaw rate, rad/s.
+    pub rate_rad_s: f64,
+    /// The setpoint's own rate, rad/s (a shaped reference's; 0 for a held heading).
+    pub setpoint_rate_rad_s: f64,
 }
 
 /// Engagement state of the fin drive.
@@ -72,35 +85,46 @@ impl FinScheduler {
         }
     }
 
-    /// Decide engagement from heading error and yaw rate; `demand_hz_signed` is the heading
-    /// controller's signed frequency. Returns the signed frequency to run at, or `None` when
+    /// Decide engagement from the tracking; `demand_hz_signed` is the heading controller's
+    /// signed frequency. Returns the signed frequency to run at, or `None` when
     /// disengaged (the caller then parks with [`FinScheduler::park`]).
     pub fn schedule(
         &mut self,
         hc: &HeadingControlConfig,
         fd: &FinDriveConfig,
-        err_rad: f64,
-        rate_rad_s: f64,
+        tracking: Tracking,
         demand_hz_signed: f64,
         dt_s: f64,
     ) -> Option<f64> {
+        let Tracking {
+            err_rad,
+            rate_rad_s,
+            setpoint_rate_rad_s,
+        } = tracking;
         self.since_change_s += dt_s;
         let dwell_ok = self.since_change_s >= hc.min_dwell_s;
         let e = err_rad.abs();
+        let setpoint_turns = setpoint_rate_rad_s.abs() > hc.release_rate_deg_s.to_radians();
         if self.engaged {
             let settled = e < hc.release_deg.to_radians()
-                && rate_rad_s.abs() < hc.release_rate_deg_s.to_radians();
+                && rate_rad_s.abs() < hc.release_rate_deg_s.to_radians()
+                && !setpoint_turns;
             if settled && dwell_ok {
                 self.engaged = false;
                 self.since_change_s = 0.0;
             }
-        } else if e > hc.engage_deg.to_radians() && dwell_ok {
+        } else if (e > hc.engage_deg.to_radians() || setpoint_turns) && dwell_ok {
             self.engaged = true;
             self.parked = false;
             self.since_change_s = 0.0;
             self.engagements = self.engagements.saturating_add(1);
-            // Seed the direction with the error's sign for a zero demand.
-            self.direction = if err_rad >= 0.0 {
+            // Seed the direction with the turn's sign for a zero demand.
+            let turn = if setpoint_turns {
+                setpoint_rate_rad_s
+            } else {
+                err_rad
+            };
+            self.direction = if turn >= 0.0 {
                 FinDirection::Port
             } else {
                 FinDirection::Starboard
@@ -170,6 +194,14 @@ mod tests {
             },
         }
     }
+    fn trk(err_rad: f64, rate_rad_s: f64, setpoint_rate_rad_s: f64) -> Tracking {
+        Tracking {
+            err_rad,
+            rate_rad_s,
+            setpoint_rate_rad_s,
+        }
+    }
+
     fn fd() -> FinDriveConfig {
         FinDriveConfig {
             min_hz: 0.5,
@@ -187,12 +219,17 @@ mod tests {
         let mut s = FinScheduler::new();
         let dt = 0.01;
         // 2 deg: inside the engage threshold, stays released.
-        assert_eq!(s.schedule(&h, &f, 2f64.to_radians(), 0.0, 1.0, dt), None);
+        assert_eq!(
+            s.schedule(&h, &f, trk(2f64.to_radians(), 0.0, 0.0), 1.0, dt),
+            None
+        );
         // 4 deg: engages, frequency clamped up to min_hz, direction from the demand.
-        let hz = s.schedule(&h, &f, 4f64.to_radians(), 0.0, 0.3, dt).unwrap();
+        let hz = s
+            .schedule(&h, &f, trk(4f64.to_radians(), 0.0, 0.0), 0.3, dt)
+            .unwrap();
         assert_eq!(hz, 0.5);
         assert_eq!(
-            s.schedule(&h, &f, 4f64.to_radians(), 0.0, 0.2, dt),
+            s.schedule(&h, &f, trk(4f64.to_radians(), 0.0, 0.0), 0.2, dt),
             Some(0.0)
         );
         assert_eq!(s.direction(), FinDirection::Port);
@@ -200,7 +237,7 @@ mod tests {
         // Settled at once, but the dwell holds it engaged for 1 s.
         let mut released_at = None;
         for k in 0..200 {
-            if s.schedule(&h, &f, 0.0, 0.0, -5.0, dt).is_none() {
+            if s.schedule(&h, &f, trk(0.0, 0.0, 0.0), -5.0, dt).is_none() {
                 released_at = Some(k);
                 break;
             }
@@ -211,7 +248,7 @@ mod tests {
         // Error jumps back: no re-engagement until the dwell has passed again.
         let mut engaged_at = None;
         for k in 0..200 {
-            if s.schedule(&h, &f, 5f64.to_radians(), 0.0, 3.5, dt)
+            if s.schedule(&h, &f, trk(5f64.to_radians(), 0.0, 0.0), 3.5, dt)
                 .is_some()
             {
                 engaged_at = Some(k);
@@ -223,10 +260,34 @@ mod tests {
         // Between release and engage thresholds while engaged: stays engaged.
         for _ in 0..300 {
             assert_eq!(
-                s.schedule(&h, &f, 2f64.to_radians(), 0.0, 4.0, dt),
+                s.schedule(&h, &f, trk(2f64.to_radians(), 0.0, 0.0), 4.0, dt),
                 Some(3.0)
             );
         }
+    }
+
+    #[test]
+    fn a_turning_setpoint_engages_at_once_and_holds_until_it_stops() {
+        let (h, f) = (hc(), fd());
+        let mut s = FinScheduler::new();
+        let dt = 0.01;
+        let turning = -2f64.to_radians();
+        // No heading error yet, but the reference turns at 2 deg/s to starboard: engaged.
+        assert_eq!(
+            s.schedule(&h, &f, trk(0.0, 0.0, turning), -1.0, dt),
+            Some(-1.0)
+        );
+        assert_eq!(s.direction(), FinDirection::Starboard);
+        // On the reference and past the dwell: held while the reference turns...
+        for _ in 0..300 {
+            assert!(
+                s.schedule(&h, &f, trk(0.0, 0.0, turning), 0.0, dt)
+                    .is_some()
+            );
+        }
+        // ... released once it stops.
+        assert_eq!(s.schedule(&h, &f, trk(0.0, 0.0, 0.0), 0.0, dt), None);
+        assert_eq!(s.engagements(), 1);
     }
 
     #[test]

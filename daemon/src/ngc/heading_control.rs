@@ -18,7 +18,10 @@
 //!    Far from the target this is the full rate; braking starts when the remaining angle
 //!    equals the stopping angle. Close to the target the rate is further capped to
 //!    `|e| / approach_time_s` (an exponential end game, no bang-bang chatter).
-//! 3. Frequency: feed-forward from the inverted manoeuvring map at `r_d`, plus feedback
+//! 3. Following a shaped reference ([`super::reference`]) that turns at `r_ref`, the desired
+//!    rate is `r_ref` plus the correction of steps 1-2 for the error to the reference, within
+//!    `±k r_m`.
+//! 4. Frequency: feed-forward from the inverted manoeuvring map at `r_d`, plus feedback
 //!    `k_r (r_d - r)`; a rate above `r_d` reverses the motor (braking an overshoot).
 
 use super::config::{HeadingControlConfig, ManoeuvringMap};
@@ -110,15 +113,17 @@ pub struct TurnDemand {
 }
 
 /// Compute the demand from heading error (setpoint - estimate, wrapped, rad), estimated yaw
-/// rate (rad/s) and speed (m/s), with `max_hz` the mechanism's top frequency.
+/// rate (rad/s), speed (m/s) and the setpoint's own rate (rad/s, 0 for a fixed heading), with
+/// `max_hz` the mechanism's top frequency.
 pub fn turn_demand(
     cfg: &HeadingControlConfig,
     max_hz: f64,
     err_rad: f64,
     rate_rad_s: f64,
     speed_m_s: f64,
+    setpoint_rate_rad_s: f64,
 ) -> TurnDemand {
-    if !err_rad.is_finite() || !rate_rad_s.is_finite() {
+    if !err_rad.is_finite() || !rate_rad_s.is_finite() || !setpoint_rate_rad_s.is_finite() {
         return TurnDemand {
             fin_hz_signed: 0.0,
             rate_des_rad_s: 0.0,
@@ -138,7 +143,8 @@ pub fn turn_demand(
     // Near the target, an exponential approach (`|e| / approach_time_s`) instead of the
     // braking curve's infinite slope at zero error: no bang-bang chatter in the end game.
     let linear = err_rad.abs() / cfg.approach_time_s;
-    let rate_des = err_rad.signum() * profile.min(cap).min(linear);
+    let rate_des =
+        (setpoint_rate_rad_s + err_rad.signum() * profile.min(cap).min(linear)).clamp(-cap, cap);
     let ff = rate_des.signum() * motor_hz_for_rate(map, rate_des, speed_m_s);
     let fb = cfg.rate_gain_hz_per_rad_s * (rate_des - rate_rad_s);
     TurnDemand {
@@ -198,27 +204,48 @@ mod tests {
     #[test]
     fn far_from_target_full_rate_near_target_brakes() {
         let c = cfg();
-        let far = turn_demand(&c, 3.0, 1.5, 0.0, 0.1);
+        let far = turn_demand(&c, 3.0, 1.5, 0.0, 0.1, 0.0);
         assert_eq!(far.fin_hz_signed, 3.0);
         assert!((far.rate_des_rad_s - 0.24).abs() < 1e-9);
-        let far_neg = turn_demand(&c, 3.0, -1.5, 0.0, 0.1);
+        let far_neg = turn_demand(&c, 3.0, -1.5, 0.0, 0.1, 0.0);
         assert_eq!(far_neg.fin_hz_signed, -3.0);
         // Turning at full rate, inside the stopping angle: reverse the motor.
         let theta = stopping_angle_rad(&c, 0.24, 0.24);
-        let brake = turn_demand(&c, 3.0, 0.5 * theta, 0.24, 0.1);
+        let brake = turn_demand(&c, 3.0, 0.5 * theta, 0.24, 0.1, 0.0);
         assert!(brake.fin_hz_signed < -1.0, "{brake:?}");
         // Overshot (error negative, still turning positive): full reverse.
-        let over = turn_demand(&c, 3.0, -0.02, 0.2, 0.1);
+        let over = turn_demand(&c, 3.0, -0.02, 0.2, 0.1, 0.0);
         assert_eq!(over.fin_hz_signed, -3.0);
         // NaN gives no demand.
-        assert_eq!(turn_demand(&c, 3.0, f64::NAN, 0.0, 0.1).fin_hz_signed, 0.0);
+        assert_eq!(
+            turn_demand(&c, 3.0, f64::NAN, 0.0, 0.1, 0.0).fin_hz_signed,
+            0.0
+        );
+    }
+
+    #[test]
+    fn a_turning_setpoint_adds_its_rate_within_the_cap() {
+        let c = cfg();
+        // On the reference, turning with it: the demand is the map's frequency for its rate.
+        let d = turn_demand(&c, 3.0, 0.0, 0.08, 0.1, 0.08);
+        assert!((d.rate_des_rad_s - 0.08).abs() < 1e-12, "{d:?}");
+        assert!((d.fin_hz_signed - 1.0).abs() < 1e-9, "{d:?}");
+        let d = turn_demand(&c, 3.0, 0.0, -0.08, 0.1, -0.08);
+        assert!((d.fin_hz_signed + 1.0).abs() < 1e-9, "{d:?}");
+        // Behind a reference already at the top rate: no more than the top rate.
+        let d = turn_demand(&c, 3.0, 0.3, 0.24, 0.1, 0.24);
+        assert!((d.rate_des_rad_s - 0.24).abs() < 1e-12, "{d:?}");
+        assert_eq!(
+            turn_demand(&c, 3.0, 0.0, 0.0, 0.1, f64::NAN).fin_hz_signed,
+            0.0
+        );
     }
 
     #[test]
     fn desired_rate_profile_matches_stopping_angle() {
         let mut c = cfg();
         c.brake_lead_s = 0.0;
-        let d = turn_demand(&c, 3.0, 0.05, 0.0, 0.1);
+        let d = turn_demand(&c, 3.0, 0.05, 0.0, 0.1, 0.0);
         let theta = stopping_angle_rad(&c, 0.24, d.rate_des_rad_s);
         assert!((theta - 0.05).abs() < 1e-9, "theta {theta}");
     }

@@ -61,6 +61,8 @@ mod tests {
         let cfg = GuidanceConfig {
             lookahead_m: 1.0,
             acceptance_radius_m: 0.5,
+            final_acceptance_radius_m: 0.2,
+            turn_rate_fraction: 0.5,
             end_of_mission: EndOfMission::Idle,
             max_waypoints: 3,
             max_abs_coord_m: 100.0,

@@ -6,7 +6,9 @@
 //! - [`navigation`]: heading filter tuned to the tail-beat frequency ([`heading_kf`]: Kalman
 //!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning;
 //!   [`imu_plausibility`]: yaw-rate limit from the map, heading against the gyro, the feed.
-//! - [`guidance`]: line-of-sight waypoint following; [`mission`]: waypoint lists.
+//! - [`guidance`]: line-of-sight waypoint following, turning onto the next leg early;
+//!   [`mission`]: waypoint lists; [`reference`]: the shaped heading reference a mission's
+//!   setpoint follows.
 //! - [`heading_control`]: heading error and yaw rate -> signed fin frequency (map
 //!   feed-forward, rate feedback, braking curve).
 //! - [`fin_scheduler`]: engage/release with hysteresis and dwell; parking feathered.
@@ -37,6 +39,7 @@ pub mod imu_plausibility;
 pub mod interface;
 pub mod mission;
 pub mod navigation;
+pub mod reference;
 pub mod sim_test;
 pub mod speed_loop;
 pub mod table;

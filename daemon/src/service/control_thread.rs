@@ -147,6 +147,11 @@ impl<W: ControlWorld> ControlLoop<W> {
         &self.core
     }
 
+    /// Puts the core's dead reckoning at a known position, m (see [`Core::set_position`]).
+    pub fn set_position(&mut self, x_m: f64, y_m: f64) -> Result<(), crate::ngc::Rejection> {
+        self.core.set_position(x_m, y_m)
+    }
+
     pub fn world(&self) -> &W {
         &self.world
     }

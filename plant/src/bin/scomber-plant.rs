@@ -422,8 +422,22 @@ fn print_mission_summary(r: &MissionReport) {
     );
     if r.waypoints_total > 0 {
         println!(
-            "  waypoints {}/{}, cross-track RMS {:.2} m, max {:.2} m",
-            r.waypoints_reached, r.waypoints_total, r.cross_track_rmse_m, r.max_cross_track_m
+            "  waypoints {}/{} (believed by the core), {}/{} (truth); cross-track RMS {:.2} m, max {:.2} m",
+            r.waypoints_reached,
+            r.waypoints_total,
+            r.waypoints_reached_true,
+            r.waypoints_total,
+            r.cross_track_rmse_m,
+            r.max_cross_track_m
+        );
+    }
+    if let Some(e) = r.final_position_error_m {
+        println!(
+            "  final position error {:.2} m ({:.1} % of {:.1} m swum); dead reckoning off by {:.2} m",
+            e,
+            100.0 * e / r.distance_swum_m.max(1e-9),
+            r.distance_swum_m,
+            r.position_estimate_error_m
         );
     }
     println!(
@@ -431,8 +445,9 @@ fn print_mission_summary(r: &MissionReport) {
         r.heading_rmse_deg, r.heading_rmse_raw_deg
     );
     println!(
-        "  fin drive: {} engagements, engaged {:.0} % of the time; energy {:.0} J",
+        "  fin drive: {} engagements, {} reversals, engaged {:.0} % of the time; energy {:.0} J",
         r.fin_engagements,
+        r.fin_reversals,
         100.0 * r.fin_duty,
         r.energy_j
     );
@@ -497,8 +512,8 @@ fn run_step(args: &StepArgs) -> Result<(), String> {
                 println!("  ratio                                {ratio:.2}");
             }
             println!(
-                "  overshoot {:.2} deg, fin engagements {}",
-                r.overshoot_deg, r.fin_engagements
+                "  overshoot {:.2} deg, fin engagements {}, reversals {}",
+                r.overshoot_deg, r.fin_engagements, r.fin_reversals
             );
         }
     }

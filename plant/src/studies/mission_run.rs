@@ -5,7 +5,13 @@
 //! settle), then the plan begins: a waypoint mission is uploaded and started; heading legs are
 //! commanded one after another as an operator's script would, each ending when the core's
 //! heading estimate is within the leg's tolerance (or after its time) plus its hold.
-//! Metrics are taken from the start of the plan, on the plant's truth.
+//! Metrics are taken from the start of the plan, on the plant's truth. When the plan begins,
+//! the vehicle's centre of mass is at the start position and the core's dead reckoning starts
+//! there too (the warm-up swims before the start).
+//!
+//! A waypoint counts as reached by the truth when the true centre of mass comes within the
+//! guidance's acceptance radius of it, in order (after the previous one was reached by the
+//! truth); `waypoints_reached` is what the core believed.
 
 use scomber_daemon::mission_file::{LegEnd, Mission, MissionPlan};
 use scomber_daemon::ngc::table::wrap_pi;
@@ -28,18 +34,34 @@ pub struct MissionReport {
     pub sim_time_s: f64,
     /// Wall-clock time of the whole run, s (filled in by the caller, which owns the clock).
     pub wall_time_s: f64,
+    /// Waypoints the core believed reached (its dead reckoning).
     pub waypoints_reached: u32,
     pub waypoints_total: u32,
+    /// Waypoints the true centre of mass came within the acceptance radius of, in order.
+    pub waypoints_reached_true: u32,
+    /// True distance from the centre of mass to the last waypoint when the run ended, m
+    /// (`None`/null for heading legs).
+    pub final_position_error_m: Option<f64>,
+    /// Distance between the core's dead-reckoned position and the true centre of mass when
+    /// the run ended, m.
+    pub position_estimate_error_m: f64,
+    /// Length of the true centre-of-mass path during the plan, m.
+    pub distance_swum_m: f64,
     /// RMS of the true heading, averaged over one tail beat, minus the core's setpoint, degrees
     /// (see [`beat_average`]: the yaw ripple at the tail frequency is not a heading error).
     pub heading_rmse_deg: f64,
     /// The same with the instantaneous true heading (ripple included), degrees.
     pub heading_rmse_raw_deg: f64,
-    /// RMS / max distance of the true centre of mass from the active leg, m (0 for heading legs).
+    /// RMS / max distance of the true centre of mass from the planned path, m, while a leg is
+    /// active (0 for heading legs): from the nearer of the active leg and the one before it, as
+    /// segments (a turn begun before the corner is off by the corner it cuts). The first leg
+    /// starts where the vehicle was when the plan began.
     pub cross_track_rmse_m: f64,
     pub max_cross_track_m: f64,
     /// Fin-drive engagements during the plan.
     pub fin_engagements: u32,
+    /// Reversals of the engaged fin drive (port <-> starboard) during the plan.
+    pub fin_reversals: u32,
     /// Fraction of the plan's time with the fin drive engaged.
     pub fin_duty: f64,
     /// Electrical energy of both motors during the plan, J.
@@ -65,8 +87,9 @@ fn accept(what: &'static str, r: Result<(), Rejection>) -> Result<(), MissionRun
     })
 }
 
-/// Sets the vehicle at `start` in a trimmed cruise at `speed_bl_s`, heading hold, and runs the
-/// warm-up. Returns the lockstep ready for a plan.
+/// Sets the vehicle in a trimmed cruise at `speed_bl_s` and heading `heading_rad`, heading
+/// hold, runs the warm-up, and puts the vehicle's centre of mass and the core's dead reckoning
+/// at `(x_m, y_m)`. Returns the lockstep ready for a plan.
 pub fn start_cruise(
     setup: &LockstepSetup,
     x_m: f64,
@@ -90,6 +113,16 @@ pub fn start_cruise(
     for _ in 0..steps {
         sim.step();
     }
+    // The plan starts at the start position: the warm-up's swim is moved back (the centre of
+    // mass, the point the metrics judge, onto it; heading and motion unchanged), and the
+    // core's dead reckoning starts there too, as an operator would set it on the vehicle.
+    let p = *sim.plant();
+    sim.vehicle_mut().set_pose(
+        p.x_m + (x_m - p.com_x_m),
+        p.y_m + (y_m - p.com_y_m),
+        p.heading_rad,
+    );
+    accept("the start position", sim.set_core_position(x_m, y_m))?;
     Ok(sim)
 }
 
@@ -154,23 +187,44 @@ pub fn run_mission(
     let (mut xt_sq, mut max_xt, mut n, mut engaged) = (0.0, 0.0f64, 0usize, 0usize);
     let mut complete = false;
     let mut next_progress_s = t0;
-    let mut leg_from = (start.x_m, start.y_m);
-    let mut last_waypoint_index = 0u32;
+    // The planned path: from where the vehicle was when the plan began, through the waypoints.
+    let path: Vec<(f64, f64)> = std::iter::once((sim.plant().com_x_m, sim.plant().com_y_m))
+        .chain(waypoints.iter().map(|w| (w.x_m, w.y_m)))
+        .collect();
+    let mut n_xt = 0usize;
+    let acceptance_m = setup.ngc.guidance.acceptance_radius_m;
+    let mut reached_true = 0usize;
+    let mut distance_m = 0.0;
+    let mut last_pos = (sim.plant().com_x_m, sim.plant().com_y_m);
+    let mut reversals = FinReversals::default();
     while sim.time_s() - t0 < mission.time_limit_s {
         let tel = sim.step().telemetry;
         let plant = *sim.plant();
         let now = sim.time_s();
         faults_seen.0 |= tel.faults.0;
-        if !waypoints.is_empty() {
-            if tel.waypoint_index > last_waypoint_index {
-                let reached = &waypoints[(last_waypoint_index as usize).min(waypoints.len() - 1)];
-                leg_from = (reached.x_m, reached.y_m);
-                last_waypoint_index = tel.waypoint_index;
-            }
-            let to = &waypoints[(tel.waypoint_index as usize).min(waypoints.len() - 1)];
-            let xt = cross_track_m(leg_from, (to.x_m, to.y_m), (plant.com_x_m, plant.com_y_m));
-            xt_sq += xt * xt;
-            max_xt = max_xt.max(xt.abs());
+        let pos = (plant.com_x_m, plant.com_y_m);
+        distance_m += (pos.0 - last_pos.0).hypot(pos.1 - last_pos.1);
+        last_pos = pos;
+        if let Some(w) = waypoints.get(reached_true)
+            && (pos.0 - w.x_m).hypot(pos.1 - w.y_m) <= acceptance_m
+        {
+            reached_true += 1;
+        }
+        reversals.observe(tel.fin_engaged, tel.fin_hz_commanded);
+        // Off the path: the nearer of the active leg and the one before it, as segments (a
+        // turn begun before the corner is off by the corner it cuts, not by the distance to the
+        // next leg's line); none once the last waypoint is reached.
+        let active = tel.waypoint_index as usize;
+        if active < path.len() - 1 {
+            let leg = |k: usize| distance_to_segment_m(path[k], path[k + 1], pos);
+            let off = if active > 0 {
+                leg(active).min(leg(active - 1))
+            } else {
+                leg(active)
+            };
+            xt_sq += off * off;
+            max_xt = max_xt.max(off);
+            n_xt += 1;
         }
         engaged += usize::from(tel.fin_engaged);
         n += 1;
@@ -243,16 +297,47 @@ pub fn run_mission(
             tel.waypoint_index
         },
         waypoints_total: waypoints.len() as u32,
+        waypoints_reached_true: reached_true as u32,
+        final_position_error_m: waypoints
+            .last()
+            .map(|w| (last_pos.0 - w.x_m).hypot(last_pos.1 - w.y_m)),
+        position_estimate_error_m: (tel.x_m - last_pos.0).hypot(tel.y_m - last_pos.1),
+        distance_swum_m: distance_m,
         heading_rmse_deg,
         heading_rmse_raw_deg,
-        cross_track_rmse_m: (xt_sq / n_f).sqrt(),
+        cross_track_rmse_m: (xt_sq / n_xt.max(1) as f64).sqrt(),
         max_cross_track_m: max_xt,
         fin_engagements: tel.fin_engagements - engagements0,
+        fin_reversals: reversals.count,
         fin_duty: engaged as f64 / n_f,
         energy_j: sim.plant().electrical_energy_j - energy0,
         faults: faults_seen.iter().map(|f| f.name().to_string()).collect(),
     };
     Ok((report, trace))
+}
+
+/// Counts reversals of the engaged fin drive: the commanded crank frequency changing sign while
+/// the drive stays engaged (an idle 0 Hz in between does not end a direction; a release does).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FinReversals {
+    last_sign: f64,
+    pub count: u32,
+}
+
+impl FinReversals {
+    pub fn observe(&mut self, engaged: bool, fin_hz_signed: f64) {
+        if !engaged {
+            self.last_sign = 0.0;
+            return;
+        }
+        if fin_hz_signed != 0.0 {
+            let sign = fin_hz_signed.signum();
+            if self.last_sign != 0.0 && sign != self.last_sign {
+                self.count += 1;
+            }
+            self.last_sign = sign;
+        }
+    }
 }
 
 /// RMS heading error over the trace, tail-beat averaged and raw, degrees.
@@ -279,14 +364,16 @@ fn heading_rmse_deg(trace: &Trace, dt_s: f64) -> (f64, f64) {
     )
 }
 
-/// Signed distance of `p` from the line through `a` and `b` (left positive), m.
-pub fn cross_track_m(a: (f64, f64), b: (f64, f64), p: (f64, f64)) -> f64 {
+/// Distance of `p` from the segment from `a` to `b`, m.
+pub fn distance_to_segment_m(a: (f64, f64), b: (f64, f64), p: (f64, f64)) -> f64 {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let len = dx.hypot(dy);
-    if len < 1e-9 {
-        return (p.0 - b.0).hypot(p.1 - b.1);
-    }
-    (dx * (p.1 - a.1) - dy * (p.0 - a.0)) / len
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 < 1e-18 {
+        0.0
+    } else {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+    };
+    (p.0 - (a.0 + t * dx)).hypot(p.1 - (a.1 + t * dy))
 }
 
 #[cfg(test)]
@@ -294,9 +381,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn cross_track_sign_and_magnitude() {
-        assert!((cross_track_m((0.0, 0.0), (10.0, 0.0), (3.0, 2.0)) - 2.0).abs() < 1e-12);
-        assert!((cross_track_m((0.0, 0.0), (10.0, 0.0), (3.0, -1.5)) + 1.5).abs() < 1e-12);
-        assert!((cross_track_m((1.0, 1.0), (1.0, 1.0), (4.0, 5.0)) - 5.0).abs() < 1e-12);
+    fn distance_to_a_segment_is_lateral_beside_it_and_to_the_nearer_end_beyond() {
+        let d = |p| distance_to_segment_m((0.0, 0.0), (10.0, 0.0), p);
+        assert!((d((3.0, 2.0)) - 2.0).abs() < 1e-12);
+        assert!((d((3.0, -1.5)) - 1.5).abs() < 1e-12);
+        assert!((d((13.0, 4.0)) - 5.0).abs() < 1e-12);
+        assert!((d((-3.0, -4.0)) - 5.0).abs() < 1e-12);
+        assert!((distance_to_segment_m((1.0, 1.0), (1.0, 1.0), (4.0, 5.0)) - 5.0).abs() < 1e-12);
     }
 }

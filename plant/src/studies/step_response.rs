@@ -19,7 +19,7 @@ use std::f64::consts::TAU;
 
 use scomber_daemon::ngc::Command;
 
-use super::mission_run::{MissionRunError, start_cruise};
+use super::mission_run::{FinReversals, MissionRunError, start_cruise};
 use super::trace::{beat_average, beat_window};
 use crate::lockstep::LockstepSetup;
 use crate::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
@@ -38,6 +38,8 @@ pub struct StepReport {
     /// Largest excursion past the target in the direction of the turn, degrees (≥ 0).
     pub overshoot_deg: f64,
     pub fin_engagements: u32,
+    /// Reversals of the engaged fin drive after the step (see [`FinReversals`]).
+    pub fin_reversals: u32,
     /// The fastest the same plant makes the turn (see the module doc), s.
     pub min_time_s: Option<f64>,
     /// settling_time_s / min_time_s.
@@ -74,8 +76,10 @@ pub fn run_step(
     let dt = sim.control_dt_s();
     let mut headings = Vec::with_capacity((run_s / dt) as usize + 1);
     let mut tail_hz_sum = 0.0;
+    let mut reversals = FinReversals::default();
     while sim.time_s() - t0 < run_s {
-        sim.step();
+        let tel = sim.step().telemetry;
+        reversals.observe(tel.fin_engaged, tel.fin_hz_commanded);
         headings.push(sim.plant().heading_rad);
         tail_hz_sum += sim.plant().tail_crank_rate_rad_s / TAU;
     }
@@ -99,6 +103,7 @@ pub fn run_step(
         settling_time_s: settled,
         overshoot_deg: overshoot,
         fin_engagements: sim.output().telemetry.fin_engagements - engagements0,
+        fin_reversals: reversals.count,
         min_time_s: min_time,
         ratio_to_min: settled.zip(min_time).map(|(s, m)| s / m),
         run_s,
