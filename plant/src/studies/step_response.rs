@@ -19,7 +19,7 @@ use std::f64::consts::TAU;
 
 use scomber_daemon::ngc::Command;
 
-use super::mission_run::{MissionRunError, start_cruise};
+use super::mission_run::{FinReversals, MissionRunError, start_cruise};
 use super::trace::{beat_average, beat_window};
 use crate::lockstep::LockstepSetup;
 use crate::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
@@ -43,6 +43,8 @@ pub struct StepReport {
     pub min_engagement_gap_s: Option<f64>,
     /// Heading error at the end of the run (tail-beat average), degrees.
     pub final_error_deg: f64,
+    /// Reversals of the engaged fin drive after the step (see [`FinReversals`]).
+    pub fin_reversals: u32,
     /// The fastest the same plant makes the turn (see the module doc), s.
     pub min_time_s: Option<f64>,
     /// settling_time_s / min_time_s.
@@ -82,9 +84,11 @@ pub fn run_step(
     let mut engagements = engagements0;
     let mut last_engaged_s: Option<f64> = None;
     let mut min_gap_s: Option<f64> = None;
+    let mut reversals = FinReversals::default();
     while sim.time_s() - t0 < run_s {
-        sim.step();
-        let e = sim.output().telemetry.fin_engagements;
+        let tel = sim.step().telemetry;
+        reversals.observe(tel.fin_engaged, tel.fin_hz_commanded);
+        let e = tel.fin_engagements;
         if e != engagements {
             engagements = e;
             let t = sim.time_s();
@@ -118,6 +122,7 @@ pub fn run_step(
         fin_engagements: engagements - engagements0,
         min_engagement_gap_s: min_gap_s,
         final_error_deg,
+        fin_reversals: reversals.count,
         min_time_s: min_time,
         ratio_to_min: settled.zip(min_time).map(|(s, m)| s / m),
         run_s,
