@@ -2,7 +2,8 @@
 //!
 //! Subcommands: `sweep` (the manoeuvring map of paper Table 3), `sim` (a mission with the
 //! daemon's core in lockstep), `step` (a heading step judged against the plant's own limit),
-//! `calibrate` (the controller's plant-derived maps, written into configs/ngc.toml).
+//! `calibrate` (the controller's plant-derived maps, written into configs/ngc.toml), `campaign`
+//! (a study over many seeds and perturbed vehicles, on all cores or in shards; `campaign merge`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -11,9 +12,13 @@ use std::time::Instant;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use scomber_daemon::mission_file::Mission;
+use scomber_plant::lockstep::LockstepSetup;
 use scomber_plant::physics::model::Profile;
 use scomber_plant::physics::params::VehicleParams;
 use scomber_plant::sim_config::SimConfig;
+use scomber_plant::studies::campaign_run::{self, Shard};
+use scomber_plant::studies::campaign_spec::Campaign;
+use scomber_plant::studies::campaign_summary;
 use scomber_plant::studies::mission_plot::draw_mission;
 use scomber_plant::studies::mission_run::{MissionReport, run_mission};
 use scomber_plant::studies::ngc_maps;
@@ -46,6 +51,89 @@ enum Command {
     Step(StepArgs),
     /// Measure the controller's plant-derived maps (cruise, tail, manoeuvring) on the plant.
     Calibrate(CalibrateArgs),
+    /// A campaign (configs/campaigns/*.toml): its study over many seeds and perturbed vehicles
+    /// and controllers, on all cores; `campaign merge` summarises shard outputs.
+    Campaign(CampaignArgs),
+}
+
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct CampaignArgs {
+    #[command(subcommand)]
+    merge: Option<CampaignCommand>,
+    /// Campaign file (configs/campaigns/*.toml).
+    #[arg(value_name = "CAMPAIGN.toml", required = true)]
+    file: Option<PathBuf>,
+    /// Run only the slice K/N of the runs (0 <= K < N): contiguous, deterministic.
+    #[arg(long, value_name = "K/N", default_value = "0/1")]
+    shard: Shard,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    threads: Option<u16>,
+    /// Write the runs, one JSON line each in run order, to this file.
+    #[arg(long, value_name = "FILE.jsonl")]
+    out: Option<PathBuf>,
+    /// Write the summary as JSON to this file.
+    #[arg(long, value_name = "FILE.json")]
+    summary: Option<PathBuf>,
+}
+
+#[derive(Debug, Subcommand)]
+enum CampaignCommand {
+    /// Summarise the JSON lines of a campaign's shards (every run once): the same summary as
+    /// one run of the whole campaign.
+    Merge {
+        /// The campaign file the shards ran.
+        #[arg(value_name = "CAMPAIGN.toml")]
+        file: PathBuf,
+        /// The shards' --out files.
+        #[arg(value_name = "SHARD.jsonl", required = true)]
+        shards: Vec<PathBuf>,
+        /// Write the summary as JSON to this file.
+        #[arg(long, value_name = "FILE.json")]
+        summary: Option<PathBuf>,
+    },
+}
+
+/// `--perturb FILE --index K`: the vehicle and controller of run K of a campaign.
+#[derive(Debug, clap::Args)]
+struct PerturbArgs {
+    /// Campaign file whose perturbation to apply (its simulation config is used).
+    #[arg(
+        long,
+        value_name = "CAMPAIGN.toml",
+        requires = "index",
+        conflicts_with = "config"
+    )]
+    perturb: Option<PathBuf>,
+    /// Perturbation index (a campaign's run index).
+    #[arg(long, requires = "perturb")]
+    index: Option<u32>,
+}
+
+impl PerturbArgs {
+    /// The set-up: the campaign's perturbation `index`, or `config`'s as it is.
+    fn setup(&self, config: &std::path::Path) -> Result<LockstepSetup, String> {
+        match (&self.perturb, self.index) {
+            (Some(file), Some(index)) => {
+                let campaign = Campaign::load(file).map_err(|e| e.to_string())?;
+                let (setup, drawn) = campaign.setup(index).map_err(|e| e.to_string())?;
+                for d in &drawn {
+                    eprintln!(
+                        "scomber-plant: {} run {index}: {} x {}{}",
+                        campaign.name,
+                        d.key,
+                        d.factor.map_or("-".to_string(), |f| format!("{f:.4}")),
+                        d.value.map_or(String::new(), |v| format!(" = {v}"))
+                    );
+                }
+                Ok(setup)
+            }
+            _ => Ok(SimConfig::load(config)
+                .map_err(|e| e.to_string())?
+                .lockstep_setup()),
+        }
+    }
 }
 
 #[derive(Debug, clap::Args)]
@@ -94,6 +182,8 @@ struct SimArgs {
     /// write, `{"t_s": <simulated seconds>, "hex": "<lowercase hex>"}`, in order.
     #[arg(long, value_name = "FILE")]
     wire_log: Option<PathBuf>,
+    #[command(flatten)]
+    perturb: PerturbArgs,
 }
 
 #[derive(Debug, clap::Args)]
@@ -110,9 +200,14 @@ struct StepArgs {
     /// Seconds simulated after the step.
     #[arg(long, default_value_t = 60.0)]
     run_s: f64,
+    /// Seed of the IMU noise (default: [plant.imu] seed).
+    #[arg(long)]
+    seed: Option<u64>,
     /// Print the report as JSON on stdout (otherwise a summary).
     #[arg(long, value_enum)]
     report: Option<Report>,
+    #[command(flatten)]
+    perturb: PerturbArgs,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -168,6 +263,7 @@ fn main() -> ExitCode {
         Command::Sim(args) => run_sim(&args),
         Command::Step(args) => run_step(&args),
         Command::Calibrate(args) => run_calibrate(&args),
+        Command::Campaign(args) => run_campaign(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -342,7 +438,7 @@ fn check_png(path: &Option<PathBuf>) -> Result<(), String> {
 
 fn run_sim(args: &SimArgs) -> Result<(), String> {
     check_png(&args.plot)?;
-    let cfg = SimConfig::load(&args.config).map_err(|e| e.to_string())?;
+    let mut setup = args.perturb.setup(&args.config)?;
     let mission = Mission::load(&args.mission).map_err(|e| e.to_string())?;
     // Opened before the run, so a bad path fails at once.
     let mut wire_log = match &args.wire_log {
@@ -352,7 +448,6 @@ fn run_sim(args: &SimArgs) -> Result<(), String> {
         )),
         None => None,
     };
-    let mut setup = cfg.lockstep_setup();
     setup.record_wire = wire_log.is_some();
     let wall = Instant::now();
     let progress = Progress::new(
@@ -447,33 +542,14 @@ fn print_mission_summary(r: &MissionReport) {
 }
 
 fn run_step(args: &StepArgs) -> Result<(), String> {
-    if !(args.heading_deg.is_finite() && args.heading_deg.abs() <= 180.0 && args.heading_deg != 0.0)
-    {
-        return Err(format!(
-            "--heading-deg {} is out of range: allowed [-180, 180], not 0",
-            args.heading_deg
-        ));
+    step_response::check_inputs(args.heading_deg, args.speed_bl_s, args.run_s)
+        .map_err(|e| format!("step: {e}"))?;
+    let mut setup = args.perturb.setup(&args.config)?;
+    if let Some(seed) = args.seed {
+        setup.hardware.imu.seed = seed;
     }
-    if !(args.speed_bl_s.is_finite() && (0.05..=2.0).contains(&args.speed_bl_s)) {
-        return Err(format!(
-            "--speed-bl-s {} is out of range: allowed [0.05, 2]",
-            args.speed_bl_s
-        ));
-    }
-    if !(args.run_s.is_finite() && (5.0..=3600.0).contains(&args.run_s)) {
-        return Err(format!(
-            "--run-s {} is out of range: allowed [5, 3600]",
-            args.run_s
-        ));
-    }
-    let cfg = SimConfig::load(&args.config).map_err(|e| e.to_string())?;
-    let r = step_response::run_step(
-        &cfg.lockstep_setup(),
-        args.heading_deg,
-        args.speed_bl_s,
-        args.run_s,
-    )
-    .map_err(|e| e.to_string())?;
+    let r = step_response::run_step(&setup, args.heading_deg, args.speed_bl_s, args.run_s)
+        .map_err(|e| e.to_string())?;
     match args.report {
         Some(Report::Json) => println!(
             "{}",
@@ -501,6 +577,88 @@ fn run_step(args: &StepArgs) -> Result<(), String> {
                 r.overshoot_deg, r.fin_engagements
             );
         }
+    }
+    Ok(())
+}
+
+fn run_campaign(args: &CampaignArgs) -> Result<(), String> {
+    if let Some(CampaignCommand::Merge {
+        file,
+        shards,
+        summary,
+    }) = &args.merge
+    {
+        let campaign = Campaign::load(file).map_err(|e| e.to_string())?;
+        let mut records = Vec::new();
+        for path in shards {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+            records.extend(campaign_run::parse_lines(
+                &text,
+                &path.display().to_string(),
+            )?);
+        }
+        let s = campaign_summary::merge(&campaign, &records)?;
+        return finish_campaign(&s, summary.as_ref());
+    }
+    let file = args
+        .file
+        .as_ref()
+        .ok_or("campaign: give a campaign file (configs/campaigns/*.toml)")?;
+    let campaign = Campaign::load(file).map_err(|e| e.to_string())?;
+    // Opened before the runs, so a bad path fails at once.
+    let mut out = match &args.out {
+        Some(path) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path)
+                .map_err(|e| format!("cannot create {}: {e}", path.display()))?,
+        )),
+        None => None,
+    };
+    let indices = args.shard.range(campaign.runs);
+    let threads = args.threads.map_or(0, usize::from);
+    let progress = Progress::new(
+        indices.len() as u64,
+        &format!("campaign {}", campaign.name),
+        "runs",
+        progress::wanted(false),
+    );
+    let t0 = Instant::now();
+    let records = campaign_run::run_range(&campaign, indices.clone(), threads, &|| progress.inc())?;
+    progress.finish();
+    let wall_s = t0.elapsed().as_secs_f64();
+    if let (Some(w), Some(path)) = (out.as_mut(), &args.out) {
+        use std::io::Write;
+        let write = |w: &mut std::io::BufWriter<std::fs::File>| -> std::io::Result<()> {
+            for r in &records {
+                writeln!(w, "{}", r.to_line())?;
+            }
+            w.flush()
+        };
+        write(w).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    eprintln!(
+        "scomber-plant: campaign {}: runs {}..{} of {} on {} threads in {wall_s:.2} s wall ({:.3} s per run)",
+        campaign.name,
+        indices.start,
+        indices.end,
+        campaign.runs,
+        if threads == 0 {
+            std::thread::available_parallelism().map_or(1, usize::from)
+        } else {
+            threads
+        },
+        wall_s / records.len().max(1) as f64
+    );
+    let s = campaign_summary::summarize(&campaign, &records);
+    finish_campaign(&s, args.summary.as_ref())
+}
+
+fn finish_campaign(s: &campaign_summary::Summary, json: Option<&PathBuf>) -> Result<(), String> {
+    print!("{}", campaign_summary::render(s));
+    if let Some(path) = json {
+        std::fs::write(path, s.to_json())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        eprintln!("scomber-plant: summary written to {}", path.display());
     }
     Ok(())
 }

@@ -8,8 +8,13 @@
 //! - [`mission_run`], [`step_response`]: missions and heading steps in lockstep, with reports.
 //! - [`trace`], [`mission_plot`]: a run's time series and its plot.
 //! - [`progress`]: a progress bar on a terminal for the long ones.
+//! - [`campaign_spec`], [`campaign_run`], [`campaign_summary`]: a study over many seeds and
+//!   perturbed vehicles and controllers, on all cores or in shards, and its summary.
 
 pub mod calibration;
+pub mod campaign_run;
+pub mod campaign_spec;
+pub mod campaign_summary;
 pub mod mission_plot;
 pub mod mission_run;
 pub mod ngc_maps;

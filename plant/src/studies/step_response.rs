@@ -46,6 +46,25 @@ pub struct StepReport {
     pub run_s: f64,
 }
 
+/// Checks a step's inputs: a heading step in [-180, 180] degrees, not 0; a cruise speed in
+/// [0.05, 2] BL/s; a run of [5, 3600] s after the step.
+pub fn check_inputs(heading_deg: f64, speed_bl_s: f64, run_s: f64) -> Result<(), String> {
+    if !(heading_deg.is_finite() && heading_deg.abs() <= 180.0 && heading_deg != 0.0) {
+        return Err(format!(
+            "heading_deg {heading_deg} is out of range: allowed [-180, 180], not 0"
+        ));
+    }
+    if !(speed_bl_s.is_finite() && (0.05..=2.0).contains(&speed_bl_s)) {
+        return Err(format!(
+            "speed_bl_s {speed_bl_s} is out of range: allowed [0.05, 2]"
+        ));
+    }
+    if !(run_s.is_finite() && (5.0..=3600.0).contains(&run_s)) {
+        return Err(format!("run_s {run_s} is out of range: allowed [5, 3600]"));
+    }
+    Ok(())
+}
+
 /// Runs the controller through a step of `heading_deg` (relative to the initial heading 0) at
 /// `speed_bl_s`, for `run_s` seconds after the step.
 pub fn run_step(
