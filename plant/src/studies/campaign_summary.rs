@@ -13,8 +13,9 @@ use serde::Serialize;
 use super::campaign_run::RunRecord;
 use super::campaign_spec::Campaign;
 
-/// Report fields that are inputs, not outcomes.
-const NOT_METRICS: &[&str] = &["seed"];
+/// Report fields that are inputs, not outcomes (the noise seed; a step's heading, speed and run
+/// length).
+const NOT_METRICS: &[&str] = &["seed", "heading_deg", "speed_bl_s", "run_s"];
 
 /// p50 / p95 / max of one numeric report field.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -305,6 +306,13 @@ pub fn render(s: &Summary) -> String {
             } else {
                 listed.join(", ")
             }
+        );
+    }
+    if !s.metrics.contains_key(&s.worst_by) {
+        let _ = writeln!(
+            out,
+            "  (worst_by = {:?} is not a numeric field of these reports)",
+            s.worst_by
         );
     }
     let _ = writeln!(
