@@ -12,6 +12,7 @@ mod common;
 
 use std::collections::BTreeSet;
 
+use scomber_daemon::ahrs::config::PARAMS as AHRS;
 use scomber_daemon::ngc::config_validate::PARAMS as NGC;
 use scomber_daemon::params::{MARKDOWN_HEADER, Param, markdown_rows};
 use scomber_daemon::sabertooth::link::config::PARAMS as LINK;
@@ -37,9 +38,12 @@ fn reference() -> String {
     .concat();
     format!(
         "\n\n`configs/onboard.toml`, `configs/sim.toml` (scomberd)\n\n{MARKDOWN_HEADER}{daemon}\n\
+         `[ahrs]` of `configs/onboard.toml` (scomber-ahrs, the serial AHRS driver; validated by \
+         `scomberd --check` too, otherwise ignored by scomberd)\n\n{MARKDOWN_HEADER}{}\n\
          `[plant]` of `configs/sim.toml` (scomber-plant `hil`, `sim`, `step`; ignored by scomberd)\n\n\
          {MARKDOWN_HEADER}{}\n\
          `configs/ngc.toml` (the controller, `[ngc.*]`, included by both)\n\n{MARKDOWN_HEADER}{}",
+        markdown_rows("ahrs.", AHRS),
         markdown_rows("plant.", PLANT),
         markdown_rows("ngc.", NGC),
     )
@@ -56,6 +60,7 @@ fn table_keys() -> BTreeSet<String> {
     keys("encoder_files.", ENCODER_FILES_PARAMS, &mut out);
     keys("realtime.", REALTIME, &mut out);
     keys("link.", LINK, &mut out);
+    keys("ahrs.", AHRS, &mut out);
     keys("plant.", PLANT, &mut out);
     keys("ngc.", NGC, &mut out);
     out

@@ -4,6 +4,8 @@
 //!
 //! - [`sabertooth`]: the Sabertooth 2x32 motor-driver protocols as a sans-IO codec, the async
 //!   serial link that owns the port, and the driver's own side (used by the simulated plant).
+//! - [`ahrs`]: the serial AHRS driver `scomber-ahrs` (VectorNav, NMEA 0183 heading/rate of
+//!   turn): sans-IO decoder, frame conversion, and its shell.
 //! - [`bus`]: the vehicle bus contract: `#[repr(C)]` zero-copy message types and iceoryx2
 //!   service names shared by every process.
 //! - [`mission_file`]: mission files (waypoints or heading legs), shared by scomberctl and the sim.
@@ -19,6 +21,7 @@
 #[macro_use]
 mod wire_enum;
 
+pub mod ahrs;
 pub mod bus;
 pub mod ctl;
 pub mod mission_file;

@@ -92,7 +92,7 @@ pub struct Proc {
 }
 
 impl Proc {
-    fn spawn(name: &str, exe: &Path, args: &[&str], log: PathBuf) -> Proc {
+    pub fn spawn(name: &str, exe: &Path, args: &[&str], log: PathBuf) -> Proc {
         let out = std::fs::File::create(&log).expect("create child log");
         let err = out.try_clone().expect("clone child log");
         let child = Command::new(exe)

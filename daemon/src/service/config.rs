@@ -11,6 +11,7 @@
 //! | `[realtime]` | control-thread priority, CPU, memory locking | [`RealtimeConfig`] |
 //! | `[link]` | the Sabertooth serial link | [`LinkConfig`] |
 //! | `[ngc.*]` | navigation, guidance, control, speed loops, encoders, failsafes | [`NgcConfig`] |
+//! | `[ahrs]` | the serial AHRS driver `scomber-ahrs` (validated here; ignored by the daemon) | [`AhrsConfig`] |
 //! | `[plant]` | read by `scomber-plant hil` only (sim.toml); ignored by the daemon | — |
 //!
 //! A top-level `include = ["ngc.toml"]` reads other files first (paths relative to the including
@@ -21,6 +22,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use crate::ahrs::AhrsConfig;
 use crate::bus::ServiceNames;
 use crate::ngc::config::NgcConfig;
 use crate::params::{Allowed, Bound, Get, Param, check};
@@ -73,6 +75,22 @@ pub struct EncoderFilesConfig {
 
 /// Longest accepted node name, bytes (the node's own name; iceoryx2's limit is higher).
 pub const MAX_NODE_NAME_LEN: usize = 64;
+
+/// An iceoryx2 node name: 1..=[`MAX_NODE_NAME_LEN`] characters of `A-Z a-z 0-9 _ - .`;
+/// the error names `key`.
+pub fn check_node_name(key: &str, name: &str) -> Result<(), String> {
+    if name.is_empty()
+        || name.len() > MAX_NODE_NAME_LEN
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
+    {
+        return Err(format!(
+            "{key} = {name:?} is not allowed: 1..=64 characters of A-Z a-z 0-9 _ - ."
+        ));
+    }
+    Ok(())
+}
 
 /// Every key of `[bus]` (validation and the README's reference).
 pub const BUS_PARAMS: &[Param<BusConfig>] = &[
@@ -158,6 +176,9 @@ pub struct DaemonConfig {
     pub realtime: RealtimeConfig,
     pub link: LinkConfig,
     pub ngc: NgcConfig,
+    /// The serial AHRS driver's table (`scomber-ahrs`); not read by the daemon.
+    #[serde(default)]
+    pub ahrs: Option<AhrsConfig>,
     /// The simulated plant's table (sim.toml only); not read by the daemon.
     #[serde(default)]
     pub plant: Option<toml::Table>,
@@ -203,17 +224,7 @@ impl DaemonConfig {
                 self.bus.prefix
             ));
         }
-        let name = &self.bus.node_name;
-        if name.is_empty()
-            || name.len() > MAX_NODE_NAME_LEN
-            || !name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
-        {
-            return Err(format!(
-                "bus.node_name = {name:?} is not allowed: 1..=64 characters of A-Z a-z 0-9 _ - ."
-            ));
-        }
+        check_node_name("bus.node_name", &self.bus.node_name)?;
         check(BUS_PARAMS, &self.bus).map_err(|v| v.message("bus."))?;
         let rate = self.bus.state_rate_hz;
         if rate > control_hz {
@@ -250,6 +261,9 @@ impl DaemonConfig {
         crate::sabertooth::link::budget::LineBudget::check(&self.link, control_hz)
             .map_err(|e| e.to_string())?;
         self.ngc.validate().map_err(|e| e.to_string())?;
+        if let Some(ahrs) = &self.ahrs {
+            ahrs.validate()?;
+        }
         Ok(())
     }
 

@@ -1,0 +1,212 @@
+//! `scomber-ahrs` as a process: sentences written on a pty (as the sensor's USB adapter would
+//! deliver them) come out as `ImuSample`s on the bus, in the bus frames; damaged sentences are
+//! dropped without losing step; the line vanishing and returning is survived; SIGTERM exits 0.
+
+// Integration tests may unwrap; clippy sees a test only under cfg(test).
+#![cfg(test)]
+
+mod hil_support;
+
+use std::f64::consts::FRAC_PI_2;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use hil_support::{Proc, bin_dir, configs_dir};
+use scomber_daemon::ahrs::line::sentence;
+use scomber_daemon::ahrs::nmea0183::{encode_hdt, encode_rot};
+use scomber_daemon::ahrs::vectornav::{Ymr, encode};
+use scomber_daemon::bus::node::create_node;
+use scomber_daemon::bus::services::IMU_QOS;
+use scomber_daemon::bus::{ImuSample, Ipc, ServiceNames, TopicSubscriber};
+use scomber_daemon::ngc::table::wrap_pi;
+use scomber_plant::hil::pty::EmulatedPort;
+
+struct Setup {
+    dir: PathBuf,
+    config: PathBuf,
+    device: PathBuf,
+    prefix: String,
+}
+
+impl Setup {
+    fn new(tag: &str) -> Setup {
+        let unique = format!("{}-{tag}", std::process::id());
+        let base = if Path::new("/dev/shm").is_dir() {
+            PathBuf::from("/dev/shm")
+        } else {
+            std::env::temp_dir()
+        };
+        let dir = base.join(format!("scomber-ahrs-{unique}"));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let device = dir.join("ttyAHRS");
+        let prefix = format!("ahrstest-{unique}");
+        let config = dir.join("onboard.toml");
+        std::fs::write(
+            &config,
+            format!(
+                "include = [{:?}]\n[bus]\nprefix = {prefix:?}\n[ahrs]\ndevice_path = {:?}\n\
+                 stale_timeout_ms = 400\nreconnect_ms = 50\n",
+                configs_dir().join("onboard.toml").display().to_string(),
+                device.display().to_string()
+            ),
+        )
+        .unwrap();
+        Setup {
+            dir,
+            config,
+            device,
+            prefix,
+        }
+    }
+
+    fn start(&self) -> Proc {
+        Proc::spawn(
+            "scomber-ahrs",
+            &bin_dir().join("scomber-ahrs"),
+            &["--config", &self.config.display().to_string()],
+            self.dir.join("ahrs.log"),
+        )
+    }
+}
+
+impl Drop for Setup {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// Writes `lines` every 20 ms until a sample satisfying `want` arrives (or 5 s pass).
+fn feed_until(
+    port: &mut EmulatedPort,
+    imu: &mut TopicSubscriber<Ipc, ImuSample>,
+    lines: &[String],
+    want: impl Fn(&ImuSample) -> bool,
+) -> ImuSample {
+    let end = Instant::now() + Duration::from_secs(5);
+    let mut seen = Vec::new();
+    while Instant::now() < end {
+        for l in lines {
+            port.write_all(l.as_bytes()).unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(20));
+        let mut found = None;
+        imu.drain(|s| {
+            if want(&s) {
+                found = Some(s);
+            }
+            seen.push(s);
+        })
+        .unwrap();
+        if let Some(s) = found {
+            return s;
+        }
+    }
+    panic!(
+        "no wanted sample within 5 s; last seen: {:?}",
+        seen.iter().rev().take(3).collect::<Vec<_>>()
+    );
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    wrap_pi(a - b).abs() < tol
+}
+
+#[test]
+fn sentences_on_the_serial_line_become_imu_samples_on_the_bus() {
+    let setup = Setup::new("chain");
+    let mut port = EmulatedPort::create(&setup.device).unwrap();
+    let mut ahrs = setup.start();
+    let node = create_node::<Ipc>("ahrs-test-monitor").unwrap();
+    let names = ServiceNames::new(&setup.prefix).unwrap();
+    let mut imu = TopicSubscriber::<Ipc, ImuSample>::open(&node, &names.imu, &IMU_QOS).unwrap();
+
+    // VN-100: yaw 30° (clockwise from north), turning 0.1 rad/s clockwise, level.
+    let ymr = Ymr {
+        yaw_deg: 30.0,
+        pitch_deg: 0.0,
+        roll_deg: 0.0,
+        mag_gauss: [0.2, 0.0, 0.4],
+        accel_m_s2: [0.0, 0.0, -9.81],
+        gyro_rad_s: [0.0, 0.0, 0.1],
+    };
+    // Damage around it: noise, a sentence with a wrong checksum, one cut short.
+    let mut bad = sentence("VNYMR,+090.000,+000.000,+000.000,0,0,0,0,0,0,0,0,0");
+    bad.replace_range(bad.len() - 4..bad.len() - 2, "00");
+    let lines = vec![
+        "\u{1}\u{7f}noise".to_string(),
+        bad,
+        "$VNYMR,+090.0".to_string(),
+        encode(&ymr),
+    ];
+    let s = feed_until(&mut port, &mut imu, &lines, |s| s.is_usable());
+    assert!(
+        close(s.heading_rad, FRAC_PI_2 - 30f64.to_radians(), 1e-6),
+        "{s:?}"
+    );
+    assert!((s.yaw_rate_rad_s + 0.1).abs() < 1e-6, "{s:?}");
+    assert!(s.stamp_ns > 0 && s.sequence > 0);
+
+    // A compass/gyro unit on NMEA 0183: heading due west, turning 60 deg/min to port.
+    let nmea = vec![encode_rot(-60.0), encode_hdt(270.0)];
+    let s = feed_until(&mut port, &mut imu, &nmea, |s| {
+        s.is_usable() && close(s.heading_rad, std::f64::consts::PI, 1e-3)
+    });
+    assert!((s.yaw_rate_rad_s - 1f64.to_radians()).abs() < 1e-6, "{s:?}");
+
+    // The cable pulled and plugged back: the driver reopens and carries on.
+    drop(port);
+    std::thread::sleep(Duration::from_millis(300));
+    let mut port = EmulatedPort::create(&setup.device).unwrap();
+    let east = Ymr {
+        yaw_deg: 90.0,
+        ..ymr
+    };
+    let s = feed_until(&mut port, &mut imu, &[encode(&east)], |s| {
+        s.is_usable() && close(s.heading_rad, 0.0, 1e-6)
+    });
+    assert!(s.is_usable());
+
+    ahrs.signal(libc::SIGTERM);
+    let status = ahrs
+        .wait_exit(Duration::from_secs(2))
+        .expect("scomber-ahrs exits on SIGTERM");
+    assert!(status.success(), "{status}");
+    let log = std::fs::read_to_string(setup.dir.join("ahrs.log")).unwrap();
+    assert!(log.contains("reopening"), "{log}");
+    assert!(
+        log.contains("checksum errors") && !log.contains(", 0 checksum errors"),
+        "{log}"
+    );
+}
+
+#[test]
+fn a_missing_ahrs_table_or_a_bad_value_is_refused_before_anything_opens() {
+    let setup = Setup::new("config");
+    let run = |text: String| {
+        std::fs::write(&setup.config, text).unwrap();
+        std::process::Command::new(bin_dir().join("scomber-ahrs"))
+            .args(["--check", "--config"])
+            .arg(&setup.config)
+            .output()
+            .unwrap()
+    };
+    let sim = configs_dir().join("sim.toml").display().to_string();
+    let out = run(format!("include = [{sim:?}]\n"));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no [ahrs] table"));
+    let onboard = configs_dir().join("onboard.toml").display().to_string();
+    let out = run(format!("include = [{onboard:?}]\n[ahrs]\nbaud = 1234\n"));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("ahrs.baud = 1234"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = run(format!("include = [{onboard:?}]\n"));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
