@@ -5,13 +5,10 @@
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
 
-mod hil_support;
-
 use std::f64::consts::FRAC_PI_2;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use hil_support::{Proc, bin_dir, configs_dir};
 use scomber_daemon::ahrs::line::sentence;
 use scomber_daemon::ahrs::nmea0183::{encode_hdt, encode_rot};
 use scomber_daemon::ahrs::vectornav::{Ymr, encode};
@@ -20,6 +17,7 @@ use scomber_daemon::bus::services::IMU_QOS;
 use scomber_daemon::bus::{ImuSample, Ipc, ServiceNames, TopicSubscriber};
 use scomber_daemon::ngc::table::wrap_pi;
 use scomber_plant::hil::pty::EmulatedPort;
+use scomber_rig::{Proc, bin_dir, configs_dir};
 
 struct Setup {
     dir: PathBuf,
