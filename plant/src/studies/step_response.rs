@@ -19,7 +19,7 @@ use std::f64::consts::TAU;
 
 use scomber_daemon::ngc::Command;
 
-use super::mission_run::{MissionRunError, start_cruise};
+use super::mission_run::{FinReversals, MissionRunError, start_cruise};
 use super::trace::{beat_average, beat_window};
 use crate::lockstep::LockstepSetup;
 use crate::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
@@ -43,12 +43,33 @@ pub struct StepReport {
     pub min_engagement_gap_s: Option<f64>,
     /// Heading error at the end of the run (tail-beat average), degrees.
     pub final_error_deg: f64,
+    /// Reversals of the engaged fin drive after the step (see [`FinReversals`]).
+    pub fin_reversals: u32,
     /// The fastest the same plant makes the turn (see the module doc), s.
     pub min_time_s: Option<f64>,
     /// settling_time_s / min_time_s.
     pub ratio_to_min: Option<f64>,
     /// Length of the simulated run after the step, s.
     pub run_s: f64,
+}
+
+/// Checks a step's inputs: a heading step in [-180, 180] degrees, not 0; a cruise speed in
+/// [0.05, 2] BL/s; a run of [5, 3600] s after the step.
+pub fn check_inputs(heading_deg: f64, speed_bl_s: f64, run_s: f64) -> Result<(), String> {
+    if !(heading_deg.is_finite() && heading_deg.abs() <= 180.0 && heading_deg != 0.0) {
+        return Err(format!(
+            "heading_deg {heading_deg} is out of range: allowed [-180, 180], not 0"
+        ));
+    }
+    if !(speed_bl_s.is_finite() && (0.05..=2.0).contains(&speed_bl_s)) {
+        return Err(format!(
+            "speed_bl_s {speed_bl_s} is out of range: allowed [0.05, 2]"
+        ));
+    }
+    if !(run_s.is_finite() && (5.0..=3600.0).contains(&run_s)) {
+        return Err(format!("run_s {run_s} is out of range: allowed [5, 3600]"));
+    }
+    Ok(())
 }
 
 /// Runs the controller through a step of `heading_deg` (relative to the initial heading 0) at
@@ -82,9 +103,11 @@ pub fn run_step(
     let mut engagements = engagements0;
     let mut last_engaged_s: Option<f64> = None;
     let mut min_gap_s: Option<f64> = None;
+    let mut reversals = FinReversals::default();
     while sim.time_s() - t0 < run_s {
-        sim.step();
-        let e = sim.output().telemetry.fin_engagements;
+        let tel = sim.step().telemetry;
+        reversals.observe(tel.fin_engaged, tel.fin_hz_commanded);
+        let e = tel.fin_engagements;
         if e != engagements {
             engagements = e;
             let t = sim.time_s();
@@ -118,6 +141,7 @@ pub fn run_step(
         fin_engagements: engagements - engagements0,
         min_engagement_gap_s: min_gap_s,
         final_error_deg,
+        fin_reversals: reversals.count,
         min_time_s: min_time,
         ratio_to_min: settled.zip(min_time).map(|(s, m)| s / m),
         run_s,
