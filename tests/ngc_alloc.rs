@@ -7,7 +7,7 @@
 
 mod common;
 
-use scomber_daemon::ngc::{Command, CoreInput, Waypoint};
+use scomber_daemon::ngc::{Command, Waypoint};
 use scomber_daemon::vocabulary::Mode;
 use scomber_plant::lockstep::{Lockstep, Sensed};
 use scomber_rig::alloc::{CountingAlloc, count};
@@ -45,16 +45,7 @@ fn step_does_not_allocate() {
         let now_s = sim.time_s();
         let mut sensed: Option<Sensed> = None;
         sim.step_with(|s| sensed = Some(*s));
-        let s = sensed.unwrap();
-        let input = CoreInput {
-            now_s,
-            imu: s.imu,
-            fin_encoder: s.fin_encoder,
-            tail_encoder: s.tail_encoder,
-            link_up: true,
-            battery_v: Some(setup.hardware.battery_v),
-            driver_temperature_c: Some(setup.hardware.driver_temperature_c),
-        };
+        let input = common::core_input(&setup, &sensed.unwrap(), now_s);
         let (out, n) = count(|| core.step(&input, dt));
         allocations += n;
         engaged |= out.telemetry.fin_engaged;

@@ -19,7 +19,7 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 
 use scomber_daemon::ngc::config::{EndOfMission, HeadingFilterKind, Reaction};
 use scomber_daemon::ngc::table::wrap_pi;
-use scomber_daemon::ngc::{BODY_LENGTH_M, Command, CoreInput, EncoderReading, Waypoint};
+use scomber_daemon::ngc::{BODY_LENGTH_M, Command, EncoderReading, Waypoint};
 use scomber_daemon::vocabulary::{Fault, FinDirection, Mode, RejectReason};
 use scomber_plant::lockstep::{Lockstep, LockstepSetup, Sensed};
 use scomber_plant::studies::mission_run::start_cruise;
@@ -680,27 +680,13 @@ fn a_cut_line_is_link_down_with_zero_duties_and_the_vehicle_recovers() {
     assert!(out.tail_duty.abs() > 0.01);
 }
 
-/// The inputs the loop built on the last step, rebuilt from what its sources handed it (the
-/// link's read-back is the configured battery and temperature: the emulated driver's).
-fn rebuilt_input(setup: &LockstepSetup, sensed: &Sensed, now_s: f64) -> CoreInput {
-    CoreInput {
-        now_s,
-        imu: sensed.imu,
-        fin_encoder: sensed.fin_encoder,
-        tail_encoder: sensed.tail_encoder,
-        link_up: true,
-        battery_v: Some(setup.hardware.battery_v),
-        driver_temperature_c: Some(setup.hardware.driver_temperature_c),
-    }
-}
-
 #[test]
 fn bad_dt_is_safe_and_changes_nothing() {
     let setup = common::setup();
     let mut sim = cruising_with(&setup, 0.25);
     let mut sensed = None;
     sim.step_with(|s| sensed = Some(*s));
-    let input = rebuilt_input(&setup, &sensed.unwrap(), sim.time_s());
+    let input = common::core_input(&setup, &sensed.unwrap(), sim.time_s());
     let mut core = sim.core().clone();
     let before = core.last_output();
     let mut twin = core.clone();

@@ -4,7 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use scomber_plant::lockstep::LockstepSetup;
+use scomber_daemon::ngc::CoreInput;
+use scomber_plant::lockstep::{LockstepSetup, Sensed};
 use scomber_plant::sim_config::SimConfig;
 
 /// The repository root.
@@ -37,4 +38,19 @@ pub fn missions() -> Vec<PathBuf> {
 
 pub fn name(p: &Path) -> String {
     p.file_name().unwrap().to_string_lossy().into_owned()
+}
+
+/// The inputs the lockstep's loop built on a step, rebuilt from what its sources handed it
+/// (`Lockstep::step_with`) at `now_s`; the link's read-back is the configured battery and
+/// temperature, the emulated driver's.
+pub fn core_input(setup: &LockstepSetup, sensed: &Sensed, now_s: f64) -> CoreInput {
+    CoreInput {
+        now_s,
+        imu: sensed.imu,
+        fin_encoder: sensed.fin_encoder,
+        tail_encoder: sensed.tail_encoder,
+        link_up: true,
+        battery_v: Some(setup.hardware.battery_v),
+        driver_temperature_c: Some(setup.hardware.driver_temperature_c),
+    }
 }
