@@ -3,7 +3,6 @@
 //! [`crate::ngc`].
 
 pub mod bus_world;
-pub mod clock;
 pub mod command_log;
 pub mod config;
 pub mod control_thread;
