@@ -466,6 +466,12 @@ fn battery_low_raises_fault_and_takes_configured_action() {
                 "{}",
                 reply.message()
             );
+            // The reason names the fault, not its bit set (issue 12 item 13: "FaultSet(128)").
+            assert!(
+                reply.message().contains("battery-low") && !reply.message().contains("FaultSet"),
+                "{}",
+                reply.message()
+            );
         }
         Reaction::Warn => {
             let s = f.rig.wait_state(bound, "a later state", |s| s.stamp_ns > t);
