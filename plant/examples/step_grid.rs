@@ -1,6 +1,7 @@
 //! Heading steps of ±30°, ±90°, ±170° at 0.125-1 BL/s against the plant's own limit:
 //! `cargo run -p scomber-plant --example step_grid [configs/sim.toml]`. Prints settling time,
-//! `min_time_s`, their ratio, overshoot and fin engagements per cell.
+//! `min_time_s`, their ratio, overshoot, fin engagements and reversals per cell (the README's
+//! step table), then the worst ratio and overshoot of the grid.
 
 use scomber_plant::sim_config::SimConfig;
 use scomber_plant::studies::progress::{self, Progress};
@@ -35,19 +36,25 @@ fn main() {
         progress::wanted(false),
     );
     let mut rows = Vec::new();
+    let (mut worst_ratio, mut worst_overshoot) = (0.0f64, 0.0f64);
     for &v in &speeds {
         for &h in &headings {
             progress.say(&format!("{h} deg at {v} BL/s"));
             rows.push(match run_step(&setup, h, v, 60.0) {
-                Ok(r) => format!(
-                    "| {h} | {v} | {} | {} | {} | {:.2} | {} |",
-                    r.settling_time_s
-                        .map_or("never".into(), |x| format!("{x:.2}")),
-                    r.min_time_s.map_or("none".into(), |x| format!("{x:.2}")),
-                    r.ratio_to_min.map_or("-".into(), |x| format!("{x:.2}")),
-                    r.overshoot_deg,
-                    r.fin_engagements
-                ),
+                Ok(r) => {
+                    worst_ratio = worst_ratio.max(r.ratio_to_min.unwrap_or(f64::INFINITY));
+                    worst_overshoot = worst_overshoot.max(r.overshoot_deg);
+                    format!(
+                        "| {h} | {v} | {} | {} | {} | {:.2} | {} | {} |",
+                        r.settling_time_s
+                            .map_or("never".into(), |x| format!("{x:.2}")),
+                        r.min_time_s.map_or("none".into(), |x| format!("{x:.2}")),
+                        r.ratio_to_min.map_or("-".into(), |x| format!("{x:.2}")),
+                        r.overshoot_deg,
+                        r.fin_engagements,
+                        r.fin_reversals
+                    )
+                }
                 Err(e) => format!("| {h} | {v} | error: {e} |"),
             });
             progress.inc();
@@ -55,10 +62,12 @@ fn main() {
     }
     progress.finish();
     println!(
-        "| heading deg | speed BL/s | settle s | min s | ratio | overshoot deg | engagements |"
+        "| heading deg | speed BL/s | settle s | min s | ratio | overshoot deg | engagements | reversals |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     for row in rows {
         println!("{row}");
     }
+    println!();
+    println!("worst ratio {worst_ratio:.2}, largest overshoot {worst_overshoot:.2} deg");
 }

@@ -275,8 +275,8 @@ mod tests {
 
     /// The acceptance grid on the shipped configuration: every step of ±30°, ±90°, ±170° at
     /// 0.125-1 BL/s settles within 3x the plant's own limit with at most 5° overshoot (measured
-    /// with `cargo run -p scomber-plant --example step_grid`: ratios 1.16-1.57, overshoot
-    /// <= 4.5°).
+    /// with `cargo run -p scomber-plant --example step_grid`: ratios 1.26-2.59, overshoot
+    /// <= 3.78°; the README's step table).
     #[test]
     fn the_step_grid_converges_near_the_limit_without_overshoot() {
         let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/sim.toml");
