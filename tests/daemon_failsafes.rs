@@ -1,9 +1,9 @@
 //! scomberd's failsafes with the daemon as a real process:
 //! it starts, publishes, answers commands, reacts to each failsafe and shuts down cleanly.
 //!
-//! No plant process: the test plays the hardware itself ([`hil_support::hardware::Hardware`]:
+//! No plant process: the test plays the hardware itself ([`scomber_rig::hardware::Hardware`]:
 //! emulated Sabertooth behind a pty, ideal-motor counter files, IMU at 100 Hz) and reads the
-//! motor commands off the wire. Each test has its own bus prefix and paths (see `hil_support`).
+//! motor commands off the wire. Each test has its own bus prefix and paths (see `scomber_rig`).
 //!
 //! Bounds: every wait is bounded by a configured timeout (imu_stale_s, frozen_s, the link's
 //! telemetry/reply/backoff times) plus [`SLACK`] for a loaded 2-core machine; the only time
@@ -12,18 +12,16 @@
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
 
-mod hil_support;
-
 use std::time::{Duration, Instant};
 
-use hil_support::Rig;
-use hil_support::hardware::{CounterFile, Hardware, WireDuty};
 use scomber_daemon::bus::messages::{CommandKind, EventKind};
 use scomber_daemon::bus::{CommandRequest, Event, VehicleState};
 use scomber_daemon::ngc::config::Reaction;
-use scomber_daemon::service::clock::monotonic_ns;
 use scomber_daemon::service::config::DaemonConfig;
+use scomber_daemon::time::monotonic_ns;
 use scomber_daemon::vocabulary::{Fault, FinDirection, LinkState, Mode, RejectReason};
+use scomber_rig::Rig;
+use scomber_rig::hardware::{CounterFile, Hardware, WireDuty};
 
 /// Scheduling allowance added to every configured bound (the daemon, the player and this test
 /// are ordinary processes on a shared 2-core box).
@@ -643,4 +641,62 @@ fn sigterm_stops_motors_publishes_final_state_and_exits_zero() {
         });
     assert_eq!(s.fin_duty, 0.0, "{s:?}");
     assert_eq!(s.tail_duty, 0.0, "{s:?}");
+    // Every commanded field says stopped, not what was asked before the signal.
+    assert_eq!(s.fin_motor_hz_commanded, 0.0, "{s:?}");
+    assert_eq!(s.tail_hz_commanded, 0.0, "{s:?}");
+    assert_eq!((s.fin_engaged, s.fin_direction), (0, 0), "{s:?}");
+}
+
+/// The stall: scomberd SIGSTOPped for 300 ms (longer than `rates.max_step_s`) while the
+/// fin runs forward at +1 Hz. On the wire the fin channel never goes negative afterwards, the
+/// motors keep running, and loop-overrun is raised (reaction `warn` in configs/ngc.toml).
+#[test]
+fn a_sigstopped_daemon_does_not_reverse_the_fin_and_raises_loop_overrun() {
+    let mut f = Fixture::start("sigstop");
+    let stall = Duration::from_millis(300);
+    assert!(stall.as_secs_f64() > f.cfg.ngc.rates.max_step_s);
+    let t = monotonic_ns();
+    f.rig
+        .command(CommandRequest::manual(1.0, 1.0), COMMAND_TIMEOUT);
+    f.wait_wire(
+        COMMAND_TIMEOUT,
+        "fin forward and tail running",
+        t,
+        |fin, tail| fin.is_some_and(|d| d.duty > RUNNING_DUTY) && running(tail),
+    );
+    // The speed loops settle on the ideal motors.
+    std::thread::sleep(Duration::from_secs(1));
+    let stalled_ns = monotonic_ns();
+    let daemon = f.rig.daemon.as_mut().expect("daemon");
+    daemon.signal(libc::SIGSTOP);
+    std::thread::sleep(stall);
+    daemon.signal(libc::SIGCONT);
+    let mut seen = Vec::new();
+    f.wait_event(
+        SLACK,
+        &mut seen,
+        fault_event(EventKind::FaultRaised, Fault::LoopOverrun),
+        "loop-overrun raised",
+    );
+    // A second of the loop after the stall.
+    std::thread::sleep(Duration::from_secs(1));
+    let fin: Vec<f64> =
+        f.hw.wire_since(stalled_ns)
+            .iter()
+            .filter(|w| w.channel == 1)
+            .map(|w| w.duty)
+            .collect();
+    let min = fin.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(
+        !fin.is_empty() && min >= 0.0,
+        "fin reversed on the wire after the stall: min duty {min} over {} frames",
+        fin.len()
+    );
+    let t = monotonic_ns();
+    f.wait_wire(
+        COMMAND_TIMEOUT,
+        "still running after the stall",
+        t,
+        |fin, tail| running(fin) && running(tail),
+    );
 }

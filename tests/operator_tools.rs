@@ -8,8 +8,6 @@
 //! `target/python-venv`. Without the bindings the test FAILS: a skipped client test would let the
 //! documented Python path rot unnoticed.
 
-mod hil_support;
-
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -19,10 +17,10 @@ use core::mem::{align_of, offset_of, size_of};
 use iceoryx2::prelude::ZeroCopySend;
 use serde_json::Value;
 
-use hil_support::{Rig, bin_dir};
 use scomber_daemon::bus::{CommandReply, CommandRequest, Event, ImuSample, VehicleState};
-use scomber_daemon::service::clock::monotonic_ns;
+use scomber_daemon::time::monotonic_ns;
 use scomber_plant::hil::PlantTruth;
+use scomber_rig::{Rig, bin_dir};
 
 /// iceoryx2's notice when it looks for a config file and finds none.
 const CONFIG_NOTICE: &str = "No config file was loaded";
@@ -71,8 +69,8 @@ fn rust_layouts() -> Vec<(&'static str, Layout)> {
                 x_m, y_m, heading_setpoint_rad, speed_setpoint_bl_s, fin_motor_hz_commanded,
                 fin_motor_hz_measured, fin_crank_angle_rad, tail_hz_commanded, tail_hz_measured,
                 fin_duty, tail_duty, battery_v, fin_current_a, tail_current_a,
-                fin_driver_temperature_c, tail_driver_temperature_c, loop_period_p50_ns,
-                loop_period_p99_ns, loop_jitter_max_ns, loop_overruns, loop_count, mode,
+                fin_driver_temperature_c, tail_driver_temperature_c, loop_lateness_p50_ns,
+                loop_lateness_p99_ns, loop_lateness_max_ns, loop_overruns, loop_count, mode,
                 link_state, fault_flags, fin_direction, fin_engaged, mission_waypoint_index,
                 mission_waypoint_count, mission_complete),
         ),
