@@ -68,9 +68,10 @@ fn the_first_runs_of_the_shipped_campaign_complete_within_the_readme_bounds() {
     };
     // README "Simulation campaigns": the bounds the shipped campaign's p95 stays within.
     for (key, bound) in [
-        ("cross_track_rmse_m", 1.0),
-        ("max_cross_track_m", 3.0),
-        ("heading_rmse_deg", 17.0),
+        ("cross_track_rmse_m", 0.7),
+        ("max_cross_track_m", 1.25),
+        ("final_position_error_m", 1.2),
+        ("heading_rmse_deg", 2.0),
         ("sim_time_s", 160.0),
     ] {
         assert!(
