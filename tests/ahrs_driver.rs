@@ -1,6 +1,10 @@
 //! `scomber-ahrs` as a process: sentences written on a pty (as the sensor's USB adapter would
 //! deliver them) come out as `ImuSample`s on the bus, in the bus frames; damaged sentences are
 //! dropped without losing step; the line vanishing and returning is survived; SIGTERM exits 0.
+//! And the vehicle's whole chain as separate processes: `scomber-plant hil` presenting its IMU
+//! as a serial AHRS on a pty → `scomber-ahrs` → bus → `scomberd` → serial → the emulated
+//! Sabertooth: a commanded heading is reached by the truth, and killing the driver raises the
+//! daemon's IMU fault (the heading came through it, nowhere else).
 
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
@@ -11,14 +15,17 @@ use std::f64::consts::FRAC_PI_2;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use hil_support::{Proc, bin_dir, configs_dir};
+use hil_support::{Proc, Rig, angle_diff, bin_dir, configs_dir};
 use scomber_daemon::ahrs::line::sentence;
 use scomber_daemon::ahrs::nmea0183::{encode_hdt, encode_rot};
 use scomber_daemon::ahrs::vectornav::{Ymr, encode};
+use scomber_daemon::bus::CommandRequest;
 use scomber_daemon::bus::node::create_node;
 use scomber_daemon::bus::services::IMU_QOS;
 use scomber_daemon::bus::{ImuSample, Ipc, ServiceNames, TopicSubscriber};
 use scomber_daemon::ngc::table::wrap_pi;
+use scomber_daemon::service::clock::monotonic_ns;
+use scomber_daemon::vocabulary::{Fault, Mode};
 use scomber_plant::hil::pty::EmulatedPort;
 
 struct Setup {
@@ -191,8 +198,11 @@ fn a_missing_ahrs_table_or_a_bad_value_is_refused_before_anything_opens() {
             .output()
             .unwrap()
     };
-    let sim = configs_dir().join("sim.toml").display().to_string();
-    let out = run(format!("include = [{sim:?}]\n"));
+    // onboard.toml without its [ahrs] table (the last one), its include made absolute.
+    let text = std::fs::read_to_string(configs_dir().join("onboard.toml")).unwrap();
+    let without = &text[..text.find("\n[ahrs]").expect("onboard.toml has [ahrs]")];
+    let ngc = configs_dir().join("ngc.toml").display().to_string();
+    let out = run(without.replace("include = [\"ngc.toml\"]", &format!("include = [{ngc:?}]")));
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no [ahrs] table"));
     let onboard = configs_dir().join("onboard.toml").display().to_string();
@@ -209,4 +219,51 @@ fn a_missing_ahrs_table_or_a_bad_value_is_refused_before_anything_opens() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// The daemon steers the plant by the plant's emulated serial AHRS, read by scomber-ahrs.
+fn heading_reached_through_the_serial_ahrs(imu_output: &str) {
+    let reached = 5f64.to_radians();
+    let mut rig = Rig::with_imu_output(&format!("chain-{imu_output}"), imu_output);
+    rig.start_plant();
+    rig.start_ahrs();
+    rig.start_daemon();
+    let commanded_ns = monotonic_ns();
+    rig.command(CommandRequest::set_speed(0.25), Duration::from_secs(5));
+    rig.command(
+        CommandRequest::set_heading(FRAC_PI_2),
+        Duration::from_secs(5),
+    );
+    let state = rig.wait_state(Duration::from_secs(40), "the estimate at 90°", |s| {
+        s.stamp_ns > commanded_ns
+            && s.mode() == Some(Mode::HeadingHold)
+            && angle_diff(s.heading_rad, FRAC_PI_2).abs() < reached
+    });
+    let imu_faults =
+        Fault::ImuStale as u32 | Fault::ImuInvalid as u32 | Fault::ImuExtraPublisher as u32;
+    assert_eq!(state.fault_flags & imu_faults, 0, "{state:?}");
+    rig.wait_truth(Duration::from_secs(10), "the true heading at 90°", |t| {
+        t.stamp_ns > state.stamp_ns && angle_diff(t.heading_rad, FRAC_PI_2).abs() < reached
+    });
+    // The only IMU publisher is the driver: without it the daemon has no heading.
+    rig.ahrs
+        .as_ref()
+        .expect("scomber-ahrs running")
+        .signal(libc::SIGKILL);
+    rig.ahrs.as_mut().unwrap().wait_exit(Duration::from_secs(2));
+    rig.ahrs = None;
+    let killed_ns = monotonic_ns();
+    rig.wait_state(Duration::from_secs(5), "the IMU-stale fault", |s| {
+        s.stamp_ns > killed_ns && s.fault_flags & Fault::ImuStale as u32 != 0
+    });
+}
+
+#[test]
+fn the_daemon_steers_by_an_emulated_vn100_through_scomber_ahrs() {
+    heading_reached_through_the_serial_ahrs("vectornav");
+}
+
+#[test]
+fn the_daemon_steers_by_an_emulated_nmea_compass_through_scomber_ahrs() {
+    heading_reached_through_the_serial_ahrs("nmea");
 }

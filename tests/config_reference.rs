@@ -38,7 +38,7 @@ fn reference() -> String {
     .concat();
     format!(
         "\n\n`configs/onboard.toml`, `configs/sim.toml` (scomberd)\n\n{MARKDOWN_HEADER}{daemon}\n\
-         `[ahrs]` of `configs/onboard.toml` (scomber-ahrs, the serial AHRS driver; validated by \
+         `[ahrs]` of `configs/onboard.toml`, `configs/sim.toml` (scomber-ahrs, the serial AHRS driver; validated by \
          `scomberd --check` too, otherwise ignored by scomberd)\n\n{MARKDOWN_HEADER}{}\n\
          `[plant]` of `configs/sim.toml` (scomber-plant `hil`, `sim`, `step`; ignored by scomberd)\n\n\
          {MARKDOWN_HEADER}{}\n\

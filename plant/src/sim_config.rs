@@ -19,6 +19,7 @@ use scomber_daemon::params::{Allowed, Bound, Get, Param, check};
 use scomber_daemon::sabertooth::{Address, Channel, DriverConfig};
 use scomber_daemon::service::config::{DaemonConfig, DaemonConfigError};
 
+use crate::hil::ahrs_out::ImuOutput;
 use crate::physics::imu::ImuModel;
 use crate::physics::params::{ConfigError, VehicleParams};
 
@@ -44,6 +45,8 @@ pub struct PlantTable {
     pub driver_temperature_c: f64,
     /// IMU error model and rate.
     pub imu: ImuModel,
+    /// Where the IMU readings go: the bus, or an emulated serial AHRS on a pty.
+    pub imu_output: ImuOutput,
 }
 
 fn default_truth_rate_hz() -> f64 {
@@ -102,6 +105,26 @@ impl SimConfig {
             .try_into()
             .map_err(|e: toml::de::Error| plant_error(e.message().to_string()))?;
         plant.validate().map_err(plant_error)?;
+        if plant.imu_output != ImuOutput::Bus {
+            match &daemon.ahrs {
+                None => {
+                    return Err(plant_error(format!(
+                        "plant.imu_output = {:?} needs an [ahrs] table: the emulated AHRS's pty \
+                         goes to ahrs.device_path",
+                        plant.imu_output.name()
+                    )));
+                }
+                Some(a) if a.device_path == daemon.link.device_path => {
+                    return Err(plant_error(format!(
+                        "ahrs.device_path = {:?} is not allowed with plant.imu_output = {:?}: \
+                         it is link.device_path (the motor driver's pty)",
+                        a.device_path,
+                        plant.imu_output.name()
+                    )));
+                }
+                Some(_) => {}
+            }
+        }
         let anchor = defining_file(path, &["plant", "vehicle"], 0)
             .map_err(plant_error)?
             .unwrap_or_else(|| path.to_path_buf());
@@ -295,6 +318,13 @@ pub const PARAMS: &[Param<PlantTable>] = &[
         allowed: &[Allowed::Closed(n(-10.0), n(10.0))],
         meaning: "constant yaw-rate bias",
         get: Get::Num(|p| p.imu.yaw_rate_bias_deg_s),
+    },
+    Param {
+        key: "imu_output",
+        unit: "",
+        allowed: &[Allowed::Rule("`bus`, `vectornav` or `nmea`")],
+        meaning: "hil: `bus` publishes `ImuSample`s itself; `vectornav` (`$VNYMR`) or `nmea` (`ROT` + `HDT`) sends them as a serial AHRS on a pty at `ahrs.device_path`, for scomber-ahrs",
+        get: Get::Other,
     },
     Param {
         key: "imu.seed",

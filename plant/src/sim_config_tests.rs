@@ -111,6 +111,11 @@ fn bad_plant_values_name_key_value_and_range() {
             "[plant.imu]\nheading_noise_deg = -1.0",
             "plant.imu.heading_noise_deg = -1",
         ),
+        ("imu_output = \"serial\"", "unknown variant `serial`"),
+        (
+            "imu_output = \"nmea\"\n[ahrs]\ndevice_path = \"/tmp/scomber-sim/ttySABER\"",
+            "ahrs.device_path = \"/tmp/scomber-sim/ttySABER\" is not allowed with plant.imu_output = \"nmea\"",
+        ),
     ];
     for (line, needle) in cases {
         std::fs::write(

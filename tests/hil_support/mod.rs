@@ -172,6 +172,7 @@ pub struct Rig {
     pub plant_step: Duration,
     // Processes before the bus handles: dropped (killed) first.
     pub daemon: Option<Proc>,
+    pub ahrs: Option<Proc>,
     pub plant: Option<Proc>,
     starts: u32,
     monitor: Option<MonitorBus<Ipc>>,
@@ -184,6 +185,13 @@ pub struct Rig {
 impl Rig {
     /// Writes the config; starts nothing yet.
     pub fn new(tag: &str) -> Rig {
+        Rig::with_imu_output(tag, "bus")
+    }
+
+    /// As [`Rig::new`], the plant sending its IMU as `imu_output` (`plant.imu_output`: `bus`,
+    /// or a serial AHRS, `vectornav` or `nmea`, on a pty in the rig's directory for
+    /// [`Rig::start_ahrs`]).
+    pub fn with_imu_output(tag: &str, imu_output: &str) -> Rig {
         // The test's own log: warnings and errors; RUST_LOG still overrides.
         scomber_daemon::service::logging::init("warn");
         let unique = format!("{}-{tag}", std::process::id());
@@ -203,11 +211,13 @@ impl Rig {
         let config = dir.join("sim.toml");
         let text = format!(
             "include = [{sim:?}]\n\n[bus]\nprefix = {prefix:?}\n\n[link]\ndevice_path = {device:?}\n\n\
-             [encoder_files]\nfin_count_path = {fin:?}\ntail_count_path = {tail:?}\n",
+             [encoder_files]\nfin_count_path = {fin:?}\ntail_count_path = {tail:?}\n\n\
+             [ahrs]\ndevice_path = {ahrs:?}\n\n[plant]\nimu_output = {imu_output:?}\n",
             sim = configs_dir().join("sim.toml").display().to_string(),
             device = device.display().to_string(),
             fin = fin_count.display().to_string(),
             tail = tail_count.display().to_string(),
+            ahrs = dir.join("ttyAHRS").display().to_string(),
         );
         std::fs::write(&config, text).expect("write test config");
         // The timeouts the bounds below derive from, read back as the processes will.
@@ -224,6 +234,7 @@ impl Rig {
             fin_count,
             tail_count,
             daemon: None,
+            ahrs: None,
             plant: None,
             starts: 0,
             monitor: None,
@@ -279,6 +290,14 @@ impl Rig {
         let status = p.wait_exit(timeout);
         let log = p.log_tail(10);
         (status, log)
+    }
+
+    /// Starts `scomber-ahrs` (reading the plant's emulated AHRS when `plant.imu_output` is a
+    /// serial protocol).
+    pub fn start_ahrs(&mut self) {
+        assert!(self.ahrs.is_none(), "scomber-ahrs already running");
+        let a = self.spawn("scomber-ahrs", "scomber-ahrs", &[]);
+        self.ahrs = Some(a);
     }
 
     /// Starts `scomberd` and waits until it publishes a state with the link up.
@@ -423,9 +442,13 @@ impl Rig {
 
     /// Panics (with the log) if a process we expect to run has exited.
     fn check_alive(&mut self) {
-        for p in [self.plant.as_mut(), self.daemon.as_mut()]
-            .into_iter()
-            .flatten()
+        for p in [
+            self.plant.as_mut(),
+            self.ahrs.as_mut(),
+            self.daemon.as_mut(),
+        ]
+        .into_iter()
+        .flatten()
         {
             if let Some(c) = p.child.as_mut()
                 && let Ok(Some(status)) = c.try_wait()
@@ -443,6 +466,7 @@ impl Drop for Rig {
     fn drop(&mut self) {
         // Children first (Proc::drop kills and reaps), then our bus ports, then the files.
         self.daemon.take();
+        self.ahrs.take();
         self.plant.take();
         self.monitor.take();
         self.truth.take();

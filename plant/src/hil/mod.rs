@@ -8,13 +8,17 @@
 //! - [`truth`]: the ground-truth payload and its publisher/subscriber.
 //! - [`counters`]: the emulated Linux counter `count` files.
 //! - [`pty`]: the driver's serial port (a pty behind a symlink).
+//! - [`ahrs_out`]: the emulated serial AHRS's sentences (VectorNav `$VNYMR`, NMEA `ROT`/`HDT`);
+//!   [`imu_sink`]: where IMU readings go (the bus, or that AHRS on a pty).
 //! - [`signals`], [`run`]: the real-time shell (`scomber-plant hil`; SIGTERM/SIGINT stop it,
 //!   SIGUSR1 pulls/plugs the emulated serial cable).
 //!
 //! The cross-process suite is `tests/hil_closed_loop.rs` in the root package.
 
+pub mod ahrs_out;
 pub mod core;
 pub mod counters;
+pub mod imu_sink;
 pub mod pty;
 pub mod run;
 pub mod signals;

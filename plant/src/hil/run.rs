@@ -10,11 +10,12 @@
 
 use std::path::Path;
 
-use scomber_daemon::bus::{BusError, ImuPublisherBus, ImuSample, Ipc, cleanup_stale_resources};
+use scomber_daemon::bus::{BusError, Ipc, cleanup_stale_resources};
 use scomber_daemon::time::{monotonic_ns, sleep_until_ns};
 
 use super::core::HilCore;
 use super::counters::CounterWriter;
+use super::imu_sink::ImuSink;
 use super::pty::EmulatedPort;
 use super::signals;
 use super::truth::{TruthPublisher, truth_service_name};
@@ -98,7 +99,7 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
     }
     let mut core = HilCore::new(&cfg)?;
     let prefix = &cfg.daemon.bus.prefix;
-    let mut imu_bus = ImuPublisherBus::<Ipc>::open(prefix, "scomber-plant-imu")?;
+    let mut imu_sink = ImuSink::open(&cfg)?;
     // One truth publisher per prefix: a second plant stops here, before touching the pty or
     // the counter files of the first.
     let mut truth_bus =
@@ -124,7 +125,7 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
         pty = %port.slave_path().display(),
         fin_count = %counters.fin_path().display(),
         tail_count = %counters.tail_path().display(),
-        imu = %format!("{prefix}/imu"),
+        imu = %imu_sink.describe(prefix),
         truth = %truth_service_name(prefix),
         step_s = cfg.plant.step_s,
         "scomber-plant hil running"
@@ -184,14 +185,13 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
 
         let out = core.tick(now_s);
         health.dropped_s += out.dropped_s;
-        if let Some(r) = out.imu {
-            let sample = ImuSample::new(woke_ns, r.heading_rad, r.yaw_rate_rad_s, true);
-            if let Err(e) = imu_bus.publish(&sample) {
-                if health.publish_errors == 0 {
-                    tracing::warn!("IMU publish failed: {e}");
-                }
-                health.publish_errors += 1;
+        if let Some(r) = out.imu
+            && let Err(e) = imu_sink.send(woke_ns, &r)
+        {
+            if health.publish_errors == 0 {
+                tracing::warn!("IMU output failed: {e}");
             }
+            health.publish_errors += 1;
         }
         if let Some((fin, tail)) = out.counters {
             counters.update(fin, tail);
@@ -211,7 +211,7 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
                 &core,
                 now_s,
                 &health,
-                imu_bus.published(),
+                imu_sink.sent(),
                 counters.stats(),
                 step_ns,
             );
@@ -222,7 +222,7 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
     drop(port);
     drop(counters);
     drop(truth_bus);
-    drop(imu_bus);
+    drop(imu_sink);
     tracing::info!("scomber-plant hil stopped");
     Ok(())
 }
