@@ -12,6 +12,7 @@
 //! - [`ngc`]: navigation, guidance, control and fin/tail-drive scheduling as plain structs
 //!   stepped with measurements and `dt`; no clocks, no I/O.
 //! - [`service`]: the imperative shell: clocks, control thread, encoder files, systemd.
+//! - [`signals`]: the one flag-setting signal handler installer of the shells.
 //! - [`time`]: `CLOCK_MONOTONIC` and [`time::Mono`], the instant type simulated time can drive.
 //! - [`ctl`]: scomberctl, the operator tool (command line, mission files, views).
 //! - [`params`]: parameter tables (key, unit, range, meaning) behind validation and the README.
@@ -29,5 +30,6 @@ pub mod ngc;
 pub mod params;
 pub mod sabertooth;
 pub mod service;
+pub mod signals;
 pub mod time;
 pub mod vocabulary;

@@ -34,22 +34,7 @@ extern "C" fn on_stop_signal(_signal: libc::c_int) {
 
 /// Installs a handler for SIGTERM and SIGINT that only sets the flag [`stop_requested`] reads.
 pub fn install_stop_signals() -> std::io::Result<()> {
-    for signal in [libc::SIGTERM, libc::SIGINT] {
-        // SAFETY: a zeroed sigaction with a plain handler that only stores an atomic; the
-        // handler is an `extern "C" fn(c_int)` as SA_SIGINFO is not set.
-        let rc = unsafe {
-            let mut action: libc::sigaction = std::mem::zeroed();
-            action.sa_sigaction =
-                on_stop_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
-            action.sa_flags = libc::SA_RESTART;
-            libc::sigemptyset(&mut action.sa_mask);
-            libc::sigaction(signal, &action, std::ptr::null_mut())
-        };
-        if rc != 0 {
-            return Err(std::io::Error::last_os_error());
-        }
-    }
-    Ok(())
+    crate::signals::install_handler(&[libc::SIGTERM, libc::SIGINT], on_stop_signal)
 }
 
 pub fn stop_requested() -> bool {

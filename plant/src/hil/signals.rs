@@ -21,21 +21,10 @@ extern "C" fn on_signal(signal: libc::c_int) {
 
 /// Installs the handler for SIGTERM, SIGINT and SIGUSR1.
 pub fn install() -> std::io::Result<()> {
-    for signal in [libc::SIGTERM, libc::SIGINT, libc::SIGUSR1] {
-        // SAFETY: a zeroed sigaction with a plain handler that only stores an atomic; the
-        // handler is an `extern "C" fn(c_int)` as SA_SIGINFO is not set.
-        let rc = unsafe {
-            let mut action: libc::sigaction = std::mem::zeroed();
-            action.sa_sigaction = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
-            action.sa_flags = libc::SA_RESTART;
-            libc::sigemptyset(&mut action.sa_mask);
-            libc::sigaction(signal, &action, std::ptr::null_mut())
-        };
-        if rc != 0 {
-            return Err(std::io::Error::last_os_error());
-        }
-    }
-    Ok(())
+    scomber_daemon::signals::install_handler(
+        &[libc::SIGTERM, libc::SIGINT, libc::SIGUSR1],
+        on_signal,
+    )
 }
 
 /// `true` once SIGTERM or SIGINT arrived.
