@@ -214,6 +214,9 @@ fn the_pty_vanishing_and_returning_is_survived() {
         "the daemon noticing the line is gone",
         |s| s.stamp_ns > gone_ns && link_state_from_u32(s.link_state) != Some(LinkState::Up),
     );
+    // Down long enough for several reconnect attempts (backoff from 100 ms: 100 + 200 + 400 +
+    // 800 ms), each failing to open the missing device.
+    std::thread::sleep(Duration::from_millis(1600));
 
     // The pty comes back (a new plant): the daemon reconnects and control resumes.
     rig.start_plant();
@@ -221,6 +224,19 @@ fn the_pty_vanishing_and_returning_is_survived() {
     rig.wait_state(Duration::from_secs(15), "the link back up", |s| {
         s.stamp_ns > back_ns && link_state_from_u32(s.link_state) == Some(LinkState::Up)
     });
+    // The failed opens are said at warn, once for the one error they all had (not once per
+    // attempt, and not only at debug level).
+    let log = rig.daemon.as_ref().expect("daemon").log_tail(100_000);
+    let open_warnings: Vec<&str> = log
+        .lines()
+        .filter(|l| l.contains("WARN") && l.contains("(retrying with backoff)"))
+        .collect();
+    assert_eq!(
+        open_warnings.len(),
+        1,
+        "one warning for the repeated open error, got:\n{}",
+        open_warnings.join("\n")
+    );
     rig.command(
         CommandRequest::set_mode(Mode::HeadingHold),
         Duration::from_secs(10),
