@@ -296,12 +296,13 @@ mod tests {
         writer.update(77, -3);
         let mut seen = (String::new(), String::new());
         for _ in 0..500 {
-            // The two files are written one after the other: wait for both.
+            // The two files are written one after the other, and the write is counted after
+            // both: wait for the files and the count.
             seen = (
                 std::fs::read_to_string(&fin).unwrap_or_default(),
                 std::fs::read_to_string(&tail).unwrap_or_default(),
             );
-            if seen.0 == "77\n" && seen.1 == "-3\n" {
+            if seen.0 == "77\n" && seen.1 == "-3\n" && writer.stats().0 >= 1 {
                 break;
             }
             std::thread::sleep(std::time::Duration::from_millis(2));
