@@ -3,7 +3,6 @@
 //! bus or the Zenoh session cannot be opened.
 
 use std::io::IsTerminal;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use clap::Parser;
@@ -41,12 +40,6 @@ fn rate(text: &str) -> Result<f64, String> {
     }
 }
 
-static STOP: AtomicBool = AtomicBool::new(false);
-
-extern "C" fn request_stop(_signal: libc::c_int) {
-    STOP.store(true, Ordering::Relaxed);
-}
-
 /// How often the bus is polled, and the longest a stop request waits.
 const POLL: Duration = Duration::from_millis(5);
 
@@ -61,16 +54,8 @@ fn main() {
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
         )
         .init();
-    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
-    unsafe {
-        libc::signal(
-            libc::SIGINT,
-            request_stop as *const () as libc::sighandler_t,
-        );
-        libc::signal(
-            libc::SIGTERM,
-            request_stop as *const () as libc::sighandler_t,
-        );
+    if let Err(e) = scomber_daemon::signals::install_stop_handler() {
+        eprintln!("scomber-gateway: cannot install the SIGINT/SIGTERM handler: {e}");
     }
     let code = match run(&args) {
         Ok(()) => 0,
@@ -119,7 +104,7 @@ fn run(args: &Args) -> Result<(), Failure> {
     );
     let mut forwarder = Forwarder::new(args.state_rate_hz);
     let mut published = 0u64;
-    while !STOP.load(Ordering::Relaxed) {
+    while !scomber_daemon::signals::stop_requested() {
         let states = bus.states().map_err(|e| runtime("vehicle bus", &e))?;
         let events = bus.events().map_err(|e| runtime("vehicle bus", &e))?;
         for message in forwarder.step(monotonic_ns(), &states, &events) {

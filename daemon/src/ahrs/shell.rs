@@ -12,10 +12,10 @@
 //! - SIGTERM, SIGINT: exit 0 at the next read timeout (≤ [`READ_TIMEOUT`]).
 
 use std::io::Read;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use crate::bus::{ImuPublisherBus, Ipc, monotonic_ns};
+use crate::signals::stop_requested;
 
 use super::assemble::SampleAssembler;
 use super::config::AhrsConfig;
@@ -25,21 +25,6 @@ use super::decoder::{AhrsDecoder, Decoded, DecoderStats};
 pub const READ_TIMEOUT: Duration = Duration::from_millis(50);
 /// Least time between two counter reports in the log.
 pub const STATS_LOG_PERIOD: Duration = Duration::from_secs(10);
-
-static STOP: AtomicBool = AtomicBool::new(false);
-
-extern "C" fn on_stop_signal(_signal: libc::c_int) {
-    STOP.store(true, Ordering::Release);
-}
-
-/// Installs a handler for SIGTERM and SIGINT that only sets the flag [`stop_requested`] reads.
-pub fn install_stop_signals() -> std::io::Result<()> {
-    crate::signals::install_handler(&[libc::SIGTERM, libc::SIGINT], on_stop_signal)
-}
-
-pub fn stop_requested() -> bool {
-    STOP.load(Ordering::Acquire)
-}
 
 /// What the driver did, reported at exit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -43,7 +43,7 @@ fn main() -> ExitCode {
         println!("scomber-ahrs: {} is valid", args.config.display());
         return ExitCode::SUCCESS;
     }
-    if let Err(e) = shell::install_stop_signals() {
+    if let Err(e) = scomber_daemon::signals::install_stop_handler() {
         eprintln!("scomber-ahrs: cannot install signal handlers: {e}");
         return ExitCode::FAILURE;
     }

@@ -1,16 +1,9 @@
 //! scomberctl: watch and command scomberd over the shared-memory bus. See `scomberctl --help`.
 
 use std::io::IsTerminal;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::Parser;
 use scomber_daemon::ctl::{Cli, Io, run};
-
-static STOP: AtomicBool = AtomicBool::new(false);
-
-extern "C" fn request_stop(_signal: libc::c_int) {
-    STOP.store(true, Ordering::Relaxed);
-}
 
 fn main() {
     let cli = Cli::parse();
@@ -25,16 +18,8 @@ fn main() {
         )
         .init();
     // SIGINT/SIGTERM end the monitor cleanly (ports and node released, nothing stale).
-    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
-    unsafe {
-        libc::signal(
-            libc::SIGINT,
-            request_stop as *const () as libc::sighandler_t,
-        );
-        libc::signal(
-            libc::SIGTERM,
-            request_stop as *const () as libc::sighandler_t,
-        );
+    if let Err(e) = scomber_daemon::signals::install_stop_handler() {
+        eprintln!("scomberctl: cannot install the SIGINT/SIGTERM handler: {e}");
     }
     let stdout = std::io::stdout();
     let out_is_terminal = stdout.is_terminal();
@@ -45,7 +30,7 @@ fn main() {
         &mut Io {
             out: &mut out,
             err: &mut err,
-            stop: &STOP,
+            stop: &scomber_daemon::signals::STOP_REQUESTED,
             out_is_terminal,
         },
     );

@@ -3,7 +3,6 @@
 //! 0 done, 2 no such vehicle heard in time (or a usage error), 4 Zenoh failure.
 
 use std::io::Write;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand};
@@ -56,12 +55,6 @@ enum ShoreCommand {
     },
 }
 
-static STOP: AtomicBool = AtomicBool::new(false);
-
-extern "C" fn request_stop(_signal: libc::c_int) {
-    STOP.store(true, Ordering::Relaxed);
-}
-
 enum Failure {
     Usage(String),
     NotHeard(String),
@@ -70,16 +63,8 @@ enum Failure {
 
 fn main() {
     let cli = Cli::parse();
-    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
-    unsafe {
-        libc::signal(
-            libc::SIGINT,
-            request_stop as *const () as libc::sighandler_t,
-        );
-        libc::signal(
-            libc::SIGTERM,
-            request_stop as *const () as libc::sighandler_t,
-        );
+    if let Err(e) = scomber_daemon::signals::install_stop_handler() {
+        eprintln!("scomber-shore: cannot install the SIGINT/SIGTERM handler: {e}");
     }
     let code = match run(&cli) {
         Ok(()) => 0,
@@ -141,7 +126,7 @@ fn run(cli: &Cli) -> Result<(), Failure> {
                 .map_err(zenoh)?;
             let started = Instant::now();
             let mut heard = false;
-            while !STOP.load(Ordering::Relaxed) {
+            while !scomber_daemon::signals::stop_requested() {
                 while let Some(e) = events.try_recv().map_err(zenoh)? {
                     print(json_of(&e).unwrap_or(Value::Null).to_string());
                 }
@@ -167,7 +152,7 @@ fn run(cli: &Cli) -> Result<(), Failure> {
                 .map_err(zenoh)?;
             let mut fleet = Fleet::default();
             let end = Instant::now() + Duration::from_millis(*listen_ms);
-            while !STOP.load(Ordering::Relaxed) {
+            while !scomber_daemon::signals::stop_requested() {
                 let left = end.saturating_duration_since(Instant::now());
                 if left.is_zero() {
                     break;
