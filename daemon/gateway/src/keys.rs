@@ -1,4 +1,5 @@
-//! Zenoh key expressions of one vehicle: `scomber/<vehicle-id>/state` and `.../events`.
+//! Zenoh key expressions of one vehicle: `scomber/<vehicle-id>/state`, `.../events` and
+//! `.../command`.
 
 /// First chunk of every Scomber key expression.
 pub const ROOT: &str = "scomber";
@@ -21,6 +22,8 @@ pub struct VehicleKeys {
     pub state: String,
     /// Events, JSON: `scomber/<id>/events`.
     pub events: String,
+    /// Commands (the gateway's queryable), JSON: `scomber/<id>/command`.
+    pub command: String,
 }
 
 impl VehicleKeys {
@@ -39,6 +42,7 @@ impl VehicleKeys {
             vehicle_id: id.to_string(),
             state: format!("{ROOT}/{id}/state"),
             events: format!("{ROOT}/{id}/events"),
+            command: format!("{ROOT}/{id}/command"),
         })
     }
 }
@@ -66,6 +70,8 @@ mod tests {
         let k = VehicleKeys::new("fish-2").unwrap();
         assert_eq!(k.state, "scomber/fish-2/state");
         assert_eq!(k.events, "scomber/fish-2/events");
+        assert_eq!(k.command, "scomber/fish-2/command");
+        assert_eq!(vehicle_of(&k.command), None, "not a state or events key");
         assert_eq!(vehicle_of(&k.state), Some("fish-2"));
         assert_eq!(vehicle_of(&k.events), Some("fish-2"));
         assert_eq!(vehicle_of("scomber/a/b/state"), None);

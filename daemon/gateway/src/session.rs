@@ -55,3 +55,122 @@ impl ZenohArgs {
         Ok(config)
     }
 }
+
+/// What secures a session that may take commands (see [`command_transport`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CommandTransport {
+    /// `transport/link/tls/enable_mtls`: shore must present a certificate of the CA.
+    pub mtls: bool,
+    /// `access_control/enabled`: Zenoh's access control filters messages by subject.
+    pub access_control: bool,
+}
+
+fn strings(value: &serde_json::Value, out: &mut Vec<String>) {
+    match value {
+        serde_json::Value::String(s) => out.push(s.clone()),
+        serde_json::Value::Array(a) => a.iter().for_each(|v| strings(v, out)),
+        // A mode-dependent value: `{"router": [...], "peer": [...]}`.
+        serde_json::Value::Object(m) => m.values().for_each(|v| strings(v, out)),
+        _ => {}
+    }
+}
+
+/// Whether `config` lets a gateway take commands: Zenoh may open and accept TLS links only
+/// (`transport/link/protocols` is `["tls"]`) and every listen and connect endpoint is
+/// `tls/...`. The error says what is missing. (The certificates themselves are Zenoh's to
+/// check: a TLS endpoint without them does not open.)
+pub fn command_transport(config: &zenoh::Config) -> Result<CommandTransport, String> {
+    let get = |key: &str| {
+        config
+            .get_json(key)
+            .ok()
+            .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
+            .unwrap_or(serde_json::Value::Null)
+    };
+    let protocols = get("transport/link/protocols");
+    if protocols != serde_json::json!(["tls"]) {
+        return Err(format!(
+            "commands need TLS-only links: set transport/link/protocols to [\"tls\"] in the \
+             Zenoh config (it is {protocols})"
+        ));
+    }
+    let mut endpoints = Vec::new();
+    strings(&get("listen/endpoints"), &mut endpoints);
+    strings(&get("connect/endpoints"), &mut endpoints);
+    if let Some(plain) = endpoints.iter().find(|e| !e.starts_with("tls/")) {
+        return Err(format!(
+            "commands need TLS on every endpoint: {plain} is not tls/..."
+        ));
+    }
+    Ok(CommandTransport {
+        mtls: get("transport/link/tls/enable_mtls") == serde_json::Value::Bool(true),
+        access_control: get("access_control/enabled") == serde_json::Value::Bool(true),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config(pairs: &[(&str, &str)]) -> zenoh::Config {
+        let mut c = zenoh::Config::default();
+        for (key, value) in pairs {
+            c.insert_json5(key, value).unwrap();
+        }
+        c
+    }
+
+    #[test]
+    fn commands_need_tls_only_links_on_every_endpoint() {
+        let err = command_transport(&config(&[])).unwrap_err();
+        assert!(err.contains("transport/link/protocols"), "{err}");
+        let tls = ("transport/link/protocols", r#"["tls"]"#);
+        let err = command_transport(&config(&[
+            ("transport/link/protocols", r#"["tls", "tcp"]"#),
+            ("listen/endpoints", r#"["tls/127.0.0.1:7447"]"#),
+        ]))
+        .unwrap_err();
+        assert!(err.contains("TLS-only"), "{err}");
+        let err = command_transport(&config(&[
+            tls,
+            (
+                "listen/endpoints",
+                r#"["tls/127.0.0.1:7447", "tcp/0.0.0.0:7448"]"#,
+            ),
+        ]))
+        .unwrap_err();
+        assert!(err.contains("tcp/0.0.0.0:7448 is not tls"), "{err}");
+        let err = command_transport(&config(&[
+            tls,
+            ("listen/endpoints", "[]"),
+            ("connect/endpoints", r#"{"peer": ["tcp/10.0.0.1:7447"]}"#),
+        ]))
+        .unwrap_err();
+        assert!(err.contains("tcp/10.0.0.1:7447"), "{err}");
+        // Zenoh's default listen endpoint (a peer's `tcp/[::]:0`) counts too.
+        let err = command_transport(&config(&[tls])).unwrap_err();
+        assert!(err.contains("tcp/[::]:0 is not tls"), "{err}");
+        assert_eq!(
+            command_transport(&config(&[
+                tls,
+                ("listen/endpoints", r#"["tls/0.0.0.0:7447"]"#)
+            ])),
+            Ok(CommandTransport {
+                mtls: false,
+                access_control: false
+            })
+        );
+        assert_eq!(
+            command_transport(&config(&[
+                tls,
+                ("listen/endpoints", r#"["tls/0.0.0.0:7447"]"#),
+                ("transport/link/tls/enable_mtls", "true"),
+                ("access_control/enabled", "true"),
+            ])),
+            Ok(CommandTransport {
+                mtls: true,
+                access_control: true
+            })
+        );
+    }
+}

@@ -252,6 +252,15 @@ fn the_shore_tool_sees_two_vehicles_through_their_gateways() {
         "{state}"
     );
 
+    // Commands are off without an allow-list: the gateway says so, nothing reaches the bus.
+    let out = shore_tool(&[pa, pb], &["stop", "--vehicle", "fish-a"]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    assert!(
+        String::from_utf8_lossy(&out.stdout)
+            .contains("rejected by the gateway (commands-disabled)"),
+        "{out:?}"
+    );
+
     let out = shore_tool(
         &[pa, pb],
         &["--timeout-ms", "1500", "status", "--vehicle", "fish-c"],
@@ -261,4 +270,29 @@ fn the_shore_tool_sees_two_vehicles_through_their_gateways() {
 
     assert!(ga.stop().success());
     assert!(gb.stop().success());
+}
+
+/// An allow-list over plain TCP: the gateway refuses to start (exit 2) and says what is missing.
+#[test]
+fn commands_without_tls_are_refused_at_start() {
+    let out = Command::new(env!("CARGO_BIN_EXE_scomber-gateway"))
+        .args(["--prefix", "scomber-gw-notls", "--vehicle-id", "fish-1"])
+        .args(["--listen", "tcp/127.0.0.1:0", "--allow-command", "stop"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--allow-command: commands need TLS-only links"),
+        "{err}"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_scomber-gateway"))
+        .args(["--vehicle-id", "fish-1", "--allow-command", "self-destruct"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("is not a command kind"),
+        "{out:?}"
+    );
 }

@@ -192,17 +192,19 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(())
     }
 
+    /// Writes `data`, logged at `log_time` (CLOCK_REALTIME ns), published at `stamp_ns`.
     fn write(
         &mut self,
         channel: u16,
         sequence: u32,
+        log_time: u64,
         stamp_ns: u64,
         data: &Value,
     ) -> Result<(), RecordError> {
         let header = mcap::records::MessageHeader {
             channel_id: channel,
             sequence,
-            log_time: wall_time_of(stamp_ns),
+            log_time,
             publish_time: stamp_ns,
         };
         self.writer
@@ -218,14 +220,45 @@ impl<W: Write + Seek> Recorder<W> {
         self.states += 1;
         let (channel, seq) = (self.state_channel, self.states);
         let message = schema::recorded(&view::state_json(state));
-        self.write(channel, seq, state.stamp_ns, &message)
+        self.write(
+            channel,
+            seq,
+            wall_time_of(state.stamp_ns),
+            state.stamp_ns,
+            &message,
+        )
     }
 
     pub fn event(&mut self, event: &Event) -> Result<(), RecordError> {
         self.events += 1;
         let (channel, seq) = (self.events_channel, self.events);
         let message = schema::recorded(&view::event_json(event));
-        self.write(channel, seq, event.stamp_ns, &message)
+        self.write(
+            channel,
+            seq,
+            wall_time_of(event.stamp_ns),
+            event.stamp_ns,
+            &message,
+        )
+    }
+
+    /// A state already in its recorded form, received from another machine (a gateway's
+    /// `scomber/<id>/state`): logged at the wall-clock time it arrived here, since its
+    /// `stamp_ns` is the vehicle's CLOCK_MONOTONIC, not this machine's.
+    pub fn recorded_state(&mut self, message: &Value) -> Result<(), RecordError> {
+        self.states += 1;
+        let (channel, seq) = (self.state_channel, self.states);
+        let stamp_ns = message["stamp_ns"].as_u64().unwrap_or(0);
+        self.write(channel, seq, realtime_ns(), stamp_ns, message)
+    }
+
+    /// An event already in its recorded form, received from another machine (see
+    /// [`Self::recorded_state`]).
+    pub fn recorded_event(&mut self, message: &Value) -> Result<(), RecordError> {
+        self.events += 1;
+        let (channel, seq) = (self.events_channel, self.events);
+        let stamp_ns = message["stamp_ns"].as_u64().unwrap_or(0);
+        self.write(channel, seq, realtime_ns(), stamp_ns, message)
     }
 
     /// (states, events) written so far.
@@ -536,5 +569,46 @@ mod tests {
         assert_eq!(logged.len(), 1);
         let age_s = wall_now.saturating_sub(logged[0]) as f64 * 1e-9;
         assert!((age_s - 10.0).abs() < 5.0, "logged {age_s} s ago");
+    }
+
+    #[test]
+    fn a_message_from_another_machine_is_written_as_it_came_and_logged_on_arrival() {
+        let mut buf = std::io::Cursor::new(Vec::new());
+        let mut rec = Recorder::new(&mut buf, "mem".to_string()).expect("writer");
+        // The vehicle's monotonic clock: unrelated to this machine's.
+        let state = schema::recorded(&view::state_json(&VehicleState {
+            stamp_ns: 7,
+            sequence: 3,
+            ..VehicleState::unknown()
+        }));
+        let event = schema::recorded(&view::event_json(&Event::mode_changed(
+            5,
+            crate::vocabulary::Mode::Idle,
+            crate::vocabulary::Mode::Manual,
+        )));
+        let before = realtime_ns();
+        rec.recorded_state(&state).expect("write");
+        rec.recorded_event(&event).expect("write");
+        assert_eq!(rec.finish().expect("finish"), (1, 1));
+        let after = realtime_ns();
+        let bytes = buf.into_inner();
+        let messages: Vec<(u64, u64, Value)> = mcap::MessageStream::new(&bytes)
+            .expect("stream")
+            .map(|m| m.expect("message"))
+            .map(|m| {
+                let data = serde_json::from_slice(&m.data).expect("json");
+                (m.log_time, m.publish_time, data)
+            })
+            .collect();
+        assert_eq!(messages.len(), 2);
+        assert_eq!(messages[0].2, state);
+        assert_eq!(messages[1].2, event);
+        assert_eq!((messages[0].1, messages[1].1), (7, 5));
+        for (logged, _, _) in &messages {
+            assert!(
+                (before..=after).contains(logged),
+                "{before} {logged} {after}"
+            );
+        }
     }
 }

@@ -7,7 +7,8 @@
 //! nothing), [`bus_latency`] (iceoryx2 vs UDP loopback to monitor processes), [`sensor_actuator`]
 //! (IMU publication to the motor frame's last byte on the pseudo-serial line), [`plant_speed`]
 //! (real-time factor of the vehicle model, Table 3 sweep wall time), [`footprint`] (CPU share
-//! and resident memory). Nothing here is a model: this is measurement plumbing (an imperative
+//! and resident memory), [`zenoh_path`] (the Zenoh gateway: state age at shore, the daemon's
+//! loop with and without it, its CPU and memory). Nothing here is a model: this is measurement plumbing (an imperative
 //! shell); the pure parts (percentiles, table, `/proc` parsing) are unit-tested.
 
 pub mod alloc_check;
@@ -21,6 +22,7 @@ pub mod plant_speed;
 pub mod sensor_actuator;
 pub mod stats;
 pub mod table;
+pub mod zenoh_path;
 
 /// How big a run is: `full` is the documented run, `quick` a smoke run with tiny sample counts.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -11,7 +11,7 @@ use scomber_bench::monitor_child::{self, Transport};
 use scomber_bench::table::{self, Row, Value};
 use scomber_bench::{
     Sizes, alloc_check, bus_latency, daemon, footprint, loop_timing, machine, plant_speed,
-    sensor_actuator,
+    sensor_actuator, zenoh_path,
 };
 use scomber_plant::studies::progress::{self, Progress};
 use scomber_rig::alloc::CountingAlloc;
@@ -93,14 +93,14 @@ fn main() -> ExitCode {
         Ok(v) => rows.extend(v),
         Err(e) => rows.push(failed(name, &e)),
     };
-    let progress = Progress::new(5, "scomber-bench", "parts", progress::wanted(false));
+    let progress = Progress::new(6, "scomber-bench", "parts", progress::wanted(false));
     let stage = |done: u64, name: &str| {
         // The stage line stays on stderr for logs; the bar is for a terminal.
         if progress.is_shown() {
             progress.set(done);
             progress.say(name);
         } else {
-            eprintln!("scomber-bench: {}/5 {name}", done + 1);
+            eprintln!("scomber-bench: {}/6 {name}", done + 1);
         }
     };
     stage(0, "control-loop timing");
@@ -120,6 +120,8 @@ fn main() -> ExitCode {
     stage(3, "plant speed");
     step("plant speed", plant_speed::run(&sizes));
     step("footprint", foot);
+    stage(5, "zenoh gateway");
+    step("zenoh gateway", zenoh_path::run(&scomberd, &sizes));
     progress.finish();
     println!();
     print!("{}", table::render(&rows));

@@ -1,12 +1,19 @@
-//! scomber-shore: the shore side of scomber-gateway: `status`, `monitor` and `fleet` over Zenoh
-//! (what `scomberctl` does over shared memory on the vehicle). Exit codes as scomberctl's:
-//! 0 done, 2 no such vehicle heard in time (or a usage error), 4 Zenoh failure.
+//! scomber-shore: the shore side of scomber-gateway: `status`, `monitor`, `fleet`, `record` and
+//! the commands (`stop`, `heading`, `speed`, `mode`, `manual`, `mission`) over Zenoh (what
+//! `scomberctl` does over shared memory on the vehicle). Exit codes as scomberctl's: 0 done /
+//! accepted, 1 rejected (by the daemon or the gateway), 2 no such vehicle heard or no reply in
+//! time (or a usage error), 3 bad input (mission file, recording file), 4 Zenoh failure.
 
 use std::io::Write;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand};
-use scomber_daemon::bus::monotonic_ns;
+use scomber_daemon::bus::{CommandRequest, monotonic_ns};
+use scomber_daemon::ctl::ModeArg;
+use scomber_daemon::ctl::record::Recorder;
+use scomber_daemon::mission_file::Mission;
+use scomber_gateway::command;
 use scomber_gateway::fleet::Fleet;
 use scomber_gateway::keys::{self, VehicleKeys};
 use scomber_gateway::session::ZenohArgs;
@@ -20,7 +27,7 @@ use zenoh::sample::Sample;
 struct Cli {
     #[command(flatten)]
     zenoh: ZenohArgs,
-    /// How long to wait for the first state, ms.
+    /// How long to wait for the first state or a command's reply, ms.
     #[arg(long, global = true, default_value_t = 5000)]
     timeout_ms: u64,
     #[command(subcommand)]
@@ -53,11 +60,65 @@ enum ShoreCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Record one vehicle's states and events to an MCAP file, as `scomberctl record` does,
+    /// until Ctrl-C / SIGTERM (or `--max-states`); the file is finished and valid.
+    Record {
+        #[arg(long)]
+        vehicle: String,
+        #[arg(long)]
+        out: PathBuf,
+        /// Stop after this many states.
+        #[arg(long)]
+        max_states: Option<u64>,
+    },
+    /// Stop both motors, park the fins, mode idle.
+    Stop {
+        #[arg(long)]
+        vehicle: String,
+    },
+    /// Hold heading DEG (degrees, counter-clockwise from world +x).
+    Heading {
+        #[arg(long)]
+        vehicle: String,
+        #[arg(allow_negative_numbers = true)]
+        deg: f64,
+    },
+    /// Set the speed setpoint, body lengths per second.
+    Speed {
+        #[arg(long)]
+        vehicle: String,
+        #[arg(allow_negative_numbers = true)]
+        bl_s: f64,
+    },
+    /// Switch mode.
+    Mode {
+        #[arg(long)]
+        vehicle: String,
+        mode: ModeArg,
+    },
+    /// Drive the motors directly (mode manual).
+    Manual {
+        #[arg(long)]
+        vehicle: String,
+        /// Fin-drive motor frequency, Hz; sign = direction (+ port / counter-clockwise).
+        #[arg(long, allow_negative_numbers = true)]
+        fin_hz: f64,
+        /// Tail-beat frequency, Hz.
+        #[arg(long, allow_negative_numbers = true)]
+        tail_hz: f64,
+    },
+    /// Upload a mission file (TOML: [[waypoint]] x_m = .. y_m = ..).
+    Mission {
+        #[arg(long)]
+        vehicle: String,
+        file: PathBuf,
+    },
 }
 
 enum Failure {
     Usage(String),
     NotHeard(String),
+    BadInput(String),
     Zenoh(String),
 }
 
@@ -67,10 +128,14 @@ fn main() {
         eprintln!("scomber-shore: cannot install the SIGINT/SIGTERM handler: {e}");
     }
     let code = match run(&cli) {
-        Ok(()) => 0,
+        Ok(code) => code,
         Err(Failure::Usage(e) | Failure::NotHeard(e)) => {
             eprintln!("scomber-shore: {e}");
             2
+        }
+        Err(Failure::BadInput(e)) => {
+            eprintln!("scomber-shore: {e}");
+            3
         }
         Err(Failure::Zenoh(e)) => {
             eprintln!("scomber-shore: {e}");
@@ -85,8 +150,90 @@ fn json_of(sample: &Sample) -> Option<Value> {
     serde_json::from_str(&text).ok()
 }
 
-fn run(cli: &Cli) -> Result<(), Failure> {
+/// The bus request of a command subcommand (checked before any network), `None` for the others.
+fn request_of(command: &ShoreCommand) -> Result<Option<(&str, CommandRequest)>, Failure> {
+    Ok(Some(match command {
+        ShoreCommand::Stop { vehicle } => (vehicle, CommandRequest::stop()),
+        ShoreCommand::Heading { vehicle, deg } => {
+            (vehicle, CommandRequest::set_heading(deg.to_radians()))
+        }
+        ShoreCommand::Speed { vehicle, bl_s } => (vehicle, CommandRequest::set_speed(*bl_s)),
+        ShoreCommand::Mode { vehicle, mode } => (vehicle, CommandRequest::set_mode((*mode).into())),
+        ShoreCommand::Manual {
+            vehicle,
+            fin_hz,
+            tail_hz,
+        } => (vehicle, CommandRequest::manual(*fin_hz, *tail_hz)),
+        ShoreCommand::Mission { vehicle, file } => {
+            let bad =
+                |e: String| Failure::BadInput(format!("mission file {}: {e}", file.display()));
+            let mission = Mission::load(file).map_err(|e| bad(e.to_string()))?;
+            let waypoints = mission.waypoint_pairs().ok_or_else(|| {
+                bad(
+                    "heading-leg missions are operator scripts; only [[waypoint]] missions \
+                     upload"
+                        .to_string(),
+                )
+            })?;
+            let request = CommandRequest::upload_mission(&waypoints)
+                .map_err(|_| bad(format!("{} waypoints", waypoints.len())))?;
+            (vehicle, request)
+        }
+        ShoreCommand::Status { .. }
+        | ShoreCommand::Monitor { .. }
+        | ShoreCommand::Fleet { .. }
+        | ShoreCommand::Record { .. } => return Ok(None),
+    }))
+}
+
+/// Sends `request` to `vehicle`'s gateway and prints its reply; the exit code.
+fn send(
+    session: &zenoh::Session,
+    vehicle: &str,
+    request: &CommandRequest,
+    timeout: Duration,
+    print: &mut dyn FnMut(String),
+) -> Result<i32, Failure> {
+    let zenoh = |e: zenoh::Error| Failure::Zenoh(format!("zenoh: {e}"));
+    let keys = VehicleKeys::new(vehicle).map_err(|e| Failure::Usage(e.to_string()))?;
+    let payload = command::request_json(request)
+        .ok_or_else(|| Failure::Usage("a command's numbers must be finite".to_string()))?;
+    let replies = session
+        .get(&keys.command)
+        .payload(payload.to_string())
+        .timeout(timeout)
+        .wait()
+        .map_err(zenoh)?;
+    // The first answer: one gateway serves a vehicle id.
+    while let Ok(reply) = replies.recv() {
+        let Ok(sample) = reply.result() else {
+            continue;
+        };
+        let answer = json_of(sample).unwrap_or(Value::Null);
+        let accepted = answer["accepted"].as_bool().unwrap_or(false);
+        let message = answer["message"].as_str().unwrap_or("");
+        print(if accepted {
+            format!("accepted: {message}")
+        } else {
+            format!(
+                "rejected by the {} ({}): {message}",
+                answer["by"].as_str().unwrap_or("?"),
+                answer["reason"].as_str().unwrap_or("?")
+            )
+        });
+        return Ok(if accepted { 0 } else { 1 });
+    }
+    Err(Failure::NotHeard(format!(
+        "no reply from vehicle {vehicle:?} within {} ms (is its gateway running and reachable, \
+         and does its access control let this client query {}?)",
+        timeout.as_millis(),
+        keys.command
+    )))
+}
+
+fn run(cli: &Cli) -> Result<i32, Failure> {
     let config = cli.zenoh.config().map_err(Failure::Usage)?;
+    let request = request_of(&cli.command)?;
     let zenoh = |e: zenoh::Error| Failure::Zenoh(format!("zenoh: {e}"));
     let session = zenoh::open(config).wait().map_err(zenoh)?;
     let timeout = Duration::from_millis(cli.timeout_ms);
@@ -96,6 +243,9 @@ fn run(cli: &Cli) -> Result<(), Failure> {
         let _ = writeln!(out, "{line}");
         let _ = out.flush();
     };
+    if let Some((vehicle, request)) = request {
+        return send(&session, vehicle, &request, timeout, &mut print);
+    }
     match &cli.command {
         ShoreCommand::Status { vehicle, json } => {
             let keys = VehicleKeys::new(vehicle).map_err(|e| Failure::Usage(e.to_string()))?;
@@ -172,8 +322,58 @@ fn run(cli: &Cli) -> Result<(), Failure> {
                 rows.iter().for_each(|r| print(r.text()));
             }
         }
+        ShoreCommand::Record {
+            vehicle,
+            out,
+            max_states,
+        } => {
+            let keys = VehicleKeys::new(vehicle).map_err(|e| Failure::Usage(e.to_string()))?;
+            let states = session
+                .declare_subscriber(&keys.state)
+                .wait()
+                .map_err(zenoh)?;
+            let events = session
+                .declare_subscriber(&keys.events)
+                .wait()
+                .map_err(zenoh)?;
+            let first = states
+                .recv_timeout(timeout)
+                .map_err(zenoh)?
+                .ok_or_else(|| not_heard(vehicle, timeout))?;
+            let bad =
+                |e: scomber_daemon::ctl::record::RecordError| Failure::BadInput(e.to_string());
+            let mut recorder = Recorder::create(out).map_err(bad)?;
+            let limit = max_states.unwrap_or(u64::MAX);
+            let mut next = Some(first);
+            while !scomber_daemon::signals::stop_requested()
+                && u64::from(recorder.counts().0) < limit
+            {
+                while let Some(e) = events.try_recv().map_err(zenoh)? {
+                    if let Some(event) = json_of(&e) {
+                        recorder.recorded_event(&event).map_err(bad)?;
+                    }
+                }
+                if let Some(state) = next.take().as_ref().and_then(json_of) {
+                    recorder.recorded_state(&state).map_err(bad)?;
+                }
+                next = states
+                    .recv_timeout(Duration::from_millis(50))
+                    .map_err(zenoh)?;
+            }
+            let (n_states, n_events) = recorder.finish().map_err(bad)?;
+            print(format!(
+                "recorded {n_states} states and {n_events} events to {}",
+                out.display()
+            ));
+        }
+        ShoreCommand::Stop { .. }
+        | ShoreCommand::Heading { .. }
+        | ShoreCommand::Speed { .. }
+        | ShoreCommand::Mode { .. }
+        | ShoreCommand::Manual { .. }
+        | ShoreCommand::Mission { .. } => {}
     }
-    Ok(())
+    Ok(0)
 }
 
 fn not_heard(vehicle: &str, timeout: Duration) -> Failure {
