@@ -88,10 +88,31 @@ fn a_commanded_heading_is_reached_on_the_bus_and_in_the_truth() {
         .expect("config")
         .plant
         .battery_v;
-    rig.wait_state(
+    let later = rig.wait_state(
         Duration::from_secs(5),
         "battery and tail encoder in the state",
         |s| (s.battery_v - battery_v).abs() < 0.11 && s.tail_hz_measured > 0.3,
+    );
+
+    // Each state names the plant's IMU sample its tick used: one taken before the state, and
+    // newer samples in later states.
+    let first = rig.wait_state(Duration::from_secs(5), "a state", |s| {
+        s.stamp_ns > later.stamp_ns
+    });
+    let second = rig.wait_state(
+        Duration::from_secs(5),
+        "a state with a newer IMU sample",
+        |s| s.imu_sequence_used > first.imu_sequence_used,
+    );
+    for s in [&first, &second] {
+        assert!(
+            s.imu_sequence_used > 0 && s.imu_stamp_used_ns > 0 && s.imu_stamp_used_ns <= s.stamp_ns,
+            "{s:?}"
+        );
+    }
+    assert!(
+        second.imu_stamp_used_ns > first.imu_stamp_used_ns,
+        "{second:?}"
     );
 
     // Clean stops: scomberd on SIGTERM stops the motors itself (no serial timeout needed) and

@@ -72,7 +72,9 @@ fn rust_layouts() -> Vec<(&'static str, Layout)> {
                 fin_driver_temperature_c, tail_driver_temperature_c, loop_lateness_p50_ns,
                 loop_lateness_p99_ns, loop_lateness_max_ns, loop_overruns, loop_count, mode,
                 link_state, fault_flags, fin_direction, fin_engaged, mission_waypoint_index,
-                mission_waypoint_count, mission_complete),
+                mission_waypoint_count, mission_complete, imu_sequence_used, imu_stamp_used_ns,
+                position_sigma_x_m, position_sigma_y_m, speed_scale, position_fixes_accepted,
+                position_fixes_rejected),
         ),
         (
             "Event",

@@ -119,8 +119,8 @@ class ImuSample(_Payload):
 class VehicleState(_Payload):
     """``<prefix>/state``: scomberd's view of the vehicle (NaN = unknown)."""
 
-    TYPE_NAME = "scomber::bus::VehicleState::v2"
-    PYTHON_STRUCT_FORMAT = "<QQ19d5Q3Ii4I"
+    TYPE_NAME = "scomber::bus::VehicleState::v3"
+    PYTHON_STRUCT_FORMAT = "<QQ19d5Q3Ii4I2Q3d2I"
     _fields_ = (
         _fields(ctypes.c_uint64, "stamp_ns sequence")
         + _fields(
@@ -141,6 +141,9 @@ class VehicleState(_Payload):
             ctypes.c_uint32,
             "fin_engaged mission_waypoint_index mission_waypoint_count mission_complete",
         )
+        + _fields(ctypes.c_uint64, "imu_sequence_used imu_stamp_used_ns")
+        + _fields(ctypes.c_double, "position_sigma_x_m position_sigma_y_m speed_scale")
+        + _fields(ctypes.c_uint32, "position_fixes_accepted position_fixes_rejected")
     )
 
     def mode_name(self) -> Optional[str]:

@@ -271,7 +271,7 @@ fn a_service_created_with_other_limits_is_reported_with_its_limits_and_holders()
     assert_eq!(problem, "DoesNotSupportRequestedAmountOfSubscribers");
     assert!(existing.contains("max_subscribers 2,"), "{existing}");
     assert!(
-        existing.contains("payload scomber::bus::VehicleState::v2 (240 bytes)"),
+        existing.contains("payload scomber::bus::VehicleState::v3 (288 bytes)"),
         "{existing}"
     );
     let holder = format!("node \"python-tool\" (pid {})", std::process::id());

@@ -468,6 +468,7 @@ impl Lockstep {
                 heading_rad: r.heading_rad,
                 yaw_rate_rad_s: r.yaw_rate_rad_s,
                 valid: true,
+                sequence: 0,
             }),
             fin_encoder: EncoderReading::Count(fin),
             tail_encoder: EncoderReading::Count(tail),

@@ -65,7 +65,7 @@ impl ImuSample {
 /// Speeds are in body lengths per second (BL = 0.8 m), the unit operators command in.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("scomber::bus::VehicleState::v2")]
+#[type_name("scomber::bus::VehicleState::v3")]
 pub struct VehicleState {
     /// CLOCK_MONOTONIC time of this state, ns.
     pub stamp_ns: u64,
@@ -141,11 +141,27 @@ pub struct VehicleState {
     pub mission_waypoint_count: u32,
     /// 1 once the last waypoint was reached.
     pub mission_complete: u32,
+
+    /// Bus sequence number of the newest IMU sample this state's estimate used (0: none yet).
+    /// Equal in consecutive states when no new sample arrived between their ticks.
+    pub imu_sequence_used: u64,
+    /// That sample's `stamp_ns` (0: none yet).
+    pub imu_stamp_used_ns: u64,
+    /// 1σ of the estimated position along world x, m (NaN: not estimated).
+    pub position_sigma_x_m: f64,
+    /// 1σ of the estimated position along world y, m (NaN: not estimated).
+    pub position_sigma_y_m: f64,
+    /// Estimated ratio of the true speed to the manoeuvring map's speed (1: map taken as exact).
+    pub speed_scale: f64,
+    /// Position fixes fused into the estimate since start.
+    pub position_fixes_accepted: u32,
+    /// Position fixes refused since start (outliers, stale, non-finite).
+    pub position_fixes_rejected: u32,
 }
 
 impl VehicleState {
     /// Python `struct` format (little-endian, no padding) of this payload.
-    pub const PYTHON_STRUCT_FORMAT: &'static str = "<QQ19d5Q3Ii4I";
+    pub const PYTHON_STRUCT_FORMAT: &'static str = "<QQ19d5Q3Ii4I2Q3d2I";
 
     /// A state with every measured quantity unknown (NaN) and everything else zero/idle.
     pub fn unknown() -> Self {
@@ -165,6 +181,9 @@ impl VehicleState {
             tail_current_a: f64::NAN,
             fin_driver_temperature_c: f64::NAN,
             tail_driver_temperature_c: f64::NAN,
+            position_sigma_x_m: f64::NAN,
+            position_sigma_y_m: f64::NAN,
+            speed_scale: f64::NAN,
             ..Default::default()
         }
     }

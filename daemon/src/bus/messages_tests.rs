@@ -65,6 +65,8 @@ fn field_offsets_follow_the_documented_order() {
         offset_of!(VehicleState, fin_direction),
         16 + 19 * 8 + 5 * 8 + 12
     );
+    assert_eq!(offset_of!(VehicleState, imu_sequence_used), 240);
+    assert_eq!(offset_of!(VehicleState, position_fixes_rejected), 284);
     assert_eq!(offset_of!(CommandRequest, waypoints), 48);
     assert_eq!(offset_of!(CommandRequest, kind), 48 + MAX_WAYPOINTS * 16);
     assert_eq!(offset_of!(CommandReply, message), 32);
@@ -84,8 +86,9 @@ fn type_names_are_versioned_and_distinct() {
         ]
     };
     for (i, n) in names.iter().enumerate() {
-        // v2: VehicleState's loop fields became wake lateness (they were named period/jitter).
-        let version = if i == 1 { "::v2" } else { "::v1" };
+        // VehicleState v2: its loop fields became wake lateness (they were named period/jitter);
+        // v3: the IMU sample used, the position's uncertainty and the fix counts were appended.
+        let version = if i == 1 { "::v3" } else { "::v1" };
         assert!(
             n.starts_with("scomber::bus::") && n.ends_with(version),
             "{n}"
@@ -236,7 +239,7 @@ fn sizes_are_the_documented_ones() {
     use core::mem::{align_of, size_of};
     // These numbers are in bus/README.md for third-party decoders.
     assert_eq!(size_of::<ImuSample>(), 40);
-    assert_eq!(size_of::<VehicleState>(), 240);
+    assert_eq!(size_of::<VehicleState>(), 288);
     assert_eq!(size_of::<Event>(), 40);
     assert_eq!(size_of::<CommandRequest>(), 1088);
     assert_eq!(size_of::<CommandReply>(), 160);

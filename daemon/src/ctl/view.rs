@@ -61,6 +61,17 @@ pub fn state_json(s: &VehicleState) -> Value {
         "speed_bl_s": num(s.speed_bl_s),
         "x_m": num(s.x_m),
         "y_m": num(s.y_m),
+        "position_sigma_x_m": num(s.position_sigma_x_m),
+        "position_sigma_y_m": num(s.position_sigma_y_m),
+        "speed_scale": num(s.speed_scale),
+        "position_fixes": {
+            "accepted": s.position_fixes_accepted,
+            "rejected": s.position_fixes_rejected,
+        },
+        "imu_used": {
+            "sequence": s.imu_sequence_used,
+            "stamp_ns": s.imu_stamp_used_ns,
+        },
         "heading_setpoint_rad": num(s.heading_setpoint_rad),
         "heading_setpoint_deg": num(s.heading_setpoint_rad.to_degrees()),
         "speed_setpoint_bl_s": num(s.speed_setpoint_bl_s),
@@ -182,7 +193,9 @@ pub fn reply_text(reply: &CommandReply) -> String {
 }
 
 fn opt(v: f64, decimals: usize, unit: &str) -> String {
-    if v.is_finite() {
+    if v.is_finite() && unit.is_empty() {
+        format!("{v:.decimals$}")
+    } else if v.is_finite() {
         format!("{v:.decimals$} {unit}")
     } else {
         "—".to_string()
@@ -207,10 +220,11 @@ pub fn state_lines(s: &VehicleState) -> Vec<String> {
     }
     let mut lines = vec![
         format!(
-            "mode {:<12}  state #{}  t={:.3} s",
+            "mode {:<12}  state #{}  t={:.3} s  imu #{}",
             mode_name(s.mode),
             s.sequence,
-            s.stamp_ns as f64 * 1e-9
+            s.stamp_ns as f64 * 1e-9,
+            s.imu_sequence_used
         ),
         format!(
             "heading {:>8}  setpoint {:>8}  yaw rate {:>9}",
@@ -224,6 +238,14 @@ pub fn state_lines(s: &VehicleState) -> Vec<String> {
             opt(s.speed_setpoint_bl_s, 2, "BL/s"),
             opt(s.x_m, 2, "m"),
             opt(s.y_m, 2, "m")
+        ),
+        format!(
+            "nav    σ x/y {:>7}/{:>9}  speed ×{:>6}  fixes {} ok {} refused",
+            opt(s.position_sigma_x_m, 2, ""),
+            opt(s.position_sigma_y_m, 2, "m"),
+            opt(s.speed_scale, 3, ""),
+            s.position_fixes_accepted,
+            s.position_fixes_rejected,
         ),
         format!(
             "fin    {:<7} {:<9} {:>8} (meas. {:>8})  crank {:>7}  duty {:>5}",
@@ -372,6 +394,14 @@ mod tests {
             mission_waypoint_index: 63,
             mission_waypoint_count: 64,
             mission_complete: 0,
+            // 115 days of samples at 100 Hz; σ of a vehicle lost for hours.
+            imu_sequence_used: 999_999_999,
+            imu_stamp_used_ns: 99_999_999_999_999,
+            position_sigma_x_m: 9999.99,
+            position_sigma_y_m: 9999.99,
+            speed_scale: -9.999,
+            position_fixes_accepted: 99_999,
+            position_fixes_rejected: 99_999,
         }
     }
 

@@ -723,6 +723,14 @@ impl Core {
             mission_complete: self.mission_complete,
             cross_track_m: self.cross_track_m,
             loop_overrun_s: 0.0,
+            imu_sequence_used: input.imu.map_or(0, |m| m.sequence),
+            imu_stamp_used_s: input.imu.map_or(f64::NAN, |m| m.stamp_s),
+            // Dead reckoning alone: no uncertainty model and no fixes yet.
+            position_sigma_x_m: f64::NAN,
+            position_sigma_y_m: f64::NAN,
+            speed_scale: 1.0,
+            position_fixes_accepted: 0,
+            position_fixes_rejected: 0,
         }
     }
 }

@@ -206,6 +206,7 @@ mod tests {
             heading_rad: wrap_pi(h),
             yaw_rate_rad_s: r,
             valid: true,
+            sequence: 0,
         }
     }
 

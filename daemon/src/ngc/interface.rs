@@ -109,6 +109,18 @@ pub struct Telemetry {
     /// Length of this step when it overran `rates.max_step_s`, s (0 otherwise): the core
     /// restarted its speed loops from the measured speeds, and the shell logs that decision.
     pub loop_overrun_s: f64,
+    /// Bus sequence number of the newest IMU sample this step used (0: none yet, or no bus).
+    pub imu_sequence_used: u64,
+    /// That sample's stamp, s (NaN: none yet).
+    pub imu_stamp_used_s: f64,
+    /// 1σ of the estimated x and y, m (NaN: not estimated).
+    pub position_sigma_x_m: f64,
+    pub position_sigma_y_m: f64,
+    /// Estimated true speed / manoeuvring-map speed (1: the map taken as exact).
+    pub speed_scale: f64,
+    /// Position fixes fused / refused since start.
+    pub position_fixes_accepted: u32,
+    pub position_fixes_rejected: u32,
 }
 
 /// Duties for the motor driver plus telemetry.

@@ -43,6 +43,8 @@ pub struct ImuMeasurement {
     pub yaw_rate_rad_s: f64,
     /// The sensor's own validity flag.
     pub valid: bool,
+    /// Bus sequence number of the sample (0 where there is no bus, e.g. the lockstep).
+    pub sequence: u64,
 }
 
 /// Result of checking the latest IMU sample.
@@ -398,6 +400,7 @@ mod tests {
             heading_rad: wrap_pi(h),
             yaw_rate_rad_s: r,
             valid: true,
+            sequence: 0,
         }
     }
 
@@ -568,6 +571,7 @@ mod fit_tests {
                     heading_rad: wrap_pi(h0 + amp * (w * t).sin()),
                     yaw_rate_rad_s: r0 + amp * w * (w * t).cos(),
                     valid: true,
+                    sequence: 0,
                 };
                 filt.push(&m, win, f);
                 let settled = t > win + 0.1 && !(5.0..5.0 + win + 0.1).contains(&t);

@@ -83,6 +83,7 @@ impl<S: Service> ControlWorld for BusWorld<S> {
                 heading_rad: s.heading_rad,
                 yaw_rate_rad_s: s.yaw_rate_rad_s,
                 valid: s.is_usable(),
+                sequence: s.sequence,
             }),
             // The core sees no new sample and raises IMU stale after its timeout.
             Err(e) => {

@@ -22,6 +22,10 @@ pub const CAPACITY: usize = 64;
 
 /// One thing to publish.
 #[derive(Debug, Clone, Copy)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "sent by value through the array-backed channel: boxing the state would allocate on the control thread"
+)]
 pub enum Outgoing {
     State(VehicleState),
     Event(Event),

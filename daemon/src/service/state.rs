@@ -93,6 +93,23 @@ pub fn vehicle_state(
         mission_waypoint_index: tel.waypoint_index,
         mission_waypoint_count: tel.waypoints_total,
         mission_complete: u32::from(tel.mission_complete),
+        imu_sequence_used: tel.imu_sequence_used,
+        imu_stamp_used_ns: stamp_s_to_ns(tel.imu_stamp_used_s),
+        position_sigma_x_m: tel.position_sigma_x_m,
+        position_sigma_y_m: tel.position_sigma_y_m,
+        speed_scale: tel.speed_scale,
+        position_fixes_accepted: tel.position_fixes_accepted,
+        position_fixes_rejected: tel.position_fixes_rejected,
+    }
+}
+
+/// A monotonic stamp in seconds back to the bus's nanoseconds (0 for NaN / negative: none).
+/// Exact to the nanosecond while `stamp_s` × 2^-52 < 0.5 ns, i.e. for about 25 days of uptime.
+fn stamp_s_to_ns(stamp_s: f64) -> u64 {
+    if stamp_s.is_finite() && stamp_s > 0.0 {
+        (stamp_s * 1e9).round() as u64
+    } else {
+        0
     }
 }
 

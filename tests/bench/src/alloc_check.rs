@@ -78,6 +78,7 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
                 heading_rad: heading,
                 yaw_rate_rad_s: 0.0,
                 valid: true,
+                sequence: 0,
             }),
             fin_encoder: EncoderReading::Count(fin.round() as i64),
             tail_encoder: EncoderReading::Count(tail.round() as i64),
