@@ -112,25 +112,7 @@ fn request_for(cli: &Cli) -> Result<Option<CommandRequest>, Failure> {
         CtlCommand::Mode { mode } => CommandRequest::set_mode((*mode).into()),
         CtlCommand::Manual { fin_hz, tail_hz } => CommandRequest::manual(*fin_hz, *tail_hz),
         CtlCommand::Stop => CommandRequest::stop(),
-        CtlCommand::Mission { file } => {
-            let mission = Mission::load(file).map_err(|e| Failure::BadInput(e.to_string()))?;
-            let waypoints = mission.waypoint_pairs().ok_or_else(|| {
-                Failure::BadInput(format!(
-                    "mission file {}: heading-leg missions are operator scripts (run them with \
-                     `scomber-plant sim`); scomberctl uploads [[waypoint]] missions",
-                    file.display()
-                ))
-            })?;
-            CommandRequest::upload_mission(&waypoints).map_err(|r| {
-                Failure::BadInput(format!(
-                    "mission file {}: {} waypoints is {}: 1..={} per mission",
-                    file.display(),
-                    waypoints.len(),
-                    r.name(),
-                    crate::bus::messages::MAX_WAYPOINTS
-                ))
-            })?
-        }
+        CtlCommand::Mission { file } => mission_request(file).map_err(Failure::BadInput)?,
         CtlCommand::Monitor { .. }
         | CtlCommand::Status { .. }
         | CtlCommand::Faults { .. }
@@ -140,6 +122,28 @@ fn request_for(cli: &Cli) -> Result<Option<CommandRequest>, Failure> {
             return Ok(None);
         }
     }))
+}
+
+/// The upload request of the mission file `file` (scomberctl's and scomber-shore's `mission`),
+/// or what is wrong with it.
+pub fn mission_request(file: &std::path::Path) -> Result<CommandRequest, String> {
+    let mission = Mission::load(file).map_err(|e| e.to_string())?;
+    let waypoints = mission.waypoint_pairs().ok_or_else(|| {
+        format!(
+            "mission file {}: heading-leg missions are operator scripts (run them with \
+             `scomber-plant sim`); only [[waypoint]] missions upload",
+            file.display()
+        )
+    })?;
+    CommandRequest::upload_mission(&waypoints).map_err(|r| {
+        format!(
+            "mission file {}: {} waypoints is {}: 1..={} per mission",
+            file.display(),
+            waypoints.len(),
+            r.name(),
+            crate::bus::messages::MAX_WAYPOINTS
+        )
+    })
 }
 
 fn run_inner(cli: &Cli, io: &mut Io<'_>) -> Result<i32, Failure> {

@@ -12,7 +12,6 @@ use clap::{Parser, Subcommand};
 use scomber_daemon::bus::{CommandRequest, monotonic_ns};
 use scomber_daemon::ctl::ModeArg;
 use scomber_daemon::ctl::record::Recorder;
-use scomber_daemon::mission_file::Mission;
 use scomber_gateway::command;
 use scomber_gateway::fleet::Fleet;
 use scomber_gateway::keys::{self, VehicleKeys};
@@ -164,21 +163,10 @@ fn request_of(command: &ShoreCommand) -> Result<Option<(&str, CommandRequest)>, 
             fin_hz,
             tail_hz,
         } => (vehicle, CommandRequest::manual(*fin_hz, *tail_hz)),
-        ShoreCommand::Mission { vehicle, file } => {
-            let bad =
-                |e: String| Failure::BadInput(format!("mission file {}: {e}", file.display()));
-            let mission = Mission::load(file).map_err(|e| bad(e.to_string()))?;
-            let waypoints = mission.waypoint_pairs().ok_or_else(|| {
-                bad(
-                    "heading-leg missions are operator scripts; only [[waypoint]] missions \
-                     upload"
-                        .to_string(),
-                )
-            })?;
-            let request = CommandRequest::upload_mission(&waypoints)
-                .map_err(|_| bad(format!("{} waypoints", waypoints.len())))?;
-            (vehicle, request)
-        }
+        ShoreCommand::Mission { vehicle, file } => (
+            vehicle,
+            scomber_daemon::ctl::run::mission_request(file).map_err(Failure::BadInput)?,
+        ),
         ShoreCommand::Status { .. }
         | ShoreCommand::Monitor { .. }
         | ShoreCommand::Fleet { .. }
