@@ -111,7 +111,9 @@ impl FinDrive {
         // With θ̈ = 0 the kinematics carry γ̈ = g'' ω², so the fin loads contain the
         // added-mass ω² term; the structural one is added here.
         let kin0 = self.mechanism.kinematics(crank_rad, crank_rate_rad_s, 0.0);
-        let loads0 = self.fins.loads(&kin0, surge_m_s, yaw_rate_rad_s);
+        // The drag does not depend on the crank acceleration: evaluated once for both passes.
+        let drag = self.fins.drag(&kin0, surge_m_s, yaw_rate_rad_s);
+        let loads0 = self.fins.loads_with(&drag, &kin0);
         let j_eff = self.inertia_at(&kin0);
         let motor_torque_nm = self.motor.output_torque_nm(duty, crank_rate_rad_s);
         let structural_coupling = self.fins.structural_yaw_inertia_kg_m2()
@@ -121,13 +123,8 @@ impl FinDrive {
             * crank_rate_rad_s;
         let crank_accel_rad_s2 =
             (motor_torque_nm - loads0.crank_load_torque_nm - structural_coupling) / j_eff;
-        let loads = self.loads(
-            crank_rad,
-            crank_rate_rad_s,
-            crank_accel_rad_s2,
-            surge_m_s,
-            yaw_rate_rad_s,
-        );
+        let kin = kin0.at_crank_accel(crank_rate_rad_s, crank_accel_rad_s2);
+        let loads = self.fins.loads_with(&drag, &kin);
         FinDriveEval {
             crank_accel_rad_s2,
             loads,
@@ -212,6 +209,47 @@ mod tests {
             }
         }
         out
+    }
+
+    #[test]
+    fn one_drag_evaluation_gives_the_bits_of_two_full_load_evaluations() {
+        // `evaluate` loads the fin state at two crank accelerations from one drag
+        // evaluation; the result must be bit for bit the two full `Fins::loads` calls it
+        // replaced (the lockstep's results depend on it), for both laws.
+        for law in [FinLaw::corrected(), FinLaw::paper()] {
+            let d = FinDrive::with_law(
+                &crate::physics::mechanism::tests::paper_params(),
+                &crate::physics::fin::tests::paper_fin(),
+                &crate::physics::motor::tests::fin_motor(),
+                &WaterParams {
+                    density_kg_m3: 998.0,
+                },
+                law,
+            )
+            .expect("drive builds");
+            for k in 0..400 {
+                let th = f64::from(k) * 0.0731 - 3.0;
+                let w = f64::from(k % 37) * 1.3 - 20.0;
+                let duty = f64::from(k % 11) / 5.0 - 1.0;
+                let (surge, r) = (f64::from(k % 7) * 0.05, f64::from(k % 5) * 0.1 - 0.2);
+                let e = d.evaluate(th, w, duty, surge, r);
+                let kin0 = d.mechanism.kinematics(th, w, 0.0);
+                let loads0 = d.fins.loads(&kin0, surge, r);
+                let motor = d.motor.output_torque_nm(duty, w);
+                let coupling = d.fins.structural_yaw_inertia_kg_m2()
+                    * kin0.dyaw_dtheta
+                    * kin0.d2yaw_dtheta2
+                    * w
+                    * w;
+                let accel = (motor - loads0.crank_load_torque_nm - coupling) / d.inertia_at(&kin0);
+                assert_eq!(
+                    e.crank_accel_rad_s2.to_bits(),
+                    accel.to_bits(),
+                    "θ {th} ω {w}"
+                );
+                assert_eq!(e.loads, d.loads(th, w, accel, surge, r), "θ {th} ω {w}");
+            }
+        }
     }
 
     #[test]

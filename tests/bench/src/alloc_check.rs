@@ -2,7 +2,8 @@
 //! by the `scomber-bench` binary) counts allocations made on the calling thread while it drives
 //! the daemon's real shell tick, `ControlLoop::<Ipc>::tick` (IMU receive from the bus, two
 //! counter-file reads, link status copy, command service, `Core::step`, duty hand-over to a real
-//! `LinkHandle`, state translation and publish), in heading hold, after a warm-up; and, as the
+//! `LinkHandle`, state translation and publish), in heading hold against the bench's weaving IMU
+//! ([`super::weave`], which the daemon's IMU plausibility checks accept), after a warm-up; and, as the
 //! baseline, `Core::step` alone on the same inputs (tests/ngc_alloc.rs asserts 0 there).
 //! Times are simulated (`now_ns` advances 10 ms per tick, no sleeping).
 
@@ -59,8 +60,9 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
         write_count_atomically(&paths.fin_count, fin.round() as i64).map_err(|e| e.to_string())?;
         write_count_atomically(&paths.tail_count, tail.round() as i64)
             .map_err(|e| e.to_string())?;
-        let heading = if (k / 300) % 2 == 0 { -0.5 } else { 0.5 };
-        imu.publish(&ImuSample::new(now, heading, 0.0, true))
+        // A weave the IMU checks accept; the fin reverses every half period (3 s).
+        let (heading, rate) = super::weave::at(k as f64 * TICK_NS as f64 * 1e-9);
+        imu.publish(&ImuSample::new(now, heading, rate, true))
             .map_err(|e| e.to_string())?;
         if k == 5 || k == 7 {
             // Served by the tick (the reply is lost: nobody waits, the tick runs later).
@@ -76,7 +78,7 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
             imu: Some(ImuMeasurement {
                 stamp_s: now as f64 * 1e-9,
                 heading_rad: heading,
-                yaw_rate_rad_s: 0.0,
+                yaw_rate_rad_s: rate,
                 valid: true,
                 sequence: 0,
             }),

@@ -41,8 +41,8 @@ impl Footprint {
         })
     }
 
-    /// Ends the window: CPU share (%) and RSS (MiB) rows.
-    pub fn finish(self) -> Vec<Row> {
+    /// Ends the window: CPU share (%) and RSS (MiB) rows; `load` says what the daemon did.
+    pub fn finish(self, load: &str) -> Vec<Row> {
         let wall_s = self.started.elapsed().as_secs_f64();
         let share = |pid: u32, c0: Option<f64>| match (c0, cpu_seconds(pid)) {
             (Some(a), Some(b)) if wall_s > 0.0 => Value::Scalar((b - a) / wall_s * 100.0),
@@ -52,8 +52,7 @@ impl Footprint {
         let tp = self.ticker.pid();
         vec![
             Row {
-                figure: "scomberd CPU share (100 Hz control, 50 Hz state, IMU 100 Hz, link up)"
-                    .into(),
+                figure: format!("scomberd CPU share ({load})"),
                 value: share(self.daemon_pid, self.daemon_cpu0),
                 baseline_name: "process waking at 100 Hz, nothing else".into(),
                 baseline: share(tp, self.ticker_cpu0),

@@ -5,7 +5,8 @@
 //! Scenarios, one file each: [`loop_timing`] (scomberd's 100 Hz loop vs a plain
 //! `clock_nanosleep` thread, idle and loaded), [`alloc_check`] (the shell's tick allocates
 //! nothing), [`bus_latency`] (iceoryx2 vs UDP loopback to monitor processes), [`sensor_actuator`]
-//! (IMU publication to the motor frame's last byte on the pseudo-serial line), [`plant_speed`]
+//! (IMU publication, or an operator command, to the motor frame's last byte on the pseudo-serial
+//! line), [`plant_speed`]
 //! (real-time factor of the vehicle model, Table 3 sweep wall time), [`footprint`] (CPU share
 //! and resident memory). Nothing here is a model: this is measurement plumbing (an imperative
 //! shell); the pure parts (percentiles, table, `/proc` parsing) are unit-tested.
@@ -14,6 +15,7 @@ pub mod alloc_check;
 pub mod bus_latency;
 pub mod daemon;
 pub mod footprint;
+pub mod imu_wake;
 pub mod loop_timing;
 pub mod machine;
 pub mod monitor_child;
@@ -21,6 +23,7 @@ pub mod plant_speed;
 pub mod sensor_actuator;
 pub mod stats;
 pub mod table;
+pub mod weave;
 
 /// How big a run is: `full` is the documented run, `quick` a smoke run with tiny sample counts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,8 +33,10 @@ pub struct Sizes {
     pub loop_phase_s: f64,
     /// Messages per bus-latency scenario.
     pub bus_messages: usize,
-    /// Heading flips in the sensor-to-actuator scenario.
+    /// Heading setpoint steps in the sensor-to-actuator scenario's command phase.
     pub flips: usize,
+    /// Length of its pipeline phase, s.
+    pub pipeline_s: f64,
     /// Simulated seconds of the plant-speed run.
     pub plant_sim_s: f64,
     /// Run the whole Table 3 sweep (else only its first motor frequency column).
@@ -45,6 +50,7 @@ impl Sizes {
         loop_phase_s: 10.5,
         bus_messages: 2000,
         flips: 20,
+        pipeline_s: 20.0,
         plant_sim_s: 20.0,
         full_sweep: true,
         alloc_ticks: 5000,
@@ -53,6 +59,7 @@ impl Sizes {
         loop_phase_s: 1.0,
         bus_messages: 50,
         flips: 2,
+        pipeline_s: 1.0,
         plant_sim_s: 0.5,
         full_sweep: false,
         alloc_ticks: 200,

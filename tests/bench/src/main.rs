@@ -10,8 +10,8 @@ use clap::Parser;
 use scomber_bench::monitor_child::{self, Transport};
 use scomber_bench::table::{self, Row, Value};
 use scomber_bench::{
-    Sizes, alloc_check, bus_latency, daemon, footprint, loop_timing, machine, plant_speed,
-    sensor_actuator,
+    Sizes, alloc_check, bus_latency, daemon, footprint, imu_wake, loop_timing, machine,
+    plant_speed, sensor_actuator,
 };
 use scomber_plant::studies::progress::{self, Progress};
 use scomber_rig::alloc::CountingAlloc;
@@ -28,7 +28,7 @@ struct Args {
     /// Tiny sample counts (smoke run; the figures mean nothing).
     #[arg(long)]
     quick: bool,
-    /// Heading flips per sensor-to-actuator variant (default 20; 2 with --quick).
+    /// Heading setpoint steps in the sensor-to-actuator scenario (default 20; 2 with --quick).
     #[arg(long)]
     flips: Option<usize>,
     /// Internal: run as a bus-latency monitor process.
@@ -111,15 +111,16 @@ fn main() -> ExitCode {
         "bus latency",
         bus_latency::run(&scomberd, sizes.bus_messages),
     );
-    stage(2, "sensor to actuator (and footprint)");
-    let (s2a, foot) = match sensor_actuator::run(&scomberd, &sizes) {
-        Ok((a, b)) => (Ok(a), Ok(b)),
-        Err(e) => (Err(e.clone()), Err(e)),
-    };
-    step("sensor to actuator", s2a);
+    stage(2, "sensor to actuator, line traffic, IMU wake-up");
+    step(
+        "sensor to actuator",
+        sensor_actuator::run(&scomberd, &sizes),
+    );
+    step("IMU wake-up", imu_wake::run(sizes.pipeline_s));
     stage(3, "plant speed");
     step("plant speed", plant_speed::run(&sizes));
-    step("footprint", foot);
+    stage(4, "footprint");
+    step("footprint", sensor_actuator::footprint(&scomberd, &sizes));
     progress.finish();
     println!();
     print!("{}", table::render(&rows));

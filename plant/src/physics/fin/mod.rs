@@ -320,6 +320,14 @@ impl Fins {
     /// Loads at this fin state for body surge speed `surge_m_s` and body yaw rate
     /// `yaw_rate_rad_s` (+ counter-clockwise). Non-finite inputs give non-finite outputs.
     pub fn loads(&self, kin: &FinKinematics, surge_m_s: f64, yaw_rate_rad_s: f64) -> FinLoads {
+        self.loads_with(&self.drag(kin, surge_m_s, yaw_rate_rad_s), kin)
+    }
+
+    /// The part of [`Fins::loads`] that does not depend on the fin's yaw acceleration: each
+    /// element's normal force on each fin (Eq. 8, 14). The crank equation loads one fin state at
+    /// two accelerations; with this the drag is evaluated once (the same arithmetic, so the
+    /// same bits, as two [`Fins::loads`] calls).
+    pub fn drag(&self, kin: &FinKinematics, surge_m_s: f64, yaw_rate_rad_s: f64) -> FinDrag {
         let (sin_g, cos_g) = kin.yaw_rad.sin_cos();
         let gate = self.gate(kin);
         let fin_rate = match self.law.eq9_rate {
@@ -344,11 +352,10 @@ impl Fins {
         } else {
             0.0
         };
-        let mut out = FinLoads::default();
-        for (i, e) in self.elements.iter().enumerate() {
-            let mut element_moment = 0.0;
+        let mut normal_n = [[0.0; 2]; ELEMENTS];
+        for (e, out) in self.elements.iter().zip(normal_n.iter_mut()) {
             // side = −1: right fin B (backward-moving); side = +1: left fin F (forward-moving).
-            for side in [-1.0_f64, 1.0] {
+            for (side, f) in SIDES.into_iter().zip(out.iter_mut()) {
                 let v_n = rel_rate * e.radius_m + side * surge_m_s * sin_g;
                 let v_s = -side * surge_m_s * cos_g;
                 let v2 = v_n * v_n + v_s * v_s;
@@ -357,19 +364,38 @@ impl Fins {
                     FinCn::AlphaRamp => coefficient::normal_force_coefficient(v_n.atan2(v_s)),
                 };
                 let f_n = 0.5 * self.density_kg_m3 * v2 * e.area_m2 * cn * gate;
-                let f_a = e.added_mass_kg * am_gate * e.radius_m * kin.yaw_accel_rad_s2;
-                // Force on the fin along its motion direction e_n: it opposes the stroke (paper)
-                // or the normal velocity (corrected; f_n = 0 whenever v_n = 0 then, since
-                // Cn(α = 0 or ±π) = 0), and the fin's acceleration.
+                // It opposes the stroke (paper) or the normal velocity (corrected; f_n = 0
+                // whenever v_n = 0 then, since Cn(α = 0 or ±π) = 0).
                 let drag_sign = match self.law.force {
                     FinForce::StrokeMagnitude => stroke_sign,
                     FinForce::SignedNormal => v_n.signum(),
                 };
-                let f_along_en = -f_n * drag_sign - f_a;
+                *f = -f_n * drag_sign;
+            }
+        }
+        FinDrag {
+            sin_g,
+            cos_g,
+            am_gate,
+            normal_n,
+        }
+    }
+
+    /// Loads from the drag of this fin state (see [`Fins::drag`]) at the yaw acceleration and
+    /// transmission ratio of `kin`.
+    pub fn loads_with(&self, drag: &FinDrag, kin: &FinKinematics) -> FinLoads {
+        let mut out = FinLoads::default();
+        for (i, e) in self.elements.iter().enumerate() {
+            let mut element_moment = 0.0;
+            for (k, side) in SIDES.into_iter().enumerate() {
+                let f_a = e.added_mass_kg * drag.am_gate * e.radius_m * kin.yaw_accel_rad_s2;
+                // Force on the fin along its motion direction e_n: the drag and the fin's
+                // acceleration.
+                let f_along_en = drag.normal_n[i][k] - f_a;
                 if self.law.net_force {
                     // e_n = (side·sin γ, side·cos γ) for F (side = +1) and B (side = −1).
-                    out.surge_force_n += f_along_en * side * sin_g;
-                    out.sway_force_n += f_along_en * side * cos_g;
+                    out.surge_force_n += f_along_en * side * drag.sin_g;
+                    out.sway_force_n += f_along_en * side * drag.cos_g;
                 }
                 // Moment on the body: r e_s × f e_n = −r f (e_s × e_n = −ẑ on both fins).
                 element_moment += -e.radius_m * f_along_en;
@@ -381,6 +407,20 @@ impl Fins {
         out.fin_inertia_reaction_nm = self.structural_yaw_inertia_kg_m2 * kin.yaw_accel_rad_s2;
         out
     }
+}
+
+/// The two fins' sides in the element loops: −1 the right fin B, +1 the left fin F.
+const SIDES: [f64; 2] = [-1.0, 1.0];
+
+/// The acceleration-free part of one fin state's loads ([`Fins::drag`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FinDrag {
+    sin_g: f64,
+    cos_g: f64,
+    /// Gate of the added mass (the gate squared, or 0 without added mass).
+    am_gate: f64,
+    /// Normal force along e_n of each element (innermost first) on fin B and F, N.
+    normal_n: [[f64; 2]; ELEMENTS],
 }
 
 #[cfg(test)]

@@ -196,6 +196,29 @@ pub struct FinKinematics {
     pub glyph_length_over_pivot: f64,
 }
 
+/// γ̈ = g' θ̈ + g'' θ̇² (rad/s²): the one place it is computed, so a fin state re-evaluated at
+/// another crank acceleration ([`FinKinematics::at_crank_accel`]) gives the same bits as
+/// [`Mechanism::kinematics`].
+fn yaw_accel(g1: f64, g2: f64, crank_rate_rad_s: f64, crank_accel_rad_s2: f64) -> f64 {
+    g1 * crank_accel_rad_s2 + g2 * crank_rate_rad_s * crank_rate_rad_s
+}
+
+impl FinKinematics {
+    /// The same fin state at crank rate `crank_rate_rad_s` (the one it was computed at) and
+    /// crank acceleration `crank_accel_rad_s2`: only γ̈ depends on the acceleration.
+    pub fn at_crank_accel(self, crank_rate_rad_s: f64, crank_accel_rad_s2: f64) -> FinKinematics {
+        FinKinematics {
+            yaw_accel_rad_s2: yaw_accel(
+                self.dyaw_dtheta,
+                self.d2yaw_dtheta2,
+                crank_rate_rad_s,
+                crank_accel_rad_s2,
+            ),
+            ..self
+        }
+    }
+}
+
 /// Glyph + Geneva, with the encoder-to-Eq. 9 crank offset.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mechanism {
@@ -203,6 +226,8 @@ pub struct Mechanism {
     geneva: Geneva,
     crank_offset_rad: f64,
     crank_inertia_kg_m2: f64,
+    /// `glyph.fast_stroke_crank_rad()`, kept: [`Mechanism::kinematics`] needs it every call.
+    fast_stroke_crank_rad: (f64, f64),
 }
 
 /// Wraps an angle into [0, 2π).
@@ -241,6 +266,7 @@ impl Mechanism {
             geneva,
             crank_offset_rad: p.crank_offset_deg.to_radians(),
             crank_inertia_kg_m2: p.crank_inertia_kg_m2,
+            fast_stroke_crank_rad: glyph.fast_stroke_crank_rad(),
         })
     }
 
@@ -265,7 +291,7 @@ impl Mechanism {
 
     /// Pitch φ (rad), dφ/dθ and the phase at Eq. 9 angle θ.
     fn pitch(&self, theta: f64) -> (f64, f64, BeatPhase) {
-        let (p_start, p_end) = self.glyph.fast_stroke_crank_rad();
+        let (p_start, p_end) = self.fast_stroke_crank_rad;
         let a = self.geneva.engagement_half_angle_rad();
         let half_index = 0.5 * self.geneva.index_rad();
         let u_feather = wrap_pi(theta - (p_end + a));
@@ -308,7 +334,7 @@ impl Mechanism {
         FinKinematics {
             yaw_rad: self.glyph.yaw_rad(theta),
             yaw_rate_rad_s: g1 * crank_rate_rad_s,
-            yaw_accel_rad_s2: g1 * crank_accel_rad_s2 + g2 * crank_rate_rad_s * crank_rate_rad_s,
+            yaw_accel_rad_s2: yaw_accel(g1, g2, crank_rate_rad_s, crank_accel_rad_s2),
             pitch_rad: pitch,
             pitch_rate_rad_s: dpitch * crank_rate_rad_s,
             dyaw_dtheta: g1,
