@@ -1,15 +1,55 @@
 //! Scenario 4: how fast the physics runs. Simulated seconds per wall second of the full
 //! vehicle model (`Vehicle::step` in motor mode, both gearmotors driven, at the model's own
-//! step size), against real time; and the Table 3 sweep's wall time single-threaded against
-//! the same sweep on every core (`sweep::run_sweep`).
+//! step size), against real time; the same for a whole lockstep mission (configs/missions/
+//! square.toml with configs/sim.toml: scomberd's `ControlLoop` and `LinkCore` with the plant,
+//! what `scomber-plant sim` runs), with this thread's CPU time beside the wall time (a loaded
+//! machine stretches the wall, not the CPU); and the Table 3 sweep's wall time single-threaded
+//! against the same sweep on every core (`sweep::run_sweep`).
 
+use std::path::Path;
 use std::time::Instant;
 
 use super::Sizes;
 use super::table::{Row, Value};
+use scomber_daemon::mission_file::Mission;
 use scomber_plant::physics::params::VehicleParams;
 use scomber_plant::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
+use scomber_plant::sim_config::SimConfig;
+use scomber_plant::studies::mission_run::run_mission;
 use scomber_plant::studies::sweep::{self, SweepSettings};
+
+/// The configs directory of this checkout.
+const CONFIGS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs");
+
+/// CPU time of the calling thread, s.
+fn thread_cpu_s() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec for the duration of the call.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc == 0 {
+        ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+    } else {
+        f64::NAN
+    }
+}
+
+/// The square mission in lockstep: (simulated s, wall s, this thread's CPU s).
+fn square_mission() -> Result<(f64, f64, f64), String> {
+    let cfg = SimConfig::load(&Path::new(CONFIGS).join("sim.toml")).map_err(|e| e.to_string())?;
+    let setup = cfg.lockstep_setup();
+    let mission = Mission::load(&Path::new(CONFIGS).join("missions/square.toml"))
+        .map_err(|e| e.to_string())?;
+    let (t0, c0) = (Instant::now(), thread_cpu_s());
+    let (report, _) = run_mission(&setup, &mission, 1, |_| {}).map_err(|e| e.to_string())?;
+    let (wall, cpu) = (t0.elapsed().as_secs_f64(), thread_cpu_s() - c0);
+    if !report.mission_complete {
+        return Err("the square mission did not complete".into());
+    }
+    Ok((report.sim_time_s, wall, cpu))
+}
 
 /// Simulated seconds per wall second over `sim_s` simulated seconds.
 pub fn real_time_factor(params: &VehicleParams, sim_s: f64) -> Result<f64, String> {
@@ -41,6 +81,18 @@ pub fn run(sizes: &Sizes) -> Result<Vec<Row>, String> {
         unit: "sim-s per wall-s",
         note: format!("{} s simulated at the model's step", sizes.plant_sim_s),
     }];
+    let (sim_s, wall_s, cpu_s) = square_mission()?;
+    rows.push(Row {
+        figure: "lockstep mission speed (square.toml: scomberd's control loop and link with the plant, one thread)".into(),
+        value: Value::Scalar(sim_s / wall_s.max(1e-9)),
+        baseline_name: "real time".into(),
+        baseline: Value::Scalar(1.0),
+        unit: "sim-s per wall-s",
+        note: format!(
+            "{sim_s:.1} s simulated in {wall_s:.3} s wall, {cpu_s:.3} s of this thread's CPU ({:.0} sim-s per CPU-s); target (issue 15) 2000 on one core",
+            sim_s / cpu_s.max(1e-9)
+        ),
+    });
     let motor: &[f64] = if sizes.full_sweep {
         &sweep::PAPER_MOTOR_HZ
     } else {
@@ -69,7 +121,7 @@ pub fn run(sizes: &Sizes) -> Result<Vec<Row>, String> {
         baseline_name: "the same sweep, 1 thread".into(),
         baseline: Value::Scalar(single),
         unit: "s",
-        note: "ratio < 1 = parallel speed-up".into(),
+        note: "ratio < 1 = parallel speed-up; target (issue 15) for the 20-cell sweep: under 0.5 s on one core".into(),
     });
     Ok(rows)
 }
