@@ -7,7 +7,7 @@ here="$(cd "$(dirname "$0")" && pwd)"
 root="$(mktemp -d)"
 trap 'rm -rf "$root"' EXIT
 mkdir -p "$root/bin"
-for exe in scomberd scomber-ahrs scomber-plant scomber-gateway; do
+for exe in scomberd scomber-ahrs scomber-gnss scomber-plant scomber-gateway; do
     printf '#!/bin/sh\nexit 0\n' >"$root/bin/$exe"
     chmod +x "$root/bin/$exe"
 done

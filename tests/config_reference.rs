@@ -13,11 +13,13 @@ mod common;
 use std::collections::BTreeSet;
 
 use scomber_daemon::ahrs::config::PARAMS as AHRS;
+use scomber_daemon::gnss::config::PARAMS as GNSS;
 use scomber_daemon::ngc::config_validate::PARAMS as NGC;
 use scomber_daemon::params::{MARKDOWN_HEADER, Param, markdown_rows};
 use scomber_daemon::sabertooth::link::config::PARAMS as LINK;
 use scomber_daemon::service::config::{BUS_PARAMS, ENCODER_FILES_PARAMS, MOTORS_PARAMS};
 use scomber_daemon::service::realtime::PARAMS as REALTIME;
+use scomber_plant::physics::fix_source::FIX_PARAMS as PLANT_FIX;
 use scomber_plant::physics::imu::IMU_PARAMS as PLANT_IMU;
 use scomber_plant::sim_config::PARAMS as PLANT;
 
@@ -41,12 +43,16 @@ fn reference() -> String {
         "\n\n`configs/onboard.toml`, `configs/sim.toml` (scomberd)\n\n{MARKDOWN_HEADER}{daemon}\n\
          `[ahrs]` of `configs/onboard.toml`, `configs/sim.toml` (scomber-ahrs, the serial AHRS driver; validated by \
          `scomberd --check` too, otherwise ignored by scomberd)\n\n{MARKDOWN_HEADER}{}\n\
+         `[gnss]` of `configs/onboard.toml` (scomber-gnss, the GNSS position-fix source; validated by \
+         `scomberd --check` too, otherwise ignored by scomberd)\n\n{MARKDOWN_HEADER}{}\n\
          `[plant]` of `configs/sim.toml` (scomber-plant `hil`, `sim`, `step`; ignored by scomberd)\n\n\
-         {MARKDOWN_HEADER}{}{}\n\
+         {MARKDOWN_HEADER}{}{}{}\n\
          `configs/ngc.toml` (the controller, `[ngc.*]`, included by both)\n\n{MARKDOWN_HEADER}{}",
         markdown_rows("ahrs.", AHRS),
+        markdown_rows("gnss.", GNSS),
         markdown_rows("plant.", PLANT),
         markdown_rows("plant.imu.", PLANT_IMU),
+        markdown_rows("plant.position_fix.", PLANT_FIX),
         markdown_rows("ngc.", NGC),
     )
 }
@@ -63,8 +69,10 @@ fn table_keys() -> BTreeSet<String> {
     keys("realtime.", REALTIME, &mut out);
     keys("link.", LINK, &mut out);
     keys("ahrs.", AHRS, &mut out);
+    keys("gnss.", GNSS, &mut out);
     keys("plant.", PLANT, &mut out);
     keys("plant.imu.", PLANT_IMU, &mut out);
+    keys("plant.position_fix.", PLANT_FIX, &mut out);
     keys("ngc.", NGC, &mut out);
     out
 }

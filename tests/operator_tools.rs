@@ -17,7 +17,9 @@ use core::mem::{align_of, offset_of, size_of};
 use iceoryx2::prelude::ZeroCopySend;
 use serde_json::Value;
 
-use scomber_daemon::bus::{CommandReply, CommandRequest, Event, ImuSample, VehicleState};
+use scomber_daemon::bus::{
+    CommandReply, CommandRequest, Event, ImuSample, PositionFix, VehicleState,
+};
 use scomber_daemon::time::monotonic_ns;
 use scomber_plant::hil::PlantTruth;
 use scomber_rig::{Rig, bin_dir};
@@ -62,6 +64,10 @@ fn rust_layouts() -> Vec<(&'static str, Layout)> {
         (
             "ImuSample",
             layout!(ImuSample; stamp_ns, sequence, heading_rad, yaw_rate_rad_s, valid, reserved),
+        ),
+        (
+            "PositionFix",
+            layout!(PositionFix; stamp_ns, sequence, x_m, y_m, sigma_m, source, valid),
         ),
         (
             "VehicleState",

@@ -64,6 +64,11 @@ COMMAND_KINDS = {
     5: "manual",
     6: "stop",
 }
+FIX_SOURCES = {
+    1: "gnss",
+    2: "tracker",
+    3: "simulated",
+}
 REJECT_REASONS = {
     1: "not-finite",
     2: "out-of-range",
@@ -113,6 +118,18 @@ class ImuSample(_Payload):
         _fields(ctypes.c_uint64, "stamp_ns sequence")
         + _fields(ctypes.c_double, "heading_rad yaw_rate_rad_s")
         + _fields(ctypes.c_uint32, "valid reserved")
+    )
+
+
+class PositionFix(_Payload):
+    """``<prefix>/position_fix``: a world-frame position fix from any source (GNSS, tracker, plant)."""
+
+    TYPE_NAME = "scomber::bus::PositionFix::v1"
+    PYTHON_STRUCT_FORMAT = "<QQdddII"
+    _fields_ = (
+        _fields(ctypes.c_uint64, "stamp_ns sequence")
+        + _fields(ctypes.c_double, "x_m y_m sigma_m")
+        + _fields(ctypes.c_uint32, "source valid")
     )
 
 
@@ -265,7 +282,7 @@ class PlantTruth(_Payload):
     )
 
 
-PAYLOADS = (ImuSample, VehicleState, Event, CommandRequest, CommandReply, PlantTruth)
+PAYLOADS = (ImuSample, PositionFix, VehicleState, Event, CommandRequest, CommandReply, PlantTruth)
 
 
 class BusError(RuntimeError):

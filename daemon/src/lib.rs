@@ -25,6 +25,7 @@ mod wire_enum;
 pub mod ahrs;
 pub mod bus;
 pub mod ctl;
+pub mod gnss;
 pub mod mission_file;
 pub mod ngc;
 pub mod params;

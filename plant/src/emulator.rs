@@ -1,6 +1,6 @@
 //! The one emulated hardware behind every harness: the Sabertooth 2x32
 //! ([`EmulatedDriver`]), both gearmotors with their encoders (in the physics [`Vehicle`]) and
-//! the IMU ([`Imu`]), with the driver's read-back taken from the configuration. `scomber-plant
+//! the IMU ([`Imu`]) and the position-fix source ([`FixSource`]), with the driver's read-back taken from the configuration. `scomber-plant
 //! hil` ([`crate::hil::core`]) runs it in real time behind a pty, counter files and the bus;
 //! the lockstep ([`crate::lockstep`]) runs it in simulated time behind an in-memory wire. No
 //! clock and no I/O: both hand it their time.
@@ -15,6 +15,7 @@
 
 use scomber_daemon::sabertooth::{Channel, DriverConfig, EmulatedDriver};
 
+use crate::physics::fix_source::{EmulatedFix, FixModel, FixSource};
 use crate::physics::imu::{Imu, ImuModel, ImuReading};
 use crate::physics::params::VehicleParams;
 use crate::physics::vehicle::{PlantError, PlantInput, PlantState, Vehicle};
@@ -34,6 +35,8 @@ pub struct HardwareConfig {
     pub driver_temperature_c: f64,
     /// The IMU's error model and rate.
     pub imu: ImuModel,
+    /// The position-fix source's error model and schedule (disabled: no fixes).
+    pub position_fix: FixModel,
 }
 
 /// Why the emulated hardware could not be built.
@@ -43,6 +46,8 @@ pub enum EmulatorError {
     Plant(#[from] PlantError),
     #[error("imu: {0}")]
     Imu(String),
+    #[error("position fixes: {0}")]
+    PositionFix(String),
 }
 
 /// The vehicle behind its emulated hardware.
@@ -50,6 +55,7 @@ pub struct Emulator {
     vehicle: Vehicle,
     driver: EmulatedDriver,
     imu: Imu,
+    fixes: FixSource,
     hw: HardwareConfig,
     accepted_seen: u64,
     last_frame_s: Option<f64>,
@@ -64,6 +70,9 @@ impl Emulator {
         hw: HardwareConfig,
     ) -> Result<Emulator, EmulatorError> {
         hw.imu.validate().map_err(EmulatorError::Imu)?;
+        hw.position_fix
+            .validate()
+            .map_err(EmulatorError::PositionFix)?;
         let mut vehicle = Vehicle::new(vehicle)?;
         if let Some(step_s) = step_s {
             vehicle.set_step_size_s(step_s);
@@ -72,6 +81,7 @@ impl Emulator {
             vehicle,
             driver: EmulatedDriver::new(hw.driver),
             imu: Imu::new(hw.imu),
+            fixes: FixSource::new(hw.position_fix),
             hw,
             accepted_seen: 0,
             last_frame_s: None,
@@ -108,6 +118,12 @@ impl Emulator {
     pub fn sample_imu(&mut self, now_s: f64) -> Option<ImuReading> {
         let s = self.vehicle.state();
         self.imu.sample(now_s, s.heading_rad, s.yaw_rate_rad_s)
+    }
+
+    /// The position fix delivered at `now_s`, if any, measuring the true centre of mass.
+    pub fn sample_position_fix(&mut self, now_s: f64) -> Option<EmulatedFix> {
+        let s = self.vehicle.state();
+        self.fixes.poll(now_s, s.com_x_m, s.com_y_m)
     }
 
     /// The encoder counters (fin, tail) now.

@@ -11,7 +11,8 @@
 //! come back the same way. Operator commands are bus requests ([`CommandRequest`]) answered
 //! through the same path the daemon's command server uses.
 //!
-//! One control period (1 / `ngc.rates.control_hz`): the IMU samples the true state, the loop
+//! One control period (1 / `ngc.rates.control_hz`): the IMU samples the true state (and the
+//! position-fix source, when `[plant.position_fix]` enables it, delivers a fix), the loop
 //! ticks, then the link and the emulator run the period in the physics' fixed sub-steps (link
 //! timers, wire deliveries and driver replies at sub-step resolution). Everything is a plain
 //! value stepped by an integer nanosecond clock: a run is deterministic, bit for bit, for a
@@ -21,7 +22,8 @@ use std::collections::VecDeque;
 
 use scomber_daemon::bus::messages::{CommandReply, CommandRequest, Event, VehicleState};
 use scomber_daemon::ngc::{
-    Command, Core, CoreOutput, EncoderReading, ImuMeasurement, NgcConfig, Rejection,
+    Command, Core, CoreOutput, EncoderReading, ImuMeasurement, NgcConfig, PositionFixMeasurement,
+    Rejection,
 };
 use scomber_daemon::sabertooth::Channel;
 use scomber_daemon::sabertooth::link::supervisor::{HEALTHY_PERIOD, Supervisor};
@@ -94,6 +96,8 @@ impl WireWrite {
 pub struct Sensed {
     /// The IMU sample that arrived this period (`None`: none did).
     pub imu: Option<ImuMeasurement>,
+    /// The position fix that arrived this period (`None`: none did).
+    pub position_fix: Option<PositionFixMeasurement>,
     pub fin_encoder: EncoderReading,
     pub tail_encoder: EncoderReading,
 }
@@ -211,6 +215,7 @@ impl SimLink {
 pub struct SimWorld {
     now: Mono,
     imu: Option<ImuMeasurement>,
+    position_fix: Option<PositionFixMeasurement>,
     encoders: (EncoderReading, EncoderReading),
     link: SimLink,
     fin_channel: Channel,
@@ -229,6 +234,10 @@ impl ControlWorld for SimWorld {
 
     fn imu_feed(&self) -> Option<(usize, u64)> {
         self.imu_feed
+    }
+
+    fn latest_position_fix(&mut self) -> Option<PositionFixMeasurement> {
+        self.position_fix.take()
     }
 
     fn read_encoders(&mut self) -> (EncoderReading, EncoderReading) {
@@ -307,6 +316,7 @@ impl Lockstep {
         let world = SimWorld {
             now: Mono::ZERO,
             imu: None,
+            position_fix: None,
             encoders: (EncoderReading::ReadError, EncoderReading::ReadError),
             link,
             fin_channel: daemon.motors.fin_channel,
@@ -469,6 +479,15 @@ impl Lockstep {
                 yaw_rate_rad_s: r.yaw_rate_rad_s,
                 valid: true,
             }),
+            position_fix: self.emulator.sample_position_fix(now_s).map(|f| {
+                PositionFixMeasurement {
+                    stamp_s: f.stamp_s,
+                    x_m: f.x_m,
+                    y_m: f.y_m,
+                    sigma_m: f.sigma_m,
+                    valid: true,
+                }
+            }),
             fin_encoder: EncoderReading::Count(fin),
             tail_encoder: EncoderReading::Count(tail),
         };
@@ -476,6 +495,7 @@ impl Lockstep {
         let world = self.control.world_mut();
         world.now = Mono::from_ns(now_ns);
         world.imu = sensed.imu;
+        world.position_fix = sensed.position_fix;
         world.encoders = (sensed.fin_encoder, sensed.tail_encoder);
         self.control.tick(now_ns);
         self.run_link_and_hardware(now_ns, self.substeps, self.period_ns);

@@ -20,6 +20,7 @@ use scomber_daemon::sabertooth::{Address, Channel, DriverConfig};
 use scomber_daemon::service::config::{DaemonConfig, DaemonConfigError};
 
 use crate::hil::ahrs_out::ImuOutput;
+use crate::physics::fix_source::FixModel;
 use crate::physics::imu::ImuModel;
 use crate::physics::params::{ConfigError, VehicleParams};
 
@@ -45,6 +46,9 @@ pub struct PlantTable {
     pub driver_temperature_c: f64,
     /// IMU error model and rate.
     pub imu: ImuModel,
+    /// Emulated position fixes (absent: none).
+    #[serde(default)]
+    pub position_fix: FixModel,
     /// Where the IMU readings go: the bus, or an emulated serial AHRS on a pty.
     pub imu_output: ImuOutput,
 }
@@ -156,6 +160,7 @@ impl SimConfig {
             battery_v: self.plant.battery_v,
             driver_temperature_c: self.plant.driver_temperature_c,
             imu: self.plant.imu,
+            position_fix: self.plant.position_fix,
         }
     }
 
@@ -234,8 +239,9 @@ const fn n(v: f64) -> Bound {
 /// At most one sample per physics tick.
 const PER_TICK: Allowed = Allowed::Closed(n(1.0), Bound::InverseOf("step_s"));
 
-/// Every key of `[plant]` (keys relative to `plant.`) but its `[plant.imu]` table
-/// ([`crate::physics::imu::IMU_PARAMS`]): unit, allowed values, meaning.
+/// Every key of `[plant]` (keys relative to `plant.`) but its `[plant.imu]` and
+/// `[plant.position_fix]` tables ([`crate::physics::imu::IMU_PARAMS`],
+/// [`crate::physics::fix_source::FIX_PARAMS`]): unit, allowed values, meaning.
 /// [`PlantTable::validate`] checks these and the README's reference is generated from them.
 pub const PARAMS: &[Param<PlantTable>] = &[
     Param {
@@ -303,6 +309,7 @@ impl PlantTable {
         }
         check(PARAMS, self).map_err(|v| v.message("plant."))?;
         self.imu.validate()?;
+        self.position_fix.validate()?;
         if self.imu.rate_hz > 1.0 / self.step_s {
             return Err(format!(
                 "plant.imu.rate_hz = {} is out of range: allowed at most 1 / step_s = {} Hz (one sample per physics tick)",

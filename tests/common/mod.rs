@@ -47,6 +47,7 @@ pub fn core_input(setup: &LockstepSetup, sensed: &Sensed, now_s: f64) -> CoreInp
     CoreInput {
         now_s,
         imu: sensed.imu,
+        position_fix: sensed.position_fix,
         fin_encoder: sensed.fin_encoder,
         tail_encoder: sensed.tail_encoder,
         link_up: true,

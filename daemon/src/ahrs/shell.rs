@@ -198,7 +198,8 @@ fn duration_ns(d: Duration) -> u64 {
     u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
 }
 
-fn sleep_unless_stopped(d: Duration) {
+/// Sleeps `d`, waking early on SIGTERM/SIGINT (checked every [`READ_TIMEOUT`]).
+pub fn sleep_unless_stopped(d: Duration) {
     let end = Instant::now() + d;
     while !stop_requested() {
         let now = Instant::now();

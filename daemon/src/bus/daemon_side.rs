@@ -16,14 +16,15 @@ use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 pub use super::endpoint::Published;
 use super::endpoint::{TopicPublisher, TopicSubscriber};
 use super::error::BusError;
-use super::messages::{CommandReply, CommandRequest, Event, ImuSample, VehicleState};
+use super::messages::{CommandReply, CommandRequest, Event, ImuSample, PositionFix, VehicleState};
 use super::node::{self, CommandServer, CommandService};
-use super::services::{EVENTS_QOS, IMU_QOS, STATE_QOS, ServiceNames};
+use super::services::{EVENTS_QOS, IMU_QOS, POSITION_FIX_QOS, STATE_QOS, ServiceNames};
 
 /// Counters of a [`DaemonBus`] since it was opened.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct DaemonBusStats {
     pub imu_received: u64,
+    pub position_fixes_received: u64,
     pub states_published: u64,
     pub events_published: u64,
     pub commands_served: u64,
@@ -31,10 +32,11 @@ pub struct DaemonBusStats {
     pub replies_failed: u64,
 }
 
-/// The daemon's inputs: the IMU subscriber and the command server.
+/// The daemon's inputs: the IMU and position-fix subscribers and the command server.
 pub struct DaemonInputs<S: Service> {
     names: ServiceNames,
     imu: TopicSubscriber<S, ImuSample>,
+    position_fix: TopicSubscriber<S, PositionFix>,
     server: CommandServer<S>,
     command_service: CommandService<S>,
     stats: DaemonBusStats,
@@ -84,6 +86,11 @@ impl<S: Service> DaemonBus<S> {
         self.inputs.latest_imu()
     }
 
+    /// See [`DaemonInputs::drain_position_fixes`].
+    pub fn drain_position_fixes(&mut self, f: impl FnMut(PositionFix)) -> Result<usize, BusError> {
+        self.inputs.drain_position_fixes(f)
+    }
+
     /// See [`DaemonOutputs::publish_state`].
     pub fn publish_state(&mut self, state: &VehicleState) -> Result<Published, BusError> {
         self.outputs.publish_state(state)
@@ -125,15 +132,17 @@ impl<S: Service> DaemonBus<S> {
 }
 
 impl<S: Service> DaemonInputs<S> {
-    /// Opens the IMU and command services under `prefix` with a node of its own. Fails with
+    /// Opens the IMU, position-fix and command services under `prefix` with a node of its own. Fails with
     /// [`BusError::Port`] if another daemon already serves commands on this prefix.
     pub fn open(prefix: &str, node_name: &str) -> Result<Self, BusError> {
         let names = ServiceNames::new(prefix)?;
         let node = node::create_node::<S>(node_name)?;
         let imu = TopicSubscriber::open(&node, &names.imu, &IMU_QOS)?;
+        let position_fix = TopicSubscriber::open(&node, &names.position_fix, &POSITION_FIX_QOS)?;
         let command_service = node::open_command::<S>(&node, &names.command)?;
         Ok(DaemonInputs {
             imu,
+            position_fix,
             server: node::command_server(&command_service, &names.command)?,
             command_service,
             stats: DaemonBusStats::default(),
@@ -153,6 +162,14 @@ impl<S: Service> DaemonInputs<S> {
         let received = self.imu.drain(|sample| newest = Some(sample))?;
         self.stats.imu_received += received as u64;
         Ok(newest)
+    }
+
+    /// Hands every position fix received since the last call to `f`, oldest first (fixes from
+    /// several sources interleave by arrival); returns how many.
+    pub fn drain_position_fixes(&mut self, f: impl FnMut(PositionFix)) -> Result<usize, BusError> {
+        let received = self.position_fix.drain(f)?;
+        self.stats.position_fixes_received += received as u64;
+        Ok(received)
     }
 
     /// Answers every pending command with `f` (non-blocking). The reply's `sequence` is set to

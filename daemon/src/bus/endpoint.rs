@@ -16,7 +16,7 @@ use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::PortFactory as _;
 
 use super::error::BusError;
-use super::messages::{Event, ImuSample, VehicleState};
+use super::messages::{Event, ImuSample, PositionFix, VehicleState};
 use super::node::{self, PubSubService};
 use super::services::PubSubQos;
 
@@ -29,6 +29,12 @@ pub trait Sequenced: Debug + Copy + ZeroCopySend + 'static {
 impl Sequenced for ImuSample {
     fn with_sequence(self, sequence: u64) -> Self {
         ImuSample { sequence, ..self }
+    }
+}
+
+impl Sequenced for PositionFix {
+    fn with_sequence(self, sequence: u64) -> Self {
+        PositionFix { sequence, ..self }
     }
 }
 

@@ -60,6 +60,70 @@ impl ImuSample {
     }
 }
 
+wire_enum! {
+    /// Who measured a [`PositionFix`].
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum FixSource: u32, decode from_u32 {
+        /// A GNSS receiver at the surface (`scomber-gnss`, NMEA `GGA`/`RMC`).
+        Gnss = 1 => "gnss",
+        /// An external tracker (a pool's camera or acoustic positioning system).
+        Tracker = 2 => "tracker",
+        /// The simulated plant's emulated fixes (`scomber-plant hil`).
+        Simulated = 3 => "simulated",
+    }
+}
+
+/// A position fix in the world frame, from any source (several may publish).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("scomber::bus::PositionFix::v1")]
+pub struct PositionFix {
+    /// CLOCK_MONOTONIC time the position was measured (not when it was sent), ns.
+    pub stamp_ns: u64,
+    /// Publisher-local sequence number, assigned by the bus (1, 2, ...).
+    pub sequence: u64,
+    /// World x (east of the origin), m.
+    pub x_m: f64,
+    /// World y (north of the origin), m.
+    pub y_m: f64,
+    /// Horizontal 1σ of the fix, per axis, m (> 0).
+    pub sigma_m: f64,
+    /// [`FixSource`] as u32.
+    pub source: u32,
+    /// 1 = the source vouches for this fix, 0 = invalid.
+    pub valid: u32,
+}
+
+impl PositionFix {
+    /// Python `struct` format (little-endian, no padding) of this payload.
+    pub const PYTHON_STRUCT_FORMAT: &'static str = "<QQdddII";
+
+    pub fn new(stamp_ns: u64, x_m: f64, y_m: f64, sigma_m: f64, source: FixSource) -> Self {
+        PositionFix {
+            stamp_ns,
+            sequence: 0,
+            x_m,
+            y_m,
+            sigma_m,
+            source: source as u32,
+            valid: 1,
+        }
+    }
+
+    pub fn source(&self) -> Option<FixSource> {
+        FixSource::from_u32(self.source)
+    }
+
+    /// Valid flag set, position finite, σ finite and positive.
+    pub fn is_usable(&self) -> bool {
+        self.valid == 1
+            && self.x_m.is_finite()
+            && self.y_m.is_finite()
+            && self.sigma_m.is_finite()
+            && self.sigma_m > 0.0
+    }
+}
+
 /// The daemon's view of the vehicle, published at a fixed rate (default 50 Hz).
 ///
 /// Speeds are in body lengths per second (BL = 0.8 m), the unit operators command in.

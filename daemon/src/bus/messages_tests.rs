@@ -53,6 +53,11 @@ fn python_formats_match_rust_layout_without_padding() {
         python_struct_size(CommandReply::PYTHON_STRUCT_FORMAT),
         size_of::<CommandReply>()
     );
+    assert_eq!(
+        python_struct_size(PositionFix::PYTHON_STRUCT_FORMAT),
+        size_of::<PositionFix>()
+    );
+    assert_eq!(size_of::<PositionFix>(), 48);
 }
 
 #[test]
@@ -69,6 +74,45 @@ fn field_offsets_follow_the_documented_order() {
     assert_eq!(offset_of!(CommandRequest, kind), 48 + MAX_WAYPOINTS * 16);
     assert_eq!(offset_of!(CommandReply, message), 32);
     assert_eq!(offset_of!(Event, kind), 32);
+    assert_eq!(offset_of!(PositionFix, x_m), 16);
+    assert_eq!(offset_of!(PositionFix, sigma_m), 32);
+    assert_eq!(offset_of!(PositionFix, source), 40);
+    assert_eq!(offset_of!(PositionFix, valid), 44);
+}
+
+#[test]
+fn position_fixes_are_usable_only_when_valid_finite_and_with_a_positive_sigma() {
+    let good = PositionFix::new(5, 1.0, -2.0, 0.5, FixSource::Gnss);
+    assert!(good.is_usable());
+    assert_eq!(good.source(), Some(FixSource::Gnss));
+    for bad in [
+        PositionFix { valid: 0, ..good },
+        PositionFix { valid: 2, ..good },
+        PositionFix {
+            x_m: f64::NAN,
+            ..good
+        },
+        PositionFix {
+            y_m: f64::INFINITY,
+            ..good
+        },
+        PositionFix {
+            sigma_m: 0.0,
+            ..good
+        },
+        PositionFix {
+            sigma_m: -1.0,
+            ..good
+        },
+        PositionFix {
+            sigma_m: f64::NAN,
+            ..good
+        },
+    ] {
+        assert!(!bad.is_usable(), "{bad:?}");
+    }
+    assert_eq!(PositionFix { source: 99, ..good }.source(), None);
+    assert_eq!(FixSource::from_u32(2), Some(FixSource::Tracker));
 }
 
 #[test]
@@ -81,6 +125,7 @@ fn type_names_are_versioned_and_distinct() {
             Event::type_name(),
             CommandRequest::type_name(),
             CommandReply::type_name(),
+            PositionFix::type_name(),
         ]
     };
     for (i, n) in names.iter().enumerate() {

@@ -25,11 +25,11 @@ pub use daemon_side::{DaemonBus, DaemonBusStats};
 pub use endpoint::{Published, Sequenced, TopicPublisher, TopicSubscriber};
 pub use error::BusError;
 pub use messages::{
-    Command, CommandKind, CommandReply, CommandRequest, Event, EventKind, ImuSample, MAX_WAYPOINTS,
-    REPLY_TEXT_CAPACITY, VehicleState,
+    Command, CommandKind, CommandReply, CommandRequest, Event, EventKind, FixSource, ImuSample,
+    MAX_WAYPOINTS, PositionFix, REPLY_TEXT_CAPACITY, VehicleState,
 };
 pub use node::{CleanupReport, cleanup_stale_resources};
-pub use plant_side::ImuPublisherBus;
+pub use plant_side::{FixPublisherBus, ImuPublisherBus};
 pub use services::{DEFAULT_PREFIX, ServiceNames};
 
 /// The shared-memory service variant used between processes.

@@ -29,6 +29,8 @@ pub struct ServiceNames {
     pub events: String,
     /// Request-response [`super::CommandRequest`] → [`super::CommandReply`]: `<prefix>/command`.
     pub command: String,
+    /// Publish-subscribe [`super::PositionFix`] (any fix source publishes): `<prefix>/position_fix`.
+    pub position_fix: String,
 }
 
 impl ServiceNames {
@@ -59,6 +61,7 @@ impl ServiceNames {
             state: format!("{prefix}/state"),
             events: format!("{prefix}/events"),
             command: format!("{prefix}/command"),
+            position_fix: format!("{prefix}/position_fix"),
         })
     }
 }
@@ -94,6 +97,18 @@ pub const MAX_MONITORS: usize = 24;
 /// daemon drains the queue every control step and keeps the newest.
 pub const IMU_QOS: PubSubQos = PubSubQos {
     max_publishers: 2,
+    max_subscribers: 8,
+    history_size: 1,
+    subscriber_buffer: 16,
+    subscriber_max_borrowed: 2,
+    max_nodes: 16,
+};
+
+/// `<prefix>/position_fix`: any fix source publishes (a GNSS receiver at the surface, a pool's
+/// tracker, the simulated plant; several at once), the daemon (and a few tools) read. Fixes come
+/// at most a few a second: the daemon drains the queue every step and hands each to navigation.
+pub const POSITION_FIX_QOS: PubSubQos = PubSubQos {
+    max_publishers: 4,
     max_subscribers: 8,
     history_size: 1,
     subscriber_buffer: 16,
@@ -162,6 +177,7 @@ mod tests {
         assert_eq!(n.state, "scomber/state");
         assert_eq!(n.events, "scomber/events");
         assert_eq!(n.command, "scomber/command");
+        assert_eq!(n.position_fix, "scomber/position_fix");
         let n = ServiceNames::new("bench/fish-2").expect("nested prefix is valid");
         assert_eq!(n.command, "bench/fish-2/command");
         assert!(service_name(&n.state).is_ok());

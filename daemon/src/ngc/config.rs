@@ -84,6 +84,31 @@ pub struct NavigationConfig {
     pub ripple_psd: f64,
     /// Tail frequency -> steady speed.
     pub cruise_map: CruiseMap,
+    /// Position fixes fused with the dead reckoning.
+    pub position_fix: PositionFixConfig,
+}
+
+/// The position filter ([`super::position_fix`]): dead reckoning corrected by position fixes.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PositionFixConfig {
+    /// 1σ of the start position per axis (at start and after a set position), m.
+    pub initial_sigma_m: f64,
+    /// 1σ of the speed scale (true speed / cruise-map speed) at start, dimensionless.
+    pub initial_speed_scale_sigma: f64,
+    /// Position random-walk density of the dead reckoning per axis, m²/s.
+    pub position_psd_m2_s: f64,
+    /// Speed-scale random-walk density, 1/s.
+    pub speed_scale_psd_1_s: f64,
+    /// Innovation gate: a fix whose squared Mahalanobis distance (2 degrees of freedom) exceeds
+    /// this is rejected as an outlier.
+    pub gate_chi2: f64,
+    /// A fix measured longer ago than this is stale and rejected, s.
+    pub max_age_s: f64,
+    /// A fix stamped later than now by more than this is rejected, s.
+    pub max_future_s: f64,
+    /// A fix's σ is taken as at least this (no source collapses the filter), m.
+    pub min_sigma_m: f64,
 }
 
 /// Heading filter variant.

@@ -1,7 +1,7 @@
 //! The NGC core: one struct stepped with measurements and `dt`, taking operator commands.
 //!
-//! Per step: encoders -> IMU checks and heading filter -> speed estimate and dead reckoning
-//! -> faults and reactions -> guidance (by mode) -> heading control and fin scheduling ->
+//! Per step: encoders -> IMU checks and heading filter -> speed estimate, dead reckoning and
+//! position fixes -> faults and reactions -> guidance (by mode) -> heading control and fin scheduling ->
 //! tail frequency -> motor speed loops -> duties and telemetry. No clock, no I/O, and no
 //! allocation in [`Core::step`] (the heading-filter buffer is sized in [`Core::new`]; a
 //! mission's waypoints are allocated by [`Core::command`] at upload).
@@ -17,9 +17,8 @@ use super::heading_control::{turn_demand, turn_rate};
 use super::imu_plausibility::{ImuChecks, ImuPlausibility};
 pub use super::interface::{BODY_LENGTH_M, Command, CoreInput, CoreOutput, Rejection, Telemetry};
 use super::mission::{Waypoint, check_mission};
-use super::navigation::{
-    DeadReckoning, HeadingFilter, ImuStatus, SpeedEstimator, check_imu, window_for_tail_hz,
-};
+use super::navigation::{HeadingFilter, ImuStatus, SpeedEstimator, check_imu, window_for_tail_hz};
+use super::position_fix::PositionFilter;
 use super::reference::HeadingReference;
 use super::speed_loop::SpeedLoop;
 use super::table::wrap_pi;
@@ -33,7 +32,7 @@ pub struct Core {
     mode: Mode,
     filter: HeadingFilter,
     speed: SpeedEstimator,
-    dr: DeadReckoning,
+    position: PositionFilter,
     fin_enc: Encoder,
     tail_enc: Encoder,
     fin_loop: SpeedLoop,
@@ -72,7 +71,7 @@ impl Core {
             cfg: cfg.clone(),
             mode: Mode::Idle,
             speed: SpeedEstimator::default(),
-            dr: DeadReckoning::default(),
+            position: PositionFilter::new(&cfg.navigation.position_fix),
             fin_loop: SpeedLoop::new(),
             tail_loop: SpeedLoop::new(),
             fin: FinScheduler::new(),
@@ -111,7 +110,7 @@ impl Core {
         self.mode
     }
 
-    /// Puts the dead reckoning at `(x_m, y_m)`, m (the shell's known start pose: the simulated
+    /// Puts the position estimate at `(x_m, y_m)`, m, with its initial σ (the shell's known start pose: the simulated
     /// vehicle's `[start]`). Not finite or beyond `guidance.max_abs_coord_m` is rejected and
     /// nothing changes.
     pub fn set_position(&mut self, x_m: f64, y_m: f64) -> Result<(), Rejection> {
@@ -128,7 +127,7 @@ impl Core {
                 format!("position ({x_m}, {y_m}) m, allowed |x|, |y| <= {limit}"),
             ));
         }
-        self.dr = DeadReckoning { x_m, y_m };
+        self.position.set_position(x_m, y_m);
         Ok(())
     }
 
@@ -335,7 +334,7 @@ impl Core {
     fn start_mission(&mut self) {
         self.fin.force_release();
         self.mode = Mode::Mission;
-        self.los = LosGuidance::start(self.dr.x_m, self.dr.y_m);
+        self.los = LosGuidance::start(self.position.x_m(), self.position.y_m());
         self.reference =
             HeadingReference::at(self.filter.heading_rad(), self.filter.yaw_rate_rad_s());
         self.mission_complete = false;
@@ -422,7 +421,8 @@ impl Core {
         }
     }
 
-    /// Navigation: IMU checks, heading filter, speed estimate and dead reckoning.
+    /// Navigation: IMU checks, heading filter, speed estimate, dead reckoning and the newest
+    /// position fix.
     fn navigate(&mut self, input: &CoreInput, motors: &MotorSpeeds, dt: f64) -> Navigation {
         let cfg = &self.cfg;
         let imu = check_imu(&cfg.navigation, input.imu.as_ref(), input.now_s);
@@ -449,7 +449,12 @@ impl Core {
             motors.fin_hz,
             dt,
         );
-        self.dr.update(heading_rad, speed_m_s, dt);
+        let pf = &cfg.navigation.position_fix;
+        self.position.predict(pf, heading_rad, speed_m_s, dt);
+        if let Some(fix) = &input.position_fix {
+            self.position
+                .update(pf, fix, input.now_s, heading_rad, speed_m_s);
+        }
         Navigation {
             imu,
             plausibility,
@@ -529,10 +534,13 @@ impl Core {
                     build_up_m: speed
                         * (0.5 * turn_rate_rad_s / accel_rad_s2 + cfg.heading_control.brake_lead_s),
                 };
-                match self
-                    .los
-                    .step(&cfg.guidance, &self.mission, self.dr.x_m, self.dr.y_m, lead)
-                {
+                match self.los.step(
+                    &cfg.guidance,
+                    &self.mission,
+                    self.position.x_m(),
+                    self.position.y_m(),
+                    lead,
+                ) {
                     Some(o) => {
                         self.reference
                             .step(o.heading_rad, turn_rate_rad_s, accel_rad_s2, dt);
@@ -701,8 +709,13 @@ impl Core {
             heading_est_rad: nav.heading_rad,
             yaw_rate_est_rad_s: nav.yaw_rate_rad_s,
             speed_est_m_s: nav.speed_m_s,
-            x_m: self.dr.x_m,
-            y_m: self.dr.y_m,
+            x_m: self.position.x_m(),
+            y_m: self.position.y_m(),
+            position_sigma_x_m: self.position.sigma_x_m(),
+            position_sigma_y_m: self.position.sigma_y_m(),
+            speed_scale: self.position.speed_scale(),
+            position_fixes_accepted: self.position.accepted(),
+            position_fixes_rejected: self.position.rejected(),
             heading_setpoint_rad: self.heading_sp_rad,
             heading_error_rad: err,
             speed_setpoint_m_s: self.speed_sp_m_s,
@@ -778,6 +791,7 @@ mod tests {
         let input = CoreInput {
             now_s: 1.0,
             imu: None,
+            position_fix: None,
             fin_encoder: EncoderReading::Count(0),
             tail_encoder: EncoderReading::Count(0),
             link_up: true,

@@ -6,6 +6,7 @@
 use super::encoder::EncoderReading;
 use super::mission::Waypoint;
 use super::navigation::ImuMeasurement;
+use super::position_fix::PositionFixMeasurement;
 use crate::vocabulary::{FaultSet, FinDirection, Mode, RejectReason};
 
 /// Vehicle body length, m (paper §2: the robot is 800 mm long). Speeds in commands are in
@@ -19,6 +20,8 @@ pub struct CoreInput {
     pub now_s: f64,
     /// Latest IMU sample received (repeated samples are ignored by stamp).
     pub imu: Option<ImuMeasurement>,
+    /// Newest position fix received this step, if any (a repeated stamp is ignored).
+    pub position_fix: Option<PositionFixMeasurement>,
     pub fin_encoder: EncoderReading,
     pub tail_encoder: EncoderReading,
     /// Serial link to the motor driver is up.
@@ -80,8 +83,20 @@ pub struct Telemetry {
     pub heading_est_rad: f64,
     pub yaw_rate_est_rad_s: f64,
     pub speed_est_m_s: f64,
+    /// Estimated position (dead reckoning corrected by fixes), world frame, m.
     pub x_m: f64,
     pub y_m: f64,
+    /// 1σ of `x_m`, m.
+    pub position_sigma_x_m: f64,
+    /// 1σ of `y_m`, m.
+    pub position_sigma_y_m: f64,
+    /// Estimated true speed over the cruise map's speed (the dead reckoning's scale error).
+    pub speed_scale: f64,
+    /// Position fixes used since start.
+    pub position_fixes_accepted: u32,
+    /// Position fixes refused since start (invalid, stale, from the future, out of order,
+    /// outliers).
+    pub position_fixes_rejected: u32,
     pub heading_setpoint_rad: f64,
     /// Setpoint minus estimate, wrapped, rad.
     pub heading_error_rad: f64,

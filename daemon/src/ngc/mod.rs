@@ -5,7 +5,8 @@
 //!   parameter table ([`config_validate::PARAMS`]: key, unit, range, meaning) and checks.
 //! - [`navigation`]: heading filter tuned to the tail-beat frequency ([`heading_kf`]: Kalman
 //!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning;
-//!   [`imu_plausibility`]: yaw-rate limit from the map, heading against the gyro, the feed.
+//!   [`imu_plausibility`]: yaw-rate limit from the map, heading against the gyro, the feed;
+//!   [`position_fix`]: the position filter, dead reckoning corrected by position fixes.
 //! - [`guidance`]: line-of-sight waypoint following, turning onto the next leg early;
 //!   [`mission`]: waypoint lists; [`reference`]: the shaped heading reference a mission's
 //!   setpoint follows.
@@ -40,6 +41,7 @@ pub mod imu_plausibility;
 pub mod interface;
 pub mod mission;
 pub mod navigation;
+pub mod position_fix;
 pub mod reference;
 pub mod speed_loop;
 pub mod table;
@@ -50,3 +52,4 @@ pub use self::core::{BODY_LENGTH_M, Command, Core, CoreInput, CoreOutput, Reject
 pub use self::encoder::EncoderReading;
 pub use self::mission::Waypoint;
 pub use self::navigation::ImuMeasurement;
+pub use self::position_fix::PositionFixMeasurement;

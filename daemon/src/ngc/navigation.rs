@@ -23,10 +23,11 @@
 //! steady straight swimming only; no water current; the drag of engaged fins and the speed
 //! lost in a tight turn are ignored; the map itself is an assumption until calibrated.
 //!
-//! **Position.** Dead reckoning `x' = V cos psi`, `y' = V sin psi` from the filtered heading
-//! and speed estimate, starting at (0, 0). No side-slip, no current: the error grows without
-//! bound with distance (a few % of distance travelled at best); good for short missions and
-//! relative patterns, not for absolute navigation.
+//! **Position** ([`super::position_fix`]). Dead reckoning `x' = k V cos psi`, `y' = k V sin psi`
+//! from the filtered heading and this speed estimate, starting at (0, 0) or the set start pose.
+//! No side-slip, no current: without fixes the error grows without bound with distance (a few
+//! % of distance travelled at best); position fixes, fused by a Kalman filter that also
+//! estimates the map's speed scale `k`, bound it.
 
 use super::config::{HeadingFilterKind, ManoeuvringMap, NavigationConfig};
 use super::heading_kf::{HeadingKf, KfTuning};
@@ -371,22 +372,6 @@ pub fn turn_speed_factor(map: &ManoeuvringMap, fin_hz: f64, speed_m_s: f64) -> f
     lo + w * (hi - lo)
 }
 
-/// Dead-reckoned plane position, m.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct DeadReckoning {
-    pub x_m: f64,
-    pub y_m: f64,
-}
-
-impl DeadReckoning {
-    pub fn update(&mut self, heading_rad: f64, speed_m_s: f64, dt_s: f64) {
-        if heading_rad.is_finite() && speed_m_s.is_finite() {
-            self.x_m += speed_m_s * heading_rad.cos() * dt_s;
-            self.y_m += speed_m_s * heading_rad.sin() * dt_s;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -470,6 +455,16 @@ mod tests {
                 tail_hz: vec![0.0, 4.0],
                 speed_m_s: vec![0.0, 0.8],
             },
+            position_fix: super::super::config::PositionFixConfig {
+                initial_sigma_m: 0.1,
+                initial_speed_scale_sigma: 0.1,
+                position_psd_m2_s: 1e-3,
+                speed_scale_psd_1_s: 1e-6,
+                gate_chi2: 13.8,
+                max_age_s: 2.0,
+                max_future_s: 0.05,
+                min_sigma_m: 0.05,
+            },
         };
         let ok = sample(1.0, 0.0, 0.0);
         assert_eq!(
@@ -523,15 +518,6 @@ mod tests {
         assert!((turn_speed_factor(&map, 3.0, 0.3) - 0.375).abs() < 1e-12);
         assert!((turn_speed_factor(&map, 9.0, 9.0) - 0.5).abs() < 1e-12);
         assert_eq!(turn_speed_factor(&map, f64::NAN, 0.2), 1.0);
-    }
-
-    #[test]
-    fn dead_reckoning_integrates_heading_and_speed() {
-        let mut dr = DeadReckoning::default();
-        for _ in 0..100 {
-            dr.update(PI / 2.0, 0.5, 0.01);
-        }
-        assert!(dr.x_m.abs() < 1e-9 && (dr.y_m - 0.5).abs() < 1e-9);
     }
 }
 #[cfg(test)]

@@ -1,8 +1,8 @@
-//! scomberd's world: IMU samples and operator commands from the iceoryx2 bus, encoder counts
+//! scomberd's world: IMU samples, position fixes and operator commands from the iceoryx2 bus, encoder counts
 //! from the counter files, duties to the serial link's thread and its status back, states and
 //! events to the [publisher thread](crate::service::publisher_thread).
 //!
-//! The IMU subscriber and the command server live on the control thread (iceoryx2 ports are not
+//! The IMU and position-fix subscribers and the command server live on the control thread (iceoryx2 ports are not
 //! `Send`); states and events go to the publisher thread, because iceoryx2 0.10 allocates for
 //! every sample it publishes (`daemon/tests/bus_alloc.rs`). So a steady-state tick allocates
 //! nothing: the link status is copied field by field, events go through a bounded channel, the
@@ -16,7 +16,7 @@ use tokio::sync::watch;
 use crate::bus::daemon_side::DaemonInputs;
 use crate::bus::error::BusError;
 use crate::bus::messages::{CommandReply, CommandRequest, Event, VehicleState};
-use crate::ngc::{EncoderReading, ImuMeasurement};
+use crate::ngc::{EncoderReading, ImuMeasurement, PositionFixMeasurement};
 use crate::sabertooth::Channel;
 use crate::sabertooth::link::{DutySender, LinkStatus, MotorDuties};
 use crate::service::config::DaemonConfig;
@@ -87,6 +87,23 @@ impl<S: Service> ControlWorld for BusWorld<S> {
             // The core sees no new sample and raises IMU stale after its timeout.
             Err(e) => {
                 tracing::warn!("IMU receive failed: {e}");
+                None
+            }
+        }
+    }
+
+    fn latest_position_fix(&mut self) -> Option<PositionFixMeasurement> {
+        let mut newest = None;
+        match self.bus.drain_position_fixes(|f| newest = Some(f)) {
+            Ok(_) => newest.map(|f| PositionFixMeasurement {
+                stamp_s: f.stamp_ns as f64 * 1e-9,
+                x_m: f.x_m,
+                y_m: f.y_m,
+                sigma_m: f.sigma_m,
+                valid: f.is_usable(),
+            }),
+            Err(e) => {
+                tracing::warn!("position-fix receive failed: {e}");
                 None
             }
         }

@@ -12,6 +12,7 @@
 //! | `[link]` | the Sabertooth serial link | [`LinkConfig`] |
 //! | `[ngc.*]` | navigation, guidance, control, speed loops, encoders, failsafes | [`NgcConfig`] |
 //! | `[ahrs]` | the serial AHRS driver `scomber-ahrs` (validated here; ignored by the daemon) | [`AhrsConfig`] |
+//! | `[gnss]` | the GNSS fix source `scomber-gnss` (validated here; ignored by the daemon) | [`GnssConfig`] |
 //! | `[plant]` | read by `scomber-plant hil` only (sim.toml); ignored by the daemon | — |
 //!
 //! A top-level `include = ["ngc.toml"]` reads other files first (paths relative to the including
@@ -24,6 +25,7 @@ use serde::Deserialize;
 
 use crate::ahrs::AhrsConfig;
 use crate::bus::ServiceNames;
+use crate::gnss::GnssConfig;
 use crate::ngc::config::NgcConfig;
 use crate::params::{Allowed, Bound, Get, Param, check};
 use crate::sabertooth::Channel;
@@ -179,6 +181,9 @@ pub struct DaemonConfig {
     /// The serial AHRS driver's table (`scomber-ahrs`); not read by the daemon.
     #[serde(default)]
     pub ahrs: Option<AhrsConfig>,
+    /// The GNSS fix source's table (`scomber-gnss`); not read by the daemon.
+    #[serde(default)]
+    pub gnss: Option<GnssConfig>,
     /// The simulated plant's table (sim.toml only); not read by the daemon.
     #[serde(default)]
     pub plant: Option<toml::Table>,
@@ -265,6 +270,9 @@ impl DaemonConfig {
             .map_err(|e| e.to_string())?;
         if let Some(ahrs) = &self.ahrs {
             ahrs.validate()?;
+        }
+        if let Some(gnss) = &self.gnss {
+            gnss.validate()?;
         }
         Ok(())
     }

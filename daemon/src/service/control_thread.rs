@@ -215,6 +215,7 @@ impl<W: ControlWorld> ControlLoop<W> {
         let input = CoreInput {
             now_s,
             imu: self.last_imu,
+            position_fix: self.world.latest_position_fix(),
             fin_encoder: fin,
             tail_encoder: tail,
             link_up: link.state.is_up(),

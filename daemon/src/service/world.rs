@@ -12,11 +12,11 @@
 //! [`ControlLoop`]: crate::service::control_thread::ControlLoop
 
 use crate::bus::messages::{CommandReply, CommandRequest, Event, VehicleState};
-use crate::ngc::{EncoderReading, ImuMeasurement};
+use crate::ngc::{EncoderReading, ImuMeasurement, PositionFixMeasurement};
 use crate::sabertooth::link::MotorDuties;
 use crate::service::state::LinkSnapshot;
 
-/// The control loop's sources (IMU, encoders, operator commands, link state) and sinks (motor
+/// The control loop's sources (IMU, position fixes, encoders, operator commands, link state) and sinks (motor
 /// duties, vehicle state, events).
 pub trait ControlWorld {
     /// The newest IMU sample received since the last call, if any (the core ignores a repeated
@@ -27,6 +27,9 @@ pub trait ControlWorld {
     fn imu_feed(&self) -> Option<(usize, u64)> {
         None
     }
+    /// The newest position fix received since the last call, if any (from any source; the
+    /// core checks its stamp, values and σ).
+    fn latest_position_fix(&mut self) -> Option<PositionFixMeasurement>;
     /// The fin and tail encoder counters, read now.
     fn read_encoders(&mut self) -> (EncoderReading, EncoderReading);
     /// The serial link's state and read-backs.

@@ -535,6 +535,12 @@ fn print_mission_summary(r: &MissionReport) {
             r.position_estimate_error_m
         );
     }
+    if r.position_fixes_accepted + r.position_fixes_rejected > 0 {
+        println!(
+            "  position fixes: {} accepted, {} rejected; estimate 1 sigma {:.2} m",
+            r.position_fixes_accepted, r.position_fixes_rejected, r.position_sigma_m
+        );
+    }
     println!(
         "  heading error RMS {:.2} deg (tail-beat averaged; {:.2} deg raw)",
         r.heading_rmse_deg, r.heading_rmse_raw_deg

@@ -14,6 +14,7 @@ use scomber_daemon::sabertooth::EmulatedDriver;
 
 use super::truth::PlantTruth;
 use crate::emulator::{Emulator, EmulatorError};
+use crate::physics::fix_source::EmulatedFix;
 use crate::physics::imu::{ImuReading, wrap_pi};
 use crate::physics::vehicle::{PlantInput, Vehicle};
 use crate::sim_config::SimConfig;
@@ -53,6 +54,8 @@ impl Every {
 pub struct TickOutput {
     /// An IMU reading due now (heading wrapped to (-π, π]).
     pub imu: Option<ImuReading>,
+    /// A position fix delivered now (`[plant.position_fix]`, when enabled).
+    pub position_fix: Option<EmulatedFix>,
     /// Encoder counts (fin, tail) to write to the counter files now.
     pub counters: Option<(i64, i64)>,
     /// Ground truth to publish now (stamp and sequence left for the shell).
@@ -109,6 +112,7 @@ impl HilCore {
         out.input = input;
 
         out.imu = self.emulator.sample_imu(now_s);
+        out.position_fix = self.emulator.sample_position_fix(now_s);
         if self.counters.due(now_s) {
             out.counters = Some(self.emulator.encoder_counts());
         }

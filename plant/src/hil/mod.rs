@@ -10,6 +10,7 @@
 //! - [`pty`]: the driver's serial port (a pty behind a symlink).
 //! - [`ahrs_out`]: the emulated serial AHRS's sentences (VectorNav `$VNYMR`, NMEA `ROT`/`HDT`);
 //!   [`imu_sink`]: where IMU readings go (the bus, or that AHRS on a pty).
+//! - [`fix_out`]: the emulated position fixes, on `<prefix>/position_fix` (when enabled).
 //! - [`signals`], [`run`]: the real-time shell (`scomber-plant hil`; SIGTERM/SIGINT stop it,
 //!   SIGUSR1 pulls/plugs the emulated serial cable).
 //!
@@ -18,6 +19,7 @@
 pub mod ahrs_out;
 pub mod core;
 pub mod counters;
+pub mod fix_out;
 pub mod imu_sink;
 pub mod pty;
 pub mod run;

@@ -15,6 +15,7 @@ use scomber_daemon::time::{monotonic_ns, sleep_until_ns};
 
 use super::core::HilCore;
 use super::counters::CounterWriter;
+use super::fix_out::FixOut;
 use super::imu_sink::ImuSink;
 use super::pty::EmulatedPort;
 use super::signals;
@@ -133,6 +134,16 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
 
     let step_ns = (cfg.plant.step_s * 1e9).round() as u64;
     let start_ns = monotonic_ns();
+    let mut fix_out = if cfg.plant.position_fix.enabled {
+        tracing::info!(
+            "position fixes every {} s at {} m 1 sigma on {prefix}/position_fix",
+            cfg.plant.position_fix.period_s,
+            cfg.plant.position_fix.sigma_m
+        );
+        Some(FixOut::open(prefix, start_ns)?)
+    } else {
+        None
+    };
     let mut deadline_ns = start_ns;
     let mut next_status_s = STATUS_EVERY_S;
     let mut health = Health::default();
@@ -193,6 +204,14 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
             }
             health.publish_errors += 1;
         }
+        if let (Some(f), Some(sink)) = (out.position_fix, fix_out.as_mut())
+            && let Err(e) = sink.send(&f)
+        {
+            if health.publish_errors == 0 {
+                tracing::warn!("position fix publish failed: {e}");
+            }
+            health.publish_errors += 1;
+        }
         if let Some((fin, tail)) = out.counters {
             counters.update(fin, tail);
         }
@@ -223,6 +242,9 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
     drop(counters);
     drop(truth_bus);
     drop(imu_sink);
+    if let Some(f) = fix_out {
+        tracing::info!(fixes = f.sent(), "position fixes published");
+    }
     tracing::info!("scomber-plant hil stopped");
     Ok(())
 }

@@ -15,6 +15,7 @@
 pub mod body;
 pub mod fin;
 pub mod fin_drive;
+pub mod fix_source;
 pub mod imu;
 pub mod integrator;
 pub mod mechanism;

@@ -42,9 +42,15 @@ pub struct MissionReport {
     /// True distance from the centre of mass to the last waypoint when the run ended, m
     /// (`None`/null for heading legs).
     pub final_position_error_m: Option<f64>,
-    /// Distance between the core's dead-reckoned position and the true centre of mass when
-    /// the run ended, m.
+    /// Distance between the core's position estimate (dead reckoning, corrected by position
+    /// fixes when `[plant.position_fix]` enables them) and the true centre of mass when the run
+    /// ended, m.
     pub position_estimate_error_m: f64,
+    /// The core's 1σ of that estimate when the run ended, m (the x and y σ in quadrature).
+    pub position_sigma_m: f64,
+    /// Position fixes the core used / refused during the run.
+    pub position_fixes_accepted: u32,
+    pub position_fixes_rejected: u32,
     /// Length of the true centre-of-mass path during the plan, m.
     pub distance_swum_m: f64,
     /// RMS of the true heading, averaged over one tail beat, minus the core's setpoint, degrees
@@ -302,6 +308,9 @@ pub fn run_mission(
             .last()
             .map(|w| (last_pos.0 - w.x_m).hypot(last_pos.1 - w.y_m)),
         position_estimate_error_m: (tel.x_m - last_pos.0).hypot(tel.y_m - last_pos.1),
+        position_sigma_m: tel.position_sigma_x_m.hypot(tel.position_sigma_y_m),
+        position_fixes_accepted: tel.position_fixes_accepted,
+        position_fixes_rejected: tel.position_fixes_rejected,
         distance_swum_m: distance_m,
         heading_rmse_deg,
         heading_rmse_raw_deg,

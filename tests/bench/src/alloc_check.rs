@@ -79,6 +79,7 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
                 yaw_rate_rad_s: 0.0,
                 valid: true,
             }),
+            position_fix: None,
             fin_encoder: EncoderReading::Count(fin.round() as i64),
             tail_encoder: EncoderReading::Count(tail.round() as i64),
             link_up: true,

@@ -190,6 +190,12 @@ impl Rig {
     /// or a serial AHRS, `vectornav` or `nmea`, on a pty in the rig's directory for
     /// [`Rig::start_ahrs`]).
     pub fn with_imu_output(tag: &str, imu_output: &str) -> Rig {
+        Rig::with_config(tag, imu_output, "")
+    }
+
+    /// As [`Rig::with_imu_output`], with `extra` TOML appended to the rig's config (e.g. a
+    /// `[plant.position_fix]` table).
+    pub fn with_config(tag: &str, imu_output: &str, extra: &str) -> Rig {
         // The test's own log: warnings and errors; RUST_LOG still overrides.
         scomber_daemon::service::logging::init("warn");
         let unique = format!("{}-{tag}", std::process::id());
@@ -210,7 +216,7 @@ impl Rig {
         let text = format!(
             "include = [{sim:?}]\n\n[bus]\nprefix = {prefix:?}\n\n[link]\ndevice_path = {device:?}\n\n\
              [encoder_files]\nfin_count_path = {fin:?}\ntail_count_path = {tail:?}\n\n\
-             [ahrs]\ndevice_path = {ahrs:?}\n\n[plant]\nimu_output = {imu_output:?}\n",
+             [ahrs]\ndevice_path = {ahrs:?}\n\n[plant]\nimu_output = {imu_output:?}\n{extra}",
             sim = configs_dir().join("sim.toml").display().to_string(),
             device = device.display().to_string(),
             fin = fin_count.display().to_string(),
