@@ -98,9 +98,12 @@ pub async fn run(cfg: DaemonConfig) -> Exit {
     let mut watchdog =
         tokio::time::interval_at(tokio::time::Instant::now() + ping_every, ping_every);
     let stale_after_ns = (5 * period.as_nanos()) as u64;
-    // Housekeeping off the control thread: once a second, reclaim the shared memory and ports of
-    // processes that died (a monitor killed mid-read), so their slots are free again.
-    let mut housekeeping = tokio::time::interval(Duration::from_secs(1));
+    // Housekeeping off the control thread: every 10 s, reclaim the shared memory and ports of
+    // processes that died (a monitor killed mid-read), so their slots are free again. Not more
+    // often: it lists every iceoryx2 node on the machine (12 % of the daemon's CPU at once a
+    // second in the benchmark), and a process that creates a node cleans the dead ones itself
+    // (iceoryx2's `cleanup_dead_nodes_on_creation`), so a new monitor does not wait for this.
+    let mut housekeeping = tokio::time::interval(Duration::from_secs(10));
     let exit = loop {
         tokio::select! {
             _ = sigterm.recv() => break None,

@@ -82,6 +82,7 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
                 valid: true,
                 sequence: 0,
             }),
+            position_fix: None,
             fin_encoder: EncoderReading::Count(fin.round() as i64),
             tail_encoder: EncoderReading::Count(tail.round() as i64),
             link_up: true,
