@@ -177,9 +177,10 @@ pub struct PipelineOutcome {
     /// Ticks whose frame never came: the next frame carried another value (a later tick's
     /// duty replaced it before the link wrote it) or none came within [`TIMEOUT_NS`].
     pub missing: usize,
-    /// Ticks not known to be the first to use their sample (the previous tick's state was
-    /// not received) or that used a sample an earlier tick had already used.
-    pub skipped: usize,
+    /// Ticks whose previous tick's state was not received (not known to be a first use).
+    pub gaps: usize,
+    /// Ticks that used the sample the previous tick had already used (no new sample between).
+    pub repeats: usize,
 }
 
 /// The pipeline figures from the fin frame log and the ticks' states (in sequence order).
@@ -187,12 +188,13 @@ pub fn pipeline_latencies(frames: &[FinFrame], ticks: &[TickRecord]) -> Pipeline
     let mut out = PipelineOutcome::default();
     for pair in ticks.windows(2) {
         let (prev, t) = (pair[0], pair[1]);
-        let first_use = t.state_sequence == prev.state_sequence + 1
-            && t.imu_sequence > prev.imu_sequence
-            && t.imu_stamp_ns > 0
-            && t.imu_stamp_ns <= t.tick_ns;
-        if !first_use {
-            out.skipped += 1;
+        if t.state_sequence != prev.state_sequence + 1 {
+            out.gaps += 1;
+            continue;
+        }
+        if t.imu_sequence <= prev.imu_sequence || t.imu_stamp_ns == 0 || t.imu_stamp_ns > t.tick_ns
+        {
+            out.repeats += 1;
             continue;
         }
         let split = frames.partition_point(|f| f.at_ns < t.tick_ns);
@@ -556,14 +558,15 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
             baseline,
             unit: "µs",
             note: format!(
-                "fixed 100 Hz grid; weaving IMU, AHRS period 10.037 ms; sample → tick p50 {:.0} / p99 {:.0} µs, tick → last byte p50 {:.0} / p99 {:.0} µs; {} ticks unchanged (no frame), {} frames missing, {} ticks skipped (not a first use); 100 µs pty polling",
+                "fixed 100 Hz grid; weaving IMU, AHRS period 10.037 ms; sample → tick p50 {:.0} / p99 {:.0} µs, tick → last byte p50 {:.0} / p99 {:.0} µs; {} ticks unchanged (no frame), {} frames missing, {} ticks after a state gap and {} reusing the previous tick's sample skipped; 100 µs pty polling",
                 median(&pipe.wait_us),
                 p99(&pipe.wait_us),
                 median(&pipe.tick_to_frame_us),
                 p99(&pipe.tick_to_frame_us),
                 pipe.unchanged,
                 pipe.missing,
-                pipe.skipped
+                pipe.gaps,
+                pipe.repeats
             ),
         },
         Row {
@@ -684,16 +687,19 @@ mod tests {
         let ticks = [
             tick(1, 10 * ms, 1, 7 * ms, 100),
             tick(2, 20 * ms, 2, 17 * ms, 200), // first use: 3.06 ms
-            tick(3, 30 * ms, 2, 17 * ms, 200), // same sample again: skipped
+            tick(3, 30 * ms, 2, 17 * ms, 200), // same sample again: a repeat
             tick(4, 40 * ms, 3, 37 * ms, 300), // its frame never came: missing
             tick(5, 50 * ms, 4, 47 * ms, 310), // first use: 3.04 ms
-            tick(7, 70 * ms, 6, 67 * ms, 310), // gap in the states: skipped
+            tick(7, 70 * ms, 6, 67 * ms, 310), // gap in the states
             tick(8, 80 * ms, 7, 77 * ms, 310), // unchanged value: no frame
         ];
         let out = pipeline_latencies(&frames, &ticks);
         assert_eq!(out.latencies_us, [3060.0, 3040.0]);
         assert_eq!(out.wait_us, [3000.0, 3000.0]);
         assert_eq!(out.tick_to_frame_us, [60.0, 40.0]);
-        assert_eq!((out.skipped, out.missing, out.unchanged), (2, 1, 1));
+        assert_eq!(
+            (out.gaps, out.repeats, out.missing, out.unchanged),
+            (1, 1, 1, 1)
+        );
     }
 }
