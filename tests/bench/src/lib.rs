@@ -6,10 +6,12 @@
 //! `clock_nanosleep` thread, idle and loaded), [`alloc_check`] (the shell's tick allocates
 //! nothing), [`bus_latency`] (iceoryx2 vs UDP loopback to monitor processes), [`sensor_actuator`]
 //! (IMU publication, or an operator command, to the motor frame's last byte on the pseudo-serial
-//! line), [`plant_speed`]
-//! (real-time factor of the vehicle model, Table 3 sweep wall time), [`footprint`] (CPU share
-//! and resident memory). Nothing here is a model: this is measurement plumbing (an imperative
-//! shell); the pure parts (percentiles, table, `/proc` parsing) are unit-tested.
+//! line; the line's traffic; the daemon's footprint), [`imu_wake`] (waking on the IMU sample's
+//! iceoryx2 event against the fixed grid), [`plant_speed`] (real-time factor of the vehicle
+//! model and of a lockstep mission, Table 3 sweep wall time), [`footprint`] (CPU share and
+//! resident memory); [`weave`] is the plausible IMU they share. Nothing here is a model: this
+//! is measurement plumbing (an imperative shell); the pure parts (percentiles, table, `/proc`
+//! parsing, the latency matching) are unit-tested.
 
 pub mod alloc_check;
 pub mod bus_latency;
