@@ -9,9 +9,10 @@
 //! line; the line's traffic; the daemon's footprint), [`imu_wake`] (waking on the IMU sample's
 //! iceoryx2 event against the fixed grid), [`plant_speed`] (real-time factor of the vehicle
 //! model and of a lockstep mission, Table 3 sweep wall time), [`footprint`] (CPU share and
-//! resident memory); [`weave`] is the plausible IMU they share. Nothing here is a model: this
-//! is measurement plumbing (an imperative shell); the pure parts (percentiles, table, `/proc`
-//! parsing, the latency matching) are unit-tested.
+//! resident memory), [`zenoh_path`] (the Zenoh gateway: state age at shore, the daemon's loop
+//! with and without it, its CPU and memory); [`weave`] is the plausible IMU they share. Nothing
+//! here is a model: this is measurement plumbing (an imperative shell); the pure parts
+//! (percentiles, table, `/proc` parsing, the latency matching) are unit-tested.
 
 pub mod alloc_check;
 pub mod bus_latency;
@@ -26,6 +27,7 @@ pub mod sensor_actuator;
 pub mod stats;
 pub mod table;
 pub mod weave;
+pub mod zenoh_path;
 
 /// How big a run is: `full` is the documented run, `quick` a smoke run with tiny sample counts.
 #[derive(Debug, Clone, Copy, PartialEq)]
