@@ -478,6 +478,7 @@ impl Lockstep {
                 heading_rad: r.heading_rad,
                 yaw_rate_rad_s: r.yaw_rate_rad_s,
                 valid: true,
+                sequence: 0,
             }),
             position_fix: self.emulator.sample_position_fix(now_s).map(|f| {
                 PositionFixMeasurement {

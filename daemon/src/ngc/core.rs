@@ -736,6 +736,8 @@ impl Core {
             mission_complete: self.mission_complete,
             cross_track_m: self.cross_track_m,
             loop_overrun_s: 0.0,
+            imu_sequence_used: input.imu.map_or(0, |m| m.sequence),
+            imu_stamp_used_s: input.imu.map_or(f64::NAN, |m| m.stamp_s),
         }
     }
 }

@@ -124,6 +124,10 @@ pub struct Telemetry {
     /// Length of this step when it overran `rates.max_step_s`, s (0 otherwise): the core
     /// restarted its speed loops from the measured speeds, and the shell logs that decision.
     pub loop_overrun_s: f64,
+    /// Bus sequence number of the newest IMU sample this step used (0: none yet, or no bus).
+    pub imu_sequence_used: u64,
+    /// That sample's stamp, s (NaN: none yet).
+    pub imu_stamp_used_s: f64,
 }
 
 /// Duties for the motor driver plus telemetry.
