@@ -1,6 +1,6 @@
 //! `Core::step` allocates nothing in steady state (the rig's counting global allocator): a
 //! copy of the lockstep's core, stepped on the very measurements the lockstep's loop was handed
-//! on a mission, after a warm-up.
+//! on a mission (position fixes included), after a warm-up.
 
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
@@ -21,7 +21,10 @@ fn step_does_not_allocate() {
         scomber_rig::alloc::installed(),
         "the counting allocator counts"
     );
-    let setup = common::setup();
+    let mut setup = common::setup();
+    // Position fixes every second: their update runs in the counted steps too.
+    setup.hardware.position_fix.enabled = true;
+    setup.hardware.position_fix.period_s = 1.0;
     let mut sim = Lockstep::new(&setup).unwrap();
     sim.step();
     sim.command(Command::UploadMission {
@@ -40,6 +43,7 @@ fn step_does_not_allocate() {
     let mut core = sim.core().clone();
     let dt = sim.control_dt_s();
     let mut engaged = false;
+    let mut fixes = 0;
     let mut allocations = 0;
     for _ in 0..6000 {
         let now_s = sim.time_s();
@@ -49,7 +53,9 @@ fn step_does_not_allocate() {
         let (out, n) = count(|| core.step(&input, dt));
         allocations += n;
         engaged |= out.telemetry.fin_engaged;
+        fixes = out.telemetry.position_fixes_accepted;
     }
     assert!(engaged, "the run exercised the fin drive");
+    assert!(fixes >= 50, "the run fused position fixes: {fixes}");
     assert_eq!(allocations, 0, "allocations during step");
 }

@@ -132,8 +132,8 @@ impl<S: Service> DaemonBus<S> {
 }
 
 impl<S: Service> DaemonInputs<S> {
-    /// Opens the IMU, position-fix and command services under `prefix` with a node of its own. Fails with
-    /// [`BusError::Port`] if another daemon already serves commands on this prefix.
+    /// Opens the IMU, position-fix and command services under `prefix` with a node of its own.
+    /// Fails with [`BusError::Port`] if another daemon already serves commands on this prefix.
     pub fn open(prefix: &str, node_name: &str) -> Result<Self, BusError> {
         let names = ServiceNames::new(prefix)?;
         let node = node::create_node::<S>(node_name)?;

@@ -29,7 +29,8 @@ pub struct ServiceNames {
     pub events: String,
     /// Request-response [`super::CommandRequest`] → [`super::CommandReply`]: `<prefix>/command`.
     pub command: String,
-    /// Publish-subscribe [`super::PositionFix`] (any fix source publishes): `<prefix>/position_fix`.
+    /// Publish-subscribe [`super::PositionFix`] (any fix source publishes):
+    /// `<prefix>/position_fix`.
     pub position_fix: String,
 }
 

@@ -50,6 +50,8 @@ pub struct GnssStats {
     pub no_fix: u64,
     pub hdop_too_high: u64,
     pub void: u64,
+    /// `RMC` statuses read (valid or void).
+    pub status: u64,
     pub bad_fields: u64,
     pub unsupported: u64,
 }
@@ -108,6 +110,7 @@ impl GnssDecoder {
     fn reading(&mut self, r: GnssReading) -> GnssDecoded {
         match r {
             GnssReading::Status { valid } => {
+                self.stats.status += 1;
                 self.receiver_valid = valid;
                 GnssDecoded::Status { valid }
             }
@@ -241,7 +244,10 @@ mod tests {
             panic!("{out:?}")
         };
         assert!(f.x_m.abs() < 0.2 && f.y_m.abs() < 0.2, "{f:?}");
-        assert_eq!((d.stats().void, d.stats().fixes), (1, 1));
+        assert_eq!(
+            (d.stats().void, d.stats().fixes, d.stats().status),
+            (1, 1, 2)
+        );
     }
 
     #[test]

@@ -7,11 +7,11 @@
 //!   reckoning), 7 manual, 8 simulation) and the HDOP. A position: quality 1..=5 with a latitude,
 //!   a longitude and an HDOP; anything else is no fix (an estimated, manual or simulated position
 //!   is not a measurement).
-//! - `RMC` (recommended minimum; `$--RMC,hhmmss.ss,A,llll.ll,a,yyyyy.yy,a,x.x,x.x,ddmmyy,x.x,a*hh`):
-//!   only its status is used (`A` autonomous / `D` differential: valid, `V`: void). It carries no
-//!   HDOP, and a receiver sending both would give the same epoch twice, so its position is not
-//!   published; a void `RMC` withholds the `GGA` positions until a valid one
-//!   ([`super::decoder`]).
+//! - `RMC` (recommended minimum;
+//!   `$--RMC,hhmmss.ss,A,llll.ll,a,yyyyy.yy,a,x.x,x.x,ddmmyy,x.x,a*hh`): only its status is
+//!   used (`A` autonomous / `D` differential: valid, `V`: void). It carries no HDOP, and a
+//!   receiver sending both would give the same epoch twice, so its position is not published;
+//!   a void `RMC` withholds the `GGA` positions until a valid one ([`super::decoder`]).
 
 use crate::ahrs::line::Sentence;
 use crate::ahrs::reading::{FieldError, number};

@@ -1,10 +1,10 @@
 //! The NGC core: one struct stepped with measurements and `dt`, taking operator commands.
 //!
 //! Per step: encoders -> IMU checks and heading filter -> speed estimate, dead reckoning and
-//! position fixes -> faults and reactions -> guidance (by mode) -> heading control and fin scheduling ->
-//! tail frequency -> motor speed loops -> duties and telemetry. No clock, no I/O, and no
-//! allocation in [`Core::step`] (the heading-filter buffer is sized in [`Core::new`]; a
-//! mission's waypoints are allocated by [`Core::command`] at upload).
+//! position fixes -> faults and reactions -> guidance (by mode) -> heading control and fin
+//! scheduling -> tail frequency -> motor speed loops -> duties and telemetry. No clock, no
+//! I/O, and no allocation in [`Core::step`] (the heading-filter buffer is sized in
+//! [`Core::new`]; a mission's waypoints are allocated by [`Core::command`] at upload).
 //!
 //! Frames: world x, y in metres; heading counter-clockwise from +x (z up), rad.
 
@@ -110,9 +110,9 @@ impl Core {
         self.mode
     }
 
-    /// Puts the position estimate at `(x_m, y_m)`, m, with its initial σ (the shell's known start pose: the simulated
-    /// vehicle's `[start]`). Not finite or beyond `guidance.max_abs_coord_m` is rejected and
-    /// nothing changes.
+    /// Puts the position estimate at `(x_m, y_m)`, m, with its initial σ (the shell's known
+    /// start pose: the simulated vehicle's `[start]`). Not finite or beyond
+    /// `guidance.max_abs_coord_m` is rejected and nothing changes.
     pub fn set_position(&mut self, x_m: f64, y_m: f64) -> Result<(), Rejection> {
         if !(x_m.is_finite() && y_m.is_finite()) {
             return Err(Rejection::new(

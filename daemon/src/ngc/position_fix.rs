@@ -17,8 +17,8 @@
 //!   positive; `a > max_age_s` (stale) or `a < -max_future_s` (from the future: another clock);
 //!   a stamp older than the last fix seen (out of order);
 //! - latency: the fix is compared with where the filter puts the vehicle at `t_f`, the present
-//!   estimate moved back along the present velocity, `h = [x - k V cos(psi) a, y - k V sin(psi) a]`,
-//!   `H = [[1, 0, -V cos(psi) a], [0, 1, -V sin(psi) a]]` (a straight line over the age, at most
+//!   estimate moved back along the present velocity,
+//!   `h = [x - k V cos(psi) a, y - k V sin(psi) a]`, `H = [[1, 0, -V cos(psi) a], [0, 1, -V sin(psi) a]]` (a straight line over the age, at most
 //!   `max_age_s`: centimetres of curvature at the vehicle's speeds);
 //! - `R = max(s_f, min_sigma_m)^2 I`; innovation `v = z - h`, `S = H P H' + R`; the squared
 //!   Mahalanobis distance `v' S^-1 v` (chi-square, 2 degrees of freedom) above `gate_chi2` is an
