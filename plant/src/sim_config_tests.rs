@@ -120,7 +120,10 @@ fn bad_plant_values_name_key_value_and_range() {
             "[plant.position_fix]\nlatency_s = 20.0",
             "plant.position_fix.latency_s = 20",
         ),
-        ("[plant.position_fix]\nrate_hz = 1.0", "unknown field `rate_hz`"),
+        (
+            "[plant.position_fix]\nrate_hz = 1.0",
+            "unknown field `rate_hz`",
+        ),
         (
             "imu_output = \"nmea\"\n[ahrs]\ndevice_path = \"/tmp/scomber-sim/ttySABER\"",
             "ahrs.device_path = \"/tmp/scomber-sim/ttySABER\" is not allowed with plant.imu_output = \"nmea\"",
