@@ -162,10 +162,10 @@ fn straight_cruise_heading_hold_is_tight_and_leaves_the_fins_mostly_parked() {
 
 /// Issue #13's mission targets on the truth, both turn directions (the shipped square swims
 /// counter-clockwise, its mirror clockwise): complete by the truth, cross-track RMS <= 0.4 m
-/// and max <= 1.0 m (met: 0.23-0.24 m / 0.69-0.74 m). The final position error's target is 2 %
-/// of the distance swum; measured 2.6 % / 3.0 %, almost all of it the dead reckoning's error
-/// (0.56 / 0.68 m: the cruise map, trimmed with a constant-frequency tail, is ~4 % fast for
-/// the motor-driven tail), so the test holds it at 3.5 %.
+/// and max <= 1.0 m (measured 0.18 / 0.58 m ccw, 0.14 / 0.52 m cw), final position error <= 2 %
+/// of the distance swum (measured 0.8 % / 1.1 %; 2.6 % / 3.0 % before the dead reckoning knew
+/// the turns' sideslip, `[ngc.sideslip]`). The closed square cancels most of the cruise map's
+/// ~4 % speed error (README "Missions, steps and the manoeuvring map").
 #[test]
 fn the_square_both_ways_stays_on_its_path_and_ends_at_its_last_waypoint_by_the_truth() {
     let setup = common::setup();
@@ -193,7 +193,7 @@ fn the_square_both_ways_stays_on_its_path_and_ends_at_its_last_waypoint_by_the_t
         );
         let final_error = r.final_position_error_m.unwrap();
         assert!(
-            final_error <= 0.035 * r.distance_swum_m,
+            final_error <= 0.02 * r.distance_swum_m,
             "{}: ended {final_error:.2} m from the last waypoint after {:.1} m",
             r.mission,
             r.distance_swum_m

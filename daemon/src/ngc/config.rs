@@ -28,6 +28,7 @@ pub enum ConfigError {
 pub struct NgcConfig {
     pub rates: RatesConfig,
     pub navigation: NavigationConfig,
+    pub sideslip: SideslipConfig,
     pub guidance: GuidanceConfig,
     pub heading_control: HeadingControlConfig,
     pub fin_drive: FinDriveConfig,
@@ -84,6 +85,19 @@ pub struct NavigationConfig {
     pub ripple_psd: f64,
     /// Tail frequency -> steady speed.
     pub cruise_map: CruiseMap,
+}
+
+/// Sideslip of the dead reckoning ([`super::sideslip`]): sway towards `-gain u r` with the
+/// time constant `lag_m / u`.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SideslipConfig {
+    /// Speed rows of `gain_s`, m/s, strictly increasing.
+    pub speed_m_s: Vec<f64>,
+    /// Sway over surge times yaw rate, `-v / (u r)`, per speed row, s (0: no sideslip).
+    pub gain_s: Vec<f64>,
+    /// Distance swum over which the sway decays by e, m.
+    pub lag_m: f64,
 }
 
 /// Heading filter variant.

@@ -235,6 +235,27 @@ pub const PARAMS: &[Param<NgcConfig>] = ngc_params![
         get: Get::List(|c| c.navigation.cruise_map.speed_m_s.as_slice()),
     },
     Param {
+        key: "sideslip.speed_m_s",
+        unit: "m/s",
+        allowed: &[Allowed::Increasing(n(0.0), n(10.0))],
+        meaning: "dead reckoning's sideslip: speed rows of gain_s",
+        get: Get::List(|c| c.sideslip.speed_m_s.as_slice()),
+    },
+    Param {
+        key: "sideslip.gain_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(0.0), n(100.0))],
+        meaning: "sway in a turn over surge times yaw rate, -v/(u r), per speed row",
+        get: Get::List(|c| c.sideslip.gain_s.as_slice()),
+    },
+    Param {
+        key: "sideslip.lag_m",
+        unit: "m",
+        allowed: &[Allowed::Closed(n(0.0), n(100.0))],
+        meaning: "distance swum over which the sway decays by e",
+        get: Get::Num(|c| c.sideslip.lag_m),
+    },
+    Param {
         key: "guidance.lookahead_m",
         unit: "m",
         allowed: &[Allowed::Closed(n(0.05), n(1000.0))],
@@ -564,6 +585,12 @@ impl NgcConfig {
             "navigation.cruise_map.speed_m_s",
             n.cruise_map.tail_hz.len(),
             n.cruise_map.speed_m_s.len(),
+        )?;
+
+        check_same_len(
+            "sideslip.gain_s",
+            self.sideslip.speed_m_s.len(),
+            self.sideslip.gain_s.len(),
         )?;
 
         let f = &self.fin_drive;

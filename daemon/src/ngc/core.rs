@@ -21,6 +21,7 @@ use super::navigation::{
     DeadReckoning, HeadingFilter, ImuStatus, SpeedEstimator, check_imu, window_for_tail_hz,
 };
 use super::reference::HeadingReference;
+use super::sideslip::Sideslip;
 use super::speed_loop::SpeedLoop;
 use super::table::wrap_pi;
 use super::tail::{max_speed_m_s, tail_hz_for_speed};
@@ -34,6 +35,7 @@ pub struct Core {
     filter: HeadingFilter,
     speed: SpeedEstimator,
     dr: DeadReckoning,
+    sideslip: Sideslip,
     fin_enc: Encoder,
     tail_enc: Encoder,
     fin_loop: SpeedLoop,
@@ -73,6 +75,7 @@ impl Core {
             mode: Mode::Idle,
             speed: SpeedEstimator::default(),
             dr: DeadReckoning::default(),
+            sideslip: Sideslip::default(),
             fin_loop: SpeedLoop::new(),
             tail_loop: SpeedLoop::new(),
             fin: FinScheduler::new(),
@@ -450,6 +453,11 @@ impl Core {
             dt,
         );
         self.dr.update(heading_rad, speed_m_s, dt);
+        let (dx, dy) =
+            self.sideslip
+                .step(&cfg.sideslip, heading_rad, speed_m_s, yaw_rate_rad_s, dt);
+        self.dr.x_m += dx;
+        self.dr.y_m += dy;
         Navigation {
             imu,
             plausibility,

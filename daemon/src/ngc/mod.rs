@@ -4,7 +4,8 @@
 //! - [`config`]: typed, validated configuration ([`NgcConfig`]); [`config_validate`]: its
 //!   parameter table ([`config_validate::PARAMS`]: key, unit, range, meaning) and checks.
 //! - [`navigation`]: heading filter tuned to the tail-beat frequency ([`heading_kf`]: Kalman
-//!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning;
+//!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning
+//!   ([`sideslip`]: the sway a turn adds to it);
 //!   [`imu_plausibility`]: yaw-rate limit from the map, heading against the gyro, the feed.
 //! - [`guidance`]: line-of-sight waypoint following, turning onto the next leg early;
 //!   [`mission`]: waypoint lists; [`reference`]: the shaped heading reference a mission's
@@ -41,6 +42,7 @@ pub mod interface;
 pub mod mission;
 pub mod navigation;
 pub mod reference;
+pub mod sideslip;
 pub mod speed_loop;
 pub mod table;
 pub mod tail;

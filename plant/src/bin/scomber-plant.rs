@@ -151,6 +151,11 @@ struct CalibrateArgs {
     /// ngc file to patch when printing (default configs/ngc.toml).
     #[arg(long, value_name = "FILE", default_value = "configs/ngc.toml")]
     ngc: PathBuf,
+    /// Simulation config whose control core, link and emulated driver swim the lockstep figures
+    /// printed (the cruise, the sideslip); its `[plant].vehicle` is replaced by `--config` / the
+    /// built-in one.
+    #[arg(long, value_name = "FILE", default_value = "configs/sim.toml")]
+    sim: PathBuf,
     /// Worker threads for the turns.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
     threads: u16,
@@ -298,8 +303,13 @@ fn run_calibrate(args: &CalibrateArgs) -> Result<(), String> {
     let target = args.write.as_ref().unwrap_or(&args.ngc);
     let text = std::fs::read_to_string(target)
         .map_err(|e| format!("cannot read {}: {e}", target.display()))?;
+    let mut setup = SimConfig::load(&args.sim)
+        .map_err(|e| e.to_string())?
+        .lockstep_setup();
+    setup.vehicle = params.clone();
     let t0 = Instant::now();
-    let maps = ngc_maps::measure(&params, usize::from(args.threads)).map_err(|e| e.to_string())?;
+    let maps =
+        ngc_maps::measure(&setup.vehicle, usize::from(args.threads)).map_err(|e| e.to_string())?;
     let patched = maps
         .write_into(&text)
         .map_err(|e| format!("{}: {e}", target.display()))?;
@@ -316,7 +326,7 @@ fn run_calibrate(args: &CalibrateArgs) -> Result<(), String> {
         }
         None => print!("{patched}"),
     }
-    eprint!("{}", ngc_maps::tuning_figures(&params)?);
+    eprint!("{}", ngc_maps::tuning_figures(&setup)?);
     Ok(())
 }
 

@@ -15,6 +15,12 @@
 //! - [`yaw_accel_rad_s2`]: the mean yaw acceleration over the first `window_s` of a turn from
 //!   straight cruise, fin-induced part only (the straight run's heading is subtracted).
 //! - [`crank_hz_per_duty`]: mean crank frequency per duty of a gearmotor under its real load.
+//! - [`motor_cruise`], [`motor_cruise_at`]: straight cruise in lockstep, the tail gearmotor
+//!   under the core's speed loop (what the cruise map should be on this plant; printed, not
+//!   written: `ngc_maps` says why).
+//! - [`step_sideslip_gain_s`], [`sway_decay_m`]: the dead reckoning's sideslip
+//!   (`[ngc.sideslip]`): the lateral drift of a lockstep heading step per radian and per m/s,
+//!   and the distance over which the sway decays after a turn.
 
 use std::f64::consts::TAU;
 
@@ -46,7 +52,10 @@ impl CalibratedScalar {
         }
     }
 }
+use crate::lockstep::{Lockstep, LockstepSetup};
 use crate::physics::vehicle::{FinDriveMode, PlantError, PlantInput, TailDriveMode, Vehicle};
+use crate::studies::mission_run::{MissionRunError, start_cruise};
+use scomber_daemon::ngc::Command;
 
 /// A vehicle in trimmed straight cruise at `speed_m_s`, tail at constant frequency, fins
 /// parked (prescribed crank rate 0). Returns it and the trimmed tail frequency, Hz.
@@ -147,6 +156,72 @@ pub fn steady_turn_speed_m_s(
     Ok(sum / n.max(1) as f64)
 }
 
+/// The sway decay after a steady turn, for the dead reckoning's sideslip (`[ngc.sideslip]
+/// lag_m`): trimmed cruise at `speed_m_s` (tail held at its trim), the fins at `motor_hz` for
+/// `settle_s`, then parked for `decay_s`. Returns the area under the sway over the sway at the
+/// release (a first-order lag's time constant), times the mean surge: the distance swum over
+/// which the sway decays by e, m.
+pub fn sway_decay_m(
+    params: &VehicleParams,
+    motor_hz: f64,
+    speed_m_s: f64,
+    settle_s: f64,
+    decay_s: f64,
+) -> Result<f64, PlantError> {
+    let (mut v, tail_hz) = settled_turn(params, motor_hz, speed_m_s, settle_s)?;
+    let dt = v.step_size_s();
+    let none = PlantInput::default();
+    // The sway at the release: its mean over the turn's last beat (the ripple averaged out).
+    let beat = ((1.0 / tail_hz) / dt).round().max(1.0) as usize;
+    let mut start = 0.0;
+    for _ in 0..beat {
+        v.step(&none, dt);
+        start += v.state().sway_m_s / beat as f64;
+    }
+    v.set_fin_mode(FinDriveMode::ConstantCrankRate {
+        crank_rate_rad_s: 0.0,
+    });
+    let (mut area, mut surge, mut n) = (0.0, 0.0, 0usize);
+    for _ in 0..((decay_s / dt).round() as usize).div_ceil(beat) * beat {
+        v.step(&none, dt);
+        area += v.state().sway_m_s * dt;
+        surge += v.state().surge_m_s;
+        n += 1;
+    }
+    Ok(area / start * surge / n.max(1) as f64)
+}
+
+/// The lateral drift of a heading step in lockstep, for the dead reckoning's sideslip
+/// (`[ngc.sideslip] gain_s`): from cruise at `speed_bl_s` (heading hold), a step of
+/// `heading_deg`, then `run_s` of the whole response; `-∫ v dt / (u Δψ)`, the sway integrated
+/// over the run over the mean surge and the heading change, s.
+pub fn step_sideslip_gain_s(
+    setup: &LockstepSetup,
+    speed_bl_s: f64,
+    heading_deg: f64,
+    run_s: f64,
+) -> Result<f64, MissionRunError> {
+    let mut sim = start_cruise(setup, 0.0, 0.0, 0.0, speed_bl_s)?;
+    let psi0 = sim.plant().heading_rad;
+    sim.command(Command::SetHeading {
+        heading_rad: heading_deg.to_radians(),
+    })
+    .map_err(|e| MissionRunError::Rejected {
+        what: "the step",
+        reason: e.message,
+    })?;
+    let dt = sim.control_dt_s();
+    let (mut area, mut surge, mut n) = (0.0, 0.0, 0usize);
+    for _ in 0..(run_s / dt).round() as usize {
+        sim.step();
+        area += sim.plant().sway_m_s * dt;
+        surge += sim.plant().surge_m_s;
+        n += 1;
+    }
+    let u = surge / n.max(1) as f64;
+    Ok(-area / (u * (sim.plant().heading_rad - psi0)))
+}
+
 /// Mean yaw acceleration (rad/s²) in the first `window_s` of a turn at `motor_hz` from
 /// trimmed cruise at `speed_m_s`: `2 Δψ / T²`, Δψ the heading difference to the same run
 /// without fins (which cancels the tail's ripple exactly).
@@ -219,6 +294,99 @@ pub fn crank_hz_per_duty(
     Ok(hz / duty)
 }
 
+/// Straight cruise as the daemon swims it, measured in lockstep (the control core, the link,
+/// the emulated driver and the plant): the tail gearmotor under the core's tail speed loop at a
+/// constant setpoint, the fins parked (manual drive, fin 0 Hz).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotorCruise {
+    /// The tail speed loop's setpoint, Hz.
+    pub setpoint_hz: f64,
+    /// Mean tail crank frequency over the measured beats (the truth; the encoder reports it on
+    /// average), Hz.
+    pub tail_hz: f64,
+    /// Mean speed of the centre of mass over the measured beats (displacement over time), m/s.
+    pub speed_m_s: f64,
+}
+
+/// Seconds of lockstep cruise before [`motor_cruise`] measures: the tail's speed loop settles in
+/// ~1 s, the surge from the constant-frequency trim to the motor-driven speed within 0.05 %
+/// (measured: 20 s and 80 s of settling give speeds within 0.04 % at 0.05 m/s, 0.001 % at
+/// 0.2 and 0.8 m/s).
+pub const MOTOR_CRUISE_SETTLE_S: f64 = 20.0;
+/// Seconds of lockstep cruise [`motor_cruise`] averages over (whole tail beats).
+pub const MOTOR_CRUISE_MEASURE_S: f64 = 20.0;
+
+/// Straight lockstep cruise from the constant-frequency trim at `start_speed_m_s`, the tail
+/// speed loop at `setpoint_hz`: after `settle_s`, the means over the whole tail beats that fit
+/// in `measure_s`.
+pub fn motor_cruise(
+    setup: &LockstepSetup,
+    start_speed_m_s: f64,
+    setpoint_hz: f64,
+    settle_s: f64,
+    measure_s: f64,
+) -> Result<MotorCruise, MissionRunError> {
+    let mut sim = Lockstep::new(setup)?;
+    sim.vehicle_mut().trim_cruise(start_speed_m_s)?;
+    sim.command(Command::Manual {
+        fin_hz_signed: 0.0,
+        tail_hz: setpoint_hz,
+    })
+    .map_err(|e| MissionRunError::Rejected {
+        what: "the manual tail frequency",
+        reason: e.message,
+    })?;
+    let dt = sim.control_dt_s();
+    for _ in 0..(settle_s / dt).round() as usize {
+        sim.step();
+    }
+    let beats = (measure_s * setpoint_hz).round().max(1.0);
+    let steps = (beats / setpoint_hz / dt).round().max(1.0) as usize;
+    let p0 = *sim.plant();
+    for _ in 0..steps {
+        sim.step();
+    }
+    let p1 = *sim.plant();
+    let elapsed_s = (p1.time_s - p0.time_s).max(1e-9);
+    Ok(MotorCruise {
+        setpoint_hz,
+        tail_hz: (p1.tail_crank_rad - p0.tail_crank_rad) / TAU / elapsed_s,
+        speed_m_s: (p1.com_x_m - p0.com_x_m).hypot(p1.com_y_m - p0.com_y_m) / elapsed_s,
+    })
+}
+
+/// The tail setpoint that cruises at `speed_m_s` in lockstep ([`motor_cruise`]), from the
+/// constant-frequency trim ([`cruise_tail_hz`]) by fixed-point steps on the speed ratio (speed
+/// is nearly proportional to tail frequency, Eq. 12/13), to 0.1 % of the speed.
+pub fn motor_cruise_at(
+    setup: &LockstepSetup,
+    speed_m_s: f64,
+) -> Result<MotorCruise, MissionRunError> {
+    let mut f = cruise_tail_hz(&setup.vehicle, speed_m_s)?;
+    let mut best: Option<MotorCruise> = None;
+    for _ in 0..6 {
+        let c = motor_cruise(
+            setup,
+            speed_m_s,
+            f,
+            MOTOR_CRUISE_SETTLE_S,
+            MOTOR_CRUISE_MEASURE_S,
+        )?;
+        let off = |c: &MotorCruise| (c.speed_m_s / speed_m_s - 1.0).abs();
+        if best.is_none_or(|b| off(&c) < off(&b)) {
+            best = Some(c);
+        }
+        if off(&c) < 1e-3 || c.speed_m_s <= 0.0 {
+            break;
+        }
+        f *= speed_m_s / c.speed_m_s;
+    }
+    best.ok_or(MissionRunError::Rejected {
+        what: "the cruise",
+        reason: "no run".to_string(),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -228,6 +396,40 @@ mod tests {
     fn params() -> VehicleParams {
         let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/vehicle.toml");
         VehicleParams::load(&p).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    fn setup() -> LockstepSetup {
+        let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/sim.toml");
+        crate::sim_config::SimConfig::load(&p)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .lockstep_setup()
+    }
+
+    /// The motor-driven tail (crank speed varying within the beat under its load) swims slower
+    /// than the constant-frequency tail at the same mean frequency, and the search finds the
+    /// setpoint that swims the speed.
+    #[test]
+    fn the_motor_driven_tail_needs_a_higher_mean_frequency_for_the_same_speed() {
+        let setup = setup();
+        let trim = cruise_tail_hz(&setup.vehicle, 0.2).unwrap();
+        let same = motor_cruise(&setup, 0.2, trim, 20.0, 10.0).unwrap();
+        assert!((same.tail_hz / trim - 1.0).abs() < 1e-3, "{same:?}");
+        assert!(same.speed_m_s < 0.99 * 0.2, "{same:?}");
+        let found = motor_cruise_at(&setup, 0.2).unwrap();
+        assert!((found.speed_m_s / 0.2 - 1.0).abs() < 1e-3, "{found:?}");
+        assert!(found.tail_hz > 1.01 * trim, "{found:?} vs {trim}");
+    }
+
+    /// Turning to port the body slips to starboard (positive gain), for some metres after.
+    #[test]
+    fn a_turn_slips_outwards_and_the_slip_decays_over_metres() {
+        let setup = setup();
+        for deg in [90.0, -90.0] {
+            let g = step_sideslip_gain_s(&setup, 0.25, deg, 40.0).unwrap();
+            assert!(g > 0.5 && g < 5.0, "{deg}: {g}");
+        }
+        let lag = sway_decay_m(&setup.vehicle, 2.0, 0.2, 20.0, 40.0).unwrap();
+        assert!(lag > 0.3 && lag < 5.0, "{lag}");
     }
 
     #[test]

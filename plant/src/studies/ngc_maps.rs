@@ -3,7 +3,13 @@
 //! --write configs/ngc.toml`.
 //!
 //! - Cruise map `[ngc.navigation.cruise_map]` and its inverse, the tail map `[ngc.tail]`: the tail
-//!   frequency that trims straight cruise at each speed ([`Vehicle::trim_cruise`]).
+//!   frequency that trims straight cruise at each speed ([`Vehicle::trim_cruise`]). The
+//!   motor-driven tail under the core's speed loop swims 1.6-4.7 % slower at the same mean
+//!   frequency (its crank speed varies within the beat under the load): [`tuning_figures`]
+//!   prints it, measured in lockstep ([`motor_cruise_at`]). Writing those lockstep figures into
+//!   the maps was tried: with them the heading steps' marginal cells (-30° at 0.125 BL/s, -90°
+//!   at 1 BL/s) fall into limit cycles that `tests/ngc_lockstep.rs` catches, so the maps stay
+//!   the constant-frequency trim until the heading control is robust to it (issue #13).
 //! - Manoeuvring map `[ngc.heading_control.manoeuvring_map]`: the steady turn of the Table 3
 //!   sweep ([`crate::studies::sweep`]) on the paper's grid — the tail held at its cruise trim (as
 //!   the daemon holds it), the fin crank at the column's frequency; `turn_rate_rad_s` is its mean
@@ -12,9 +18,10 @@
 //!
 //! On the vehicle these come from straight and turning trials instead.
 
+use crate::lockstep::LockstepSetup;
 use crate::physics::params::VehicleParams;
 use crate::physics::vehicle::Vehicle;
-use crate::studies::calibration::cruise_tail_hz;
+use crate::studies::calibration::{cruise_tail_hz, motor_cruise_at};
 use crate::studies::sweep::{self, PAPER_MOTOR_HZ, PAPER_SPEED_BL_S, SweepSettings};
 use crate::studies::toml_patch::{PatchError, replace_value};
 
@@ -109,10 +116,15 @@ pub fn measure(params: &VehicleParams, threads: usize) -> Result<NgcMaps, MapsEr
 
 /// The plant figures behind the hand-set tuning values of `configs/ngc.toml` (printed by
 /// `scomber-plant calibrate`, not written): the yaw acceleration over the first 0.5 s of a 3 Hz
-/// turn at each map speed (`yaw_accel_max_rad_s2`), and crank Hz per duty of both gearmotors
-/// under load (`speed_loops.*.hz_per_duty`).
-pub fn tuning_figures(params: &VehicleParams) -> Result<String, String> {
-    use crate::studies::calibration::{Channel, crank_hz_per_duty, yaw_accel_rad_s2};
+/// turn at each map speed (`yaw_accel_max_rad_s2`), the sideslip of the dead reckoning per map
+/// speed (`[ngc.sideslip]`: lateral drift of ±90° lockstep steps, sway decay after a turn),
+/// the lockstep cruise against the cruise map, and crank Hz per duty of both gearmotors under
+/// load (`speed_loops.*.hz_per_duty`).
+pub fn tuning_figures(setup: &LockstepSetup) -> Result<String, String> {
+    use crate::studies::calibration::{
+        Channel, crank_hz_per_duty, step_sideslip_gain_s, sway_decay_m, yaw_accel_rad_s2,
+    };
+    let params = &setup.vehicle;
     let mut out = String::new();
     let bl = Vehicle::new(params)
         .map_err(|e| e.to_string())?
@@ -121,6 +133,28 @@ pub fn tuning_figures(params: &VehicleParams) -> Result<String, String> {
         let a = yaw_accel_rad_s2(params, 3.0, s * bl, 0.5).map_err(|e| e.to_string())?;
         out.push_str(&format!(
             "# yaw accel, 3 Hz from cruise at {s} BL/s, first 0.5 s: {a:.3} rad/s^2\n"
+        ));
+    }
+    for s in PAPER_SPEED_BL_S {
+        let mut gains = Vec::new();
+        for deg in [90.0, -90.0] {
+            gains.push(step_sideslip_gain_s(setup, s, deg, 60.0).map_err(|e| e.to_string())?);
+        }
+        let lag = sway_decay_m(params, 2.0, s * bl, 30.0, 60.0).map_err(|e| e.to_string())?;
+        out.push_str(&format!(
+            "# sideslip at {s} BL/s: gain {:.2} s (drift of a 90 deg step, mean of {:.2} / {:.2} port / starboard), lag {lag:.2} m (decay after a 2 Hz turn)\n",
+            0.5 * (gains[0] + gains[1]),
+            gains[0],
+            gains[1]
+        ));
+    }
+    for v in [0.1, 0.2, 0.4, 0.8] {
+        let trim = cruise_tail_hz(params, v).map_err(|e| e.to_string())?;
+        let c = motor_cruise_at(setup, v).map_err(|e| e.to_string())?;
+        out.push_str(&format!(
+            "# lockstep cruise at {v} m/s (tail motor under its speed loop): {:.4} Hz, {:+.1} % against the constant-frequency trim {trim:.4} Hz\n",
+            c.tail_hz,
+            100.0 * (c.tail_hz / trim - 1.0)
         ));
     }
     for d in [0.5, 0.75, 1.0] {
