@@ -19,7 +19,7 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 
 use scomber_daemon::ngc::config::{EndOfMission, HeadingFilterKind, Reaction};
 use scomber_daemon::ngc::table::wrap_pi;
-use scomber_daemon::ngc::{BODY_LENGTH_M, Command, EncoderReading, Waypoint};
+use scomber_daemon::ngc::{BODY_LENGTH_M, Command, CoreOutput, EncoderReading, Waypoint};
 use scomber_daemon::vocabulary::{Fault, FinDirection, Mode, RejectReason};
 use scomber_plant::lockstep::{Lockstep, LockstepSetup, Sensed};
 use scomber_plant::studies::mission_run::start_cruise;
@@ -384,6 +384,14 @@ fn square_mission_completes_and_dead_reckoning_stays_close() {
     );
 }
 
+/// `a` and `b` are the same output, field by field and bit for bit, NaN included (the
+/// telemetry's position 1σ is NaN while not estimated, and NaN != NaN for `==`): their Debug
+/// texts are equal (f64's Debug prints the shortest text that reads back to the same value).
+fn assert_same(a: &CoreOutput, b: &CoreOutput, what: &str) {
+    let (ta, tb) = (format!("{a:?}"), format!("{b:?}"));
+    assert!(ta == tb, "{what}:\n  left: {ta}\n right: {tb}");
+}
+
 /// Sends `cmd` to `a` (must be refused with `reason`), then steps `a` and its twin `b` (the
 /// same deterministic run, never sent the command) 200 periods: identical outputs.
 fn assert_rejected_unchanged(
@@ -396,7 +404,7 @@ fn assert_rejected_unchanged(
     assert_eq!(err.reason, reason, "{cmd:?}: {}", err.message);
     assert!(!err.message.is_empty());
     for _ in 0..200 {
-        assert_eq!(a.step(), b.step(), "{cmd:?} changed the core");
+        assert_same(&a.step(), &b.step(), &format!("{cmd:?} changed the core"));
     }
 }
 
@@ -691,10 +699,14 @@ fn bad_dt_is_safe_and_changes_nothing() {
     let before = core.last_output();
     let mut twin = core.clone();
     for dt in [0.0, -0.01, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-        assert_eq!(core.step(&input, dt), before, "dt {dt}");
+        assert_same(&core.step(&input, dt), &before, &format!("dt {dt}"));
     }
     let dt = sim.control_dt_s();
-    assert_eq!(core.step(&input, dt), twin.step(&input, dt));
+    assert_same(
+        &core.step(&input, dt),
+        &twin.step(&input, dt),
+        "a good dt after bad ones",
+    );
     // A huge dt is clamped, not integrated blindly.
     let out = core.step(&input, 1e6);
     assert!(out.fin_duty.is_finite() && out.tail_duty.is_finite());
