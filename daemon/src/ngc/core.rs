@@ -20,6 +20,7 @@ use super::mission::{Waypoint, check_mission};
 use super::navigation::{HeadingFilter, ImuStatus, SpeedEstimator, check_imu, window_for_tail_hz};
 use super::position_fix::PositionFilter;
 use super::reference::HeadingReference;
+use super::sideslip::Sideslip;
 use super::speed_loop::SpeedLoop;
 use super::table::wrap_pi;
 use super::tail::{max_speed_m_s, tail_hz_for_speed};
@@ -33,6 +34,7 @@ pub struct Core {
     filter: HeadingFilter,
     speed: SpeedEstimator,
     position: PositionFilter,
+    sideslip: Sideslip,
     fin_enc: Encoder,
     tail_enc: Encoder,
     fin_loop: SpeedLoop,
@@ -72,6 +74,7 @@ impl Core {
             mode: Mode::Idle,
             speed: SpeedEstimator::default(),
             position: PositionFilter::new(&cfg.navigation.position_fix),
+            sideslip: Sideslip::default(),
             fin_loop: SpeedLoop::new(),
             tail_loop: SpeedLoop::new(),
             fin: FinScheduler::new(),
@@ -451,6 +454,10 @@ impl Core {
         );
         let pf = &cfg.navigation.position_fix;
         self.position.predict(pf, heading_rad, speed_m_s, dt);
+        let (dx, dy) =
+            self.sideslip
+                .step(&cfg.sideslip, heading_rad, speed_m_s, yaw_rate_rad_s, dt);
+        self.position.displace(dx, dy);
         if let Some(fix) = &input.position_fix {
             self.position
                 .update(pf, fix, input.now_s, heading_rad, speed_m_s);

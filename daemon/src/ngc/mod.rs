@@ -4,7 +4,8 @@
 //! - [`config`]: typed, validated configuration ([`NgcConfig`]); [`config_validate`]: its
 //!   parameter table ([`config_validate::PARAMS`]: key, unit, range, meaning) and checks.
 //! - [`navigation`]: heading filter tuned to the tail-beat frequency ([`heading_kf`]: Kalman
-//!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning;
+//!   filter with a ripple oscillator), IMU checks, speed estimate, dead reckoning
+//!   ([`sideslip`]: the sway a turn adds to it);
 //!   [`imu_plausibility`]: yaw-rate limit from the map, heading against the gyro, the feed;
 //!   [`position_fix`]: the position filter, dead reckoning corrected by position fixes.
 //! - [`guidance`]: line-of-sight waypoint following, turning onto the next leg early;
@@ -43,6 +44,7 @@ pub mod mission;
 pub mod navigation;
 pub mod position_fix;
 pub mod reference;
+pub mod sideslip;
 pub mod speed_loop;
 pub mod table;
 pub mod tail;

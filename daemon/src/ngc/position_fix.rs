@@ -183,6 +183,15 @@ impl PositionFilter {
         self.p[2][2] += cfg.speed_scale_psd_1_s * dt_s;
     }
 
+    /// Moves the estimate by a modelled displacement the dead reckoning's surge leaves out (the
+    /// sideslip's sway, [`super::sideslip`]), m; σ unchanged. Non-finite values move nothing.
+    pub fn displace(&mut self, dx_m: f64, dy_m: f64) {
+        if dx_m.is_finite() && dy_m.is_finite() {
+            self.x[0] += dx_m;
+            self.x[1] += dy_m;
+        }
+    }
+
     /// Fuses `fix` at step time `now_s`; the vehicle moves at heading `heading_rad` and
     /// cruise-map speed `map_speed_m_s` (the fix's latency is bridged along that velocity).
     pub fn update(
