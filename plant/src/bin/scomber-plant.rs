@@ -308,8 +308,7 @@ fn run_calibrate(args: &CalibrateArgs) -> Result<(), String> {
         .lockstep_setup();
     setup.vehicle = params.clone();
     let t0 = Instant::now();
-    let maps =
-        ngc_maps::measure(&setup.vehicle, usize::from(args.threads)).map_err(|e| e.to_string())?;
+    let maps = ngc_maps::measure(&params, usize::from(args.threads)).map_err(|e| e.to_string())?;
     let patched = maps
         .write_into(&text)
         .map_err(|e| format!("{}: {e}", target.display()))?;
