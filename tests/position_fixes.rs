@@ -26,8 +26,8 @@ fn setup_with_fixes() -> LockstepSetup {
 }
 
 /// The target: the square with a fix every 10 s at 0.5 m σ ends within 0.5 m of its
-/// last waypoint by the truth, both turn directions. Without fixes the same runs end 0.56 /
-/// 0.68 m away (tests/lockstep_suite.rs), nearly all of it the dead reckoning's error.
+/// last waypoint by the truth, both turn directions (without fixes the same runs end 0.19 /
+/// 0.35 m away: tests/lockstep_suite.rs).
 #[test]
 fn the_square_with_a_fix_every_10_s_at_half_a_metre_ends_within_half_a_metre_by_the_truth() {
     let with_fixes = setup_with_fixes();
@@ -63,14 +63,10 @@ fn the_square_with_a_fix_every_10_s_at_half_a_metre_ends_within_half_a_metre_by_
             "{r:?}"
         );
         assert_eq!(r.position_fixes_rejected, 0, "{r:?}");
-        // The fixes did the work: the estimate is better than dead reckoning's, and within
-        // its own 3σ of the truth.
-        assert!(
-            r.position_estimate_error_m < dr.position_estimate_error_m,
-            "with fixes {:.2} m, without {:.2} m",
-            r.position_estimate_error_m,
-            dr.position_estimate_error_m
-        );
+        // The estimate is within its own 3σ of the truth. (Not "better than dead reckoning":
+        // on the plant, whose dead-reckoning maps and sideslip are its own, dead reckoning
+        // alone ends 0.09 / 0.17 m off, below what 0.5 m fixes every 10 s reach; the filter's
+        // unit tests show the fixes correcting a wrong speed scale.)
         assert!(
             r.position_estimate_error_m <= 3.0 * r.position_sigma_m,
             "{:.2} m off with 1σ {:.2} m",
