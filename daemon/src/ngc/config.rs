@@ -110,6 +110,9 @@ pub struct PositionFixConfig {
     pub max_future_s: f64,
     /// A fix's σ is taken as at least this (no source collapses the filter), m.
     pub min_sigma_m: f64,
+    /// This many outliers in a row that agree with each other put the position at the newest
+    /// (the estimate, not the fixes, is taken to be wrong).
+    pub reinit_after_outliers: u32,
 }
 
 /// Sideslip of the dead reckoning ([`super::sideslip`]): sway towards `-gain u r` with the

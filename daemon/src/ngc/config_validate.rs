@@ -291,6 +291,13 @@ pub const PARAMS: &[Param<NgcConfig>] = ngc_params![
         get: Get::Num(|c| c.navigation.position_fix.min_sigma_m),
     },
     Param {
+        key: "navigation.position_fix.reinit_after_outliers",
+        unit: "fixes",
+        allowed: &[Allowed::Closed(n(2.0), n(1000.0))],
+        meaning: "consistent outliers in a row that put the position at the newest fix",
+        get: Get::Num(|c| f64::from(c.navigation.position_fix.reinit_after_outliers)),
+    },
+    Param {
         key: "sideslip.speed_m_s",
         unit: "m/s",
         allowed: &[Allowed::Increasing(n(0.0), n(10.0))],

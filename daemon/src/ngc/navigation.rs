@@ -467,6 +467,7 @@ mod tests {
                 max_age_s: 2.0,
                 max_future_s: 0.05,
                 min_sigma_m: 0.05,
+                reinit_after_outliers: 3,
             },
         };
         let ok = sample(1.0, 0.0, 0.0);

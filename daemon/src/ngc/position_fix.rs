@@ -27,6 +27,15 @@
 //!   [`SPEED_SCALE_RANGE`].
 //!
 //! A fix repeated (the same stamp as the last one seen) is ignored, not counted.
+//!
+//! **Re-initialisation.** A gate alone locks a diverged estimate out for good (a wrong start
+//! pose, a long dive in a current): every later fix is an outlier. So when
+//! `reinit_after_outliers` fixes in a row are outliers *and agree with each other* (each one's
+//! displacement from the one before matches the dead reckoning's over the same interval, within
+//! the same gate on their two σ), the fixes are taken to be right and the estimate wrong: the
+//! position is put at the newest fix (moved to now along the velocity) with the fix's σ, the
+//! speed scale kept ([`FixOutcome::Reinitialised`], counted as accepted). Outliers that do not
+//! agree with each other (a source jumping about) restart the count and never move the estimate.
 
 use super::config::PositionFixConfig;
 
@@ -53,6 +62,9 @@ pub struct PositionFixMeasurement {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FixOutcome {
     Accepted,
+    /// The last `reinit_after_outliers` fixes were consistent outliers: the position was put at
+    /// this one (see the module docs). Counted as accepted.
+    Reinitialised,
     /// The same stamp as the last fix seen: not counted.
     Repeated,
     Rejected(FixRejection),
@@ -87,6 +99,22 @@ pub struct PositionFilter {
     last_fix_stamp_s: f64,
     accepted: u32,
     rejected: u32,
+    /// The outliers seen in a row that agree with each other.
+    outlier_run: Option<OutlierRun>,
+    reinitialisations: u32,
+}
+
+/// The newest of a run of outliers that agree with each other.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OutlierRun {
+    /// How many in a row.
+    count: u32,
+    /// The fix moved to the step it arrived at, m.
+    fix_now: [f64; 2],
+    /// The estimate at that step, m.
+    estimate: [f64; 2],
+    /// Its σ as used, m.
+    sigma_m: f64,
 }
 
 impl PositionFilter {
@@ -102,6 +130,8 @@ impl PositionFilter {
             last_fix_stamp_s: f64::NEG_INFINITY,
             accepted: 0,
             rejected: 0,
+            outlier_run: None,
+            reinitialisations: 0,
         }
     }
 
@@ -149,6 +179,10 @@ impl PositionFilter {
     /// Fixes refused since start (invalid, stale, future, out of order, outliers).
     pub fn rejected(&self) -> u32 {
         self.rejected
+    }
+    /// Times the position was put at a fix after consistent outliers, since start.
+    pub fn reinitialisations(&self) -> u32 {
+        self.reinitialisations
     }
 
     /// Dead reckoning over `dt_s` at heading `heading_rad` and cruise-map speed `map_speed_m_s`.
@@ -205,10 +239,50 @@ impl PositionFilter {
         let outcome = self.try_update(cfg, fix, now_s, heading_rad, map_speed_m_s);
         match outcome {
             FixOutcome::Accepted => self.accepted = self.accepted.saturating_add(1),
+            FixOutcome::Reinitialised => {
+                self.accepted = self.accepted.saturating_add(1);
+                self.reinitialisations = self.reinitialisations.saturating_add(1);
+            }
             FixOutcome::Rejected(_) => self.rejected = self.rejected.saturating_add(1),
             FixOutcome::Repeated => {}
         }
         outcome
+    }
+
+    /// An outlier at `fix_now` (the fix moved to now), σ `sigma_m`: counted into the run of
+    /// outliers that agree with each other, and the position put there when the run is long
+    /// enough (see the module docs).
+    fn outlier(&mut self, cfg: &PositionFixConfig, fix_now: [f64; 2], sigma_m: f64) -> FixOutcome {
+        let estimate = [self.x[0], self.x[1]];
+        let agrees = |run: &OutlierRun| {
+            let dx = (fix_now[0] - run.fix_now[0]) - (estimate[0] - run.estimate[0]);
+            let dy = (fix_now[1] - run.fix_now[1]) - (estimate[1] - run.estimate[1]);
+            (dx * dx + dy * dy) / (sigma_m * sigma_m + run.sigma_m * run.sigma_m) <= cfg.gate_chi2
+        };
+        let count = match &self.outlier_run {
+            Some(run) if agrees(run) => run.count.saturating_add(1),
+            _ => 1,
+        };
+        if count < cfg.reinit_after_outliers {
+            self.outlier_run = Some(OutlierRun {
+                count,
+                fix_now,
+                estimate,
+                sigma_m,
+            });
+            return FixOutcome::Rejected(FixRejection::Outlier);
+        }
+        self.outlier_run = None;
+        self.x[0] = fix_now[0];
+        self.x[1] = fix_now[1];
+        for i in 0..2 {
+            for j in 0..3 {
+                self.p[i][j] = 0.0;
+                self.p[j][i] = 0.0;
+            }
+            self.p[i][i] = sigma_m * sigma_m;
+        }
+        FixOutcome::Reinitialised
     }
 
     fn try_update(
@@ -288,9 +362,14 @@ impl PositionFilter {
             })
             .sum::<f64>();
         // NaN (a degenerate S) is an outlier too.
-        if d2.is_nan() || d2 > cfg.gate_chi2 {
+        if d2.is_nan() {
             return FixOutcome::Rejected(R::Outlier);
         }
+        if d2 > cfg.gate_chi2 {
+            let fix_now = [fix.x_m + k * vx * age_s, fix.y_m + k * vy * age_s];
+            return self.outlier(cfg, fix_now, sigma);
+        }
+        self.outlier_run = None;
         // K = P H' S^-1 (3 x 2).
         let mut gain = [[0.0; 2]; 3];
         for (i, row) in gain.iter_mut().enumerate() {
@@ -463,6 +542,55 @@ mod tests {
         let good = fix(3.0, 0.2, -0.1, 0.3);
         assert_eq!(f.update(&c, &good, 3.0, 0.0, 0.0), FixOutcome::Accepted);
         assert_eq!((f.accepted(), f.rejected()), (2, 1));
+    }
+
+    #[test]
+    fn consistent_outliers_put_a_diverged_estimate_at_the_fixes() {
+        let c = cfg();
+        assert_eq!(c.reinit_after_outliers, 3);
+        let mut f = PositionFilter::new(&c);
+        // The estimate starts 20 m off (a wrong start pose); the vehicle swims east at 0.25 m/s
+        // and fixes (σ 0.5 m, on the truth) come every 10 s.
+        f.set_position(-20.0, 0.0);
+        let (v, dt) = (0.25, 0.01);
+        let mut outcomes = Vec::new();
+        for step in 1..=6000 {
+            let t = step as f64 * dt;
+            f.predict(&c, 0.0, v, dt);
+            if step % 1000 == 0 {
+                outcomes.push(f.update(&c, &fix(t, v * t, 0.0, 0.5), t, 0.0, v));
+            }
+        }
+        let outlier = FixOutcome::Rejected(FixRejection::Outlier);
+        assert_eq!(outcomes[..3], [outlier, outlier, FixOutcome::Reinitialised]);
+        assert!(
+            outcomes[3..].iter().all(|o| *o == FixOutcome::Accepted),
+            "{outcomes:?}"
+        );
+        assert!((f.x_m() - v * 60.0).abs() < 0.5, "{}", f.x_m());
+        assert_eq!(
+            (f.accepted(), f.rejected(), f.reinitialisations()),
+            (4, 2, 1)
+        );
+    }
+
+    #[test]
+    fn outliers_that_disagree_with_each_other_never_move_the_estimate() {
+        let c = cfg();
+        let mut f = PositionFilter::new(&c);
+        // A source jumping ±20 m about a vehicle at rest at the origin.
+        for i in 1..=20 {
+            let t = i as f64;
+            f.predict(&c, 0.0, 0.0, 1.0);
+            let y = if i % 2 == 0 { 20.0 } else { -20.0 };
+            assert_eq!(
+                f.update(&c, &fix(t, 0.0, y, 0.5), t, 0.0, 0.0),
+                FixOutcome::Rejected(FixRejection::Outlier),
+                "fix {i}"
+            );
+        }
+        assert_eq!((f.x_m(), f.y_m()), (0.0, 0.0));
+        assert_eq!((f.rejected(), f.reinitialisations()), (20, 0));
     }
 
     #[test]
