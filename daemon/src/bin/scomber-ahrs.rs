@@ -6,8 +6,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use scomber_daemon::ahrs::shell;
-use scomber_daemon::service::config::DaemonConfig;
-use scomber_daemon::service::logging;
+use scomber_daemon::service::sensor_process;
 
 /// Reads a serial AHRS (VectorNav VN-100 `$VNYMR`, or NMEA 0183 `HDT`/`HDG` + `ROT`) and
 /// publishes its heading and yaw rate as IMU samples on `<bus.prefix>/imu`.
@@ -24,34 +23,12 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    logging::init("info");
-    let cfg = match DaemonConfig::load(&args.config) {
-        Ok(cfg) => cfg,
-        Err(e) => {
-            eprintln!("scomber-ahrs: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let Some(ahrs) = cfg.ahrs else {
-        eprintln!(
-            "scomber-ahrs: config file {}: no [ahrs] table",
-            args.config.display()
-        );
-        return ExitCode::from(2);
-    };
-    if args.check {
-        println!("scomber-ahrs: {} is valid", args.config.display());
-        return ExitCode::SUCCESS;
-    }
-    if let Err(e) = scomber_daemon::signals::install_stop_handler() {
-        eprintln!("scomber-ahrs: cannot install signal handlers: {e}");
-        return ExitCode::FAILURE;
-    }
-    match shell::run(&cfg.bus.prefix, &ahrs) {
-        Ok(_) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!("cannot open the bus under {:?}: {e}", cfg.bus.prefix);
-            ExitCode::FAILURE
-        }
-    }
+    sensor_process::main(
+        "scomber-ahrs",
+        "ahrs",
+        &args.config,
+        args.check,
+        |cfg| cfg.ahrs.clone(),
+        shell::run,
+    )
 }

@@ -6,8 +6,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use scomber_daemon::gnss::shell;
-use scomber_daemon::service::config::DaemonConfig;
-use scomber_daemon::service::logging;
+use scomber_daemon::service::sensor_process;
 
 /// Reads a GNSS receiver (NMEA 0183 `GGA`, `RMC`) and publishes its fixes in the world frame
 /// (from `[gnss]` origin) as position fixes on `<bus.prefix>/position_fix`.
@@ -24,34 +23,12 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    logging::init("info");
-    let cfg = match DaemonConfig::load(&args.config) {
-        Ok(cfg) => cfg,
-        Err(e) => {
-            eprintln!("scomber-gnss: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let Some(gnss) = cfg.gnss else {
-        eprintln!(
-            "scomber-gnss: config file {}: no [gnss] table",
-            args.config.display()
-        );
-        return ExitCode::from(2);
-    };
-    if args.check {
-        println!("scomber-gnss: {} is valid", args.config.display());
-        return ExitCode::SUCCESS;
-    }
-    if let Err(e) = scomber_daemon::signals::install_stop_handler() {
-        eprintln!("scomber-gnss: cannot install signal handlers: {e}");
-        return ExitCode::FAILURE;
-    }
-    match shell::run(&cfg.bus.prefix, &gnss) {
-        Ok(_) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!("scomber-gnss under {:?}: {e}", cfg.bus.prefix);
-            ExitCode::FAILURE
-        }
-    }
+    sensor_process::main(
+        "scomber-gnss",
+        "gnss",
+        &args.config,
+        args.check,
+        |cfg| cfg.gnss.clone(),
+        shell::run,
+    )
 }

@@ -13,5 +13,6 @@ pub mod notify;
 pub mod publisher_thread;
 pub mod realtime;
 pub mod run;
+pub mod sensor_process;
 pub mod state;
 pub mod world;
