@@ -253,15 +253,7 @@ fn run(cli: &Cli) -> Result<i32, Failure> {
             });
         }
         ShoreCommand::Monitor { vehicle, once } => {
-            let keys = VehicleKeys::new(vehicle).map_err(|e| Failure::Usage(e.to_string()))?;
-            let states = session
-                .declare_subscriber(&keys.state)
-                .wait()
-                .map_err(zenoh)?;
-            let events = session
-                .declare_subscriber(&keys.events)
-                .wait()
-                .map_err(zenoh)?;
+            let (states, events) = vehicle_feed(&session, vehicle)?;
             let started = Instant::now();
             let mut heard = false;
             while !scomber_daemon::signals::stop_requested() {
@@ -315,15 +307,7 @@ fn run(cli: &Cli) -> Result<i32, Failure> {
             out,
             max_states,
         } => {
-            let keys = VehicleKeys::new(vehicle).map_err(|e| Failure::Usage(e.to_string()))?;
-            let states = session
-                .declare_subscriber(&keys.state)
-                .wait()
-                .map_err(zenoh)?;
-            let events = session
-                .declare_subscriber(&keys.events)
-                .wait()
-                .map_err(zenoh)?;
+            let (states, events) = vehicle_feed(&session, vehicle)?;
             let first = states
                 .recv_timeout(timeout)
                 .map_err(zenoh)?
@@ -362,6 +346,20 @@ fn run(cli: &Cli) -> Result<i32, Failure> {
         | ShoreCommand::Mission { .. } => {}
     }
     Ok(0)
+}
+
+/// Subscribers to one vehicle's state and events (what `monitor` and `record` take).
+type Feed = zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<Sample>>;
+
+fn vehicle_feed(session: &zenoh::Session, vehicle: &str) -> Result<(Feed, Feed), Failure> {
+    let keys = VehicleKeys::new(vehicle).map_err(|e| Failure::Usage(e.to_string()))?;
+    let subscribe = |key: &str| {
+        session
+            .declare_subscriber(key.to_string())
+            .wait()
+            .map_err(|e| Failure::Zenoh(format!("zenoh: {e}")))
+    };
+    Ok((subscribe(&keys.state)?, subscribe(&keys.events)?))
 }
 
 fn not_heard(vehicle: &str, timeout: Duration) -> Failure {
