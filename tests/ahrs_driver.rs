@@ -10,7 +10,7 @@
 #![cfg(test)]
 
 use std::f64::consts::FRAC_PI_2;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use scomber_daemon::ahrs::line::sentence;
@@ -24,7 +24,7 @@ use scomber_daemon::ngc::table::wrap_pi;
 use scomber_daemon::time::monotonic_ns;
 use scomber_daemon::vocabulary::{Fault, Mode};
 use scomber_plant::hil::pty::EmulatedPort;
-use scomber_rig::{Proc, Rig, angle_diff, bin_dir, configs_dir};
+use scomber_rig::{Proc, Rig, angle_diff, bin_dir, configs_dir, fresh_dir};
 
 struct Setup {
     dir: PathBuf,
@@ -36,14 +36,7 @@ struct Setup {
 impl Setup {
     fn new(tag: &str) -> Setup {
         let unique = format!("{}-{tag}", std::process::id());
-        let base = if Path::new("/dev/shm").is_dir() {
-            PathBuf::from("/dev/shm")
-        } else {
-            std::env::temp_dir()
-        };
-        let dir = base.join(format!("scomber-ahrs-{unique}"));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = fresh_dir(&format!("scomber-ahrs-{unique}"));
         let device = dir.join("ttyAHRS");
         let prefix = format!("ahrstest-{unique}");
         let config = dir.join("onboard.toml");

@@ -5,7 +5,7 @@
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use scomber_daemon::ahrs::line::sentence;
@@ -16,7 +16,7 @@ use scomber_daemon::gnss::LocalFrame;
 use scomber_daemon::gnss::nmea_fix::encode_gga;
 use scomber_daemon::time::monotonic_ns;
 use scomber_plant::hil::pty::EmulatedPort;
-use scomber_rig::{Proc, Rig, bin_dir, configs_dir};
+use scomber_rig::{Proc, Rig, bin_dir, configs_dir, fresh_dir};
 
 const ORIGIN: (f64, f64) = (54.3233, 10.1394);
 const UERE_M: f64 = 0.7;
@@ -31,14 +31,7 @@ struct Setup {
 impl Setup {
     fn new(tag: &str) -> Setup {
         let unique = format!("{}-{tag}", std::process::id());
-        let base = if Path::new("/dev/shm").is_dir() {
-            PathBuf::from("/dev/shm")
-        } else {
-            std::env::temp_dir()
-        };
-        let dir = base.join(format!("scomber-gnss-{unique}"));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = fresh_dir(&format!("scomber-gnss-{unique}"));
         let device = dir.join("ttyGNSS");
         let prefix = format!("gnsstest-{unique}");
         let config = dir.join("onboard.toml");

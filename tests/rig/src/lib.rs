@@ -88,6 +88,21 @@ pub fn bin_dir() -> &'static Path {
 }
 
 /// The workspace's configs/ directory (absolute).
+/// A fresh, empty directory `name` for a test's files (its config, ptys, counter files, logs):
+/// on tmpfs when there is one (counter-file renames on a disk can block: ext4 + discard), else
+/// in the system temp dir. Whatever a previous run left there is removed first.
+pub fn fresh_dir(name: &str) -> PathBuf {
+    let base = if Path::new("/dev/shm").is_dir() {
+        PathBuf::from("/dev/shm")
+    } else {
+        std::env::temp_dir()
+    };
+    let dir = base.join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create test dir");
+    dir
+}
+
 pub fn configs_dir() -> PathBuf {
     repo().join("configs")
 }
@@ -199,15 +214,7 @@ impl Rig {
         // The test's own log: warnings and errors; RUST_LOG still overrides.
         scomber_daemon::service::logging::init("warn");
         let unique = format!("{}-{tag}", std::process::id());
-        // tmpfs when there is one: counter-file renames on a disk can block (ext4 + discard).
-        let base = if Path::new("/dev/shm").is_dir() {
-            PathBuf::from("/dev/shm")
-        } else {
-            std::env::temp_dir()
-        };
-        let dir = base.join(format!("scomber-hil-{unique}"));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("create test dir");
+        let dir = fresh_dir(&format!("scomber-hil-{unique}"));
         let prefix = format!("hiltest-{unique}");
         let device = dir.join("ttySABER");
         let fin_count = dir.join("counter/counter0/count0/count");
