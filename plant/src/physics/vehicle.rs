@@ -15,7 +15,7 @@
 
 use std::f64::consts::TAU;
 
-use crate::physics::body::{Chain, Cylinder, ExternalLoads, TailDof};
+use crate::physics::body::{Chain, ChainPose, Cylinder, ExternalLoads, TailDof};
 use crate::physics::fin::FinLaw;
 use crate::physics::fin_drive::{FinDrive, FinDriveError};
 use crate::physics::integrator::{rk4_step, split_interval};
@@ -136,6 +136,30 @@ pub struct Vehicle {
     time_s: f64,
     state: PlantState,
     warned_nan: bool,
+    /// Boxed: a step takes it out for [`Vehicle::derivative`] (`&self`, called by the
+    /// integrator) and puts it back, moving a pointer rather than the pose.
+    pose: Option<Box<PoseAt>>,
+}
+
+/// The chain's pose at the last tail crank angle it was evaluated at. The pose is a function
+/// of that angle alone, and the same angle comes back bit for bit: the state after a step
+/// ([`Vehicle::refresh_state`]) is the next step's first RK4 stage, and with a prescribed tail
+/// rate the second and third stages share their angle. Reusing it gives the same bits.
+#[derive(Debug, Clone, Copy, Default)]
+struct PoseAt {
+    /// `to_bits` of the crank angle `pose` belongs to (`None`: nothing evaluated yet).
+    phi_bits: Option<u64>,
+    pose: ChainPose,
+}
+
+impl PoseAt {
+    fn at(&mut self, chain: &Chain, wave: &TailWave, phi_rad: f64) -> &ChainPose {
+        if self.phi_bits != Some(phi_rad.to_bits()) {
+            self.pose = chain.pose(&wave.shape(phi_rad));
+            self.phi_bits = Some(phi_rad.to_bits());
+        }
+        &self.pose
+    }
 }
 
 impl Vehicle {
@@ -216,6 +240,7 @@ impl Vehicle {
             time_s: 0.0,
             state: PlantState::default(),
             warned_nan: false,
+            pose: Some(Box::default()),
         };
         v.refresh_state(&PlantInput::default());
         Ok(v)
@@ -320,8 +345,10 @@ impl Vehicle {
 
     fn sub_step(&mut self, input: &PlantInput, h_s: f64) {
         let t0 = self.time_s;
-        let mut f = |_t: f64, s: &[f64; N]| self.derivative(s, input);
+        let mut pose = self.pose.take().unwrap_or_default();
+        let mut f = |_t: f64, s: &[f64; N]| self.derivative(s, input, &mut pose);
         let next = rk4_step(&mut f, t0, &self.s, h_s);
+        self.pose = Some(pose);
         if next.iter().all(|x| x.is_finite()) {
             self.s = next;
         } else {
@@ -330,7 +357,7 @@ impl Vehicle {
         self.time_s = t0 + h_s;
     }
 
-    fn derivative(&self, s: &[f64; N], input: &PlantInput) -> [f64; N] {
+    fn derivative(&self, s: &[f64; N], input: &PlantInput, pose: &mut PoseAt) -> [f64; N] {
         let (u, v, r) = (s[IU], s[IV], s[IR]);
         let mut ds = [0.0; N];
         let (sp, cp) = s[IPSI].sin_cos();
@@ -358,8 +385,7 @@ impl Vehicle {
         };
         ds[IFIN_RATE] = fin_accel;
         // Tail and body.
-        let shape = self.wave.shape(s[ITAIL]);
-        let pose = self.chain.pose(&shape);
+        let pose = pose.at(&self.chain, &self.wave, s[ITAIL]);
         let ext = ExternalLoads {
             forebody: [
                 fin_loads.surge_force_n,
@@ -385,7 +411,7 @@ impl Vehicle {
         };
         if let Some(a) = self
             .chain
-            .accelerations(&pose, [u, v, r], s[ITAIL_RATE], &ext, tail_dof)
+            .accelerations(pose, [u, v, r], s[ITAIL_RATE], &ext, tail_dof)
         {
             ds[IU] = a.body_accel[0];
             ds[IV] = a.body_accel[1];
@@ -406,8 +432,10 @@ impl Vehicle {
             TailDriveMode::Motor => self.tail_motor.current_a(input.tail_duty, s[ITAIL_RATE]),
             TailDriveMode::ConstantFrequency { .. } => 0.0,
         };
-        let pose = self.chain.pose(&self.wave.shape(s[ITAIL]));
-        let com = self.chain.centre_of_mass_m(&pose);
+        let pose = self.pose.get_or_insert_default();
+        let com = self
+            .chain
+            .centre_of_mass_m(pose.at(&self.chain, &self.wave, s[ITAIL]));
         let (sp, cp) = s[IPSI].sin_cos();
         self.state = PlantState {
             time_s: self.time_s,

@@ -31,6 +31,10 @@ struct Args {
     /// Heading setpoint steps in the sensor-to-actuator scenario (default 20; 2 with --quick).
     #[arg(long)]
     flips: Option<usize>,
+    /// Run only these parts (comma-separated; default: all), e.g. `--only plant,footprint`
+    /// while working on one figure. The documented run is the whole table.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    only: Vec<Part>,
     /// Internal: run as a bus-latency monitor process.
     #[arg(long, hide = true, value_enum)]
     monitor_child: Option<Transport>,
@@ -41,6 +45,23 @@ struct Args {
     /// Internal: run as the footprint baseline (a 100 Hz ticker).
     #[arg(long, hide = true)]
     ticker_child: bool,
+}
+
+/// The benchmark's parts, in the order it runs them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Part {
+    /// Control-loop timing and the loop's allocations (rows 1–5).
+    Loop,
+    /// Bus latency (rows 6–9).
+    Bus,
+    /// Sensor to actuator, line traffic, IMU wake-up (rows 10–14).
+    Pipeline,
+    /// Plant speed and the sweep (rows 15–17).
+    Plant,
+    /// scomberd's CPU share and memory (rows 18–19).
+    Footprint,
+    /// The Zenoh gateway (rows 20–24).
+    Zenoh,
 }
 
 fn failed(figure: &str, e: &str) -> Row {
@@ -103,26 +124,39 @@ fn main() -> ExitCode {
             eprintln!("scomber-bench: {}/6 {name}", done + 1);
         }
     };
-    stage(0, "control-loop timing");
-    step("control-loop timing", loop_timing::run(&scomberd, &sizes));
-    step("loop allocations", alloc_check::run(sizes.alloc_ticks));
-    stage(1, "bus latency");
-    step(
-        "bus latency",
-        bus_latency::run(&scomberd, sizes.bus_messages),
-    );
-    stage(2, "sensor to actuator, line traffic, IMU wake-up");
-    step(
-        "sensor to actuator",
-        sensor_actuator::run(&scomberd, &sizes),
-    );
-    step("IMU wake-up", imu_wake::run(sizes.pipeline_s));
-    stage(3, "plant speed");
-    step("plant speed", plant_speed::run(&sizes));
-    stage(4, "footprint");
-    step("footprint", sensor_actuator::footprint(&scomberd, &sizes));
-    stage(5, "zenoh gateway");
-    step("zenoh gateway", zenoh_path::run(&scomberd, &sizes));
+    let runs = |part: Part| args.only.is_empty() || args.only.contains(&part);
+    if runs(Part::Loop) {
+        stage(0, "control-loop timing");
+        step("control-loop timing", loop_timing::run(&scomberd, &sizes));
+        step("loop allocations", alloc_check::run(sizes.alloc_ticks));
+    }
+    if runs(Part::Bus) {
+        stage(1, "bus latency");
+        step(
+            "bus latency",
+            bus_latency::run(&scomberd, sizes.bus_messages),
+        );
+    }
+    if runs(Part::Pipeline) {
+        stage(2, "sensor to actuator, line traffic, IMU wake-up");
+        step(
+            "sensor to actuator",
+            sensor_actuator::run(&scomberd, &sizes),
+        );
+        step("IMU wake-up", imu_wake::run(sizes.pipeline_s));
+    }
+    if runs(Part::Plant) {
+        stage(3, "plant speed");
+        step("plant speed", plant_speed::run(&sizes));
+    }
+    if runs(Part::Footprint) {
+        stage(4, "footprint");
+        step("footprint", sensor_actuator::footprint(&scomberd, &sizes));
+    }
+    if runs(Part::Zenoh) {
+        stage(5, "zenoh gateway");
+        step("zenoh gateway", zenoh_path::run(&scomberd, &sizes));
+    }
     progress.finish();
     println!();
     print!("{}", table::render(&rows));

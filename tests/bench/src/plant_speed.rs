@@ -36,8 +36,20 @@ fn thread_cpu_s() -> f64 {
     }
 }
 
-/// The square mission in lockstep: (simulated s, wall s, this thread's CPU s).
-fn square_mission() -> Result<(f64, f64, f64), String> {
+/// Runs of the square mission; the row reports the fastest (the least disturbed by the
+/// machine's other work: the runs are identical, bit for bit).
+const SQUARE_RUNS: usize = 3;
+
+/// One run of a mission: simulated, wall and this thread's CPU seconds.
+#[derive(Debug, Clone, Copy)]
+struct MissionRun {
+    sim_s: f64,
+    wall_s: f64,
+    cpu_s: f64,
+}
+
+/// One run of the square mission in lockstep.
+fn square_mission() -> Result<MissionRun, String> {
     let cfg = SimConfig::load(&Path::new(CONFIGS).join("sim.toml")).map_err(|e| e.to_string())?;
     let setup = cfg.lockstep_setup();
     let mission = Mission::load(&Path::new(CONFIGS).join("missions/square.toml"))
@@ -48,7 +60,23 @@ fn square_mission() -> Result<(f64, f64, f64), String> {
     if !report.mission_complete {
         return Err("the square mission did not complete".into());
     }
-    Ok((report.sim_time_s, wall, cpu))
+    Ok(MissionRun {
+        sim_s: report.sim_time_s,
+        wall_s: wall,
+        cpu_s: cpu,
+    })
+}
+
+/// [`SQUARE_RUNS`] runs: the fastest, and every run's wall seconds.
+fn fastest_square_mission() -> Result<(MissionRun, Vec<f64>), String> {
+    let runs = (0..SQUARE_RUNS)
+        .map(|_| square_mission())
+        .collect::<Result<Vec<_>, _>>()?;
+    let walls = runs.iter().map(|r| r.wall_s).collect();
+    runs.into_iter()
+        .min_by(|a, b| a.wall_s.total_cmp(&b.wall_s))
+        .map(|best| (best, walls))
+        .ok_or_else(|| "no run".to_string())
 }
 
 /// Simulated seconds per wall second over `sim_s` simulated seconds.
@@ -81,7 +109,15 @@ pub fn run(sizes: &Sizes) -> Result<Vec<Row>, String> {
         unit: "sim-s per wall-s",
         note: format!("{} s simulated at the model's step", sizes.plant_sim_s),
     }];
-    let (sim_s, wall_s, cpu_s) = square_mission()?;
+    let (
+        MissionRun {
+            sim_s,
+            wall_s,
+            cpu_s,
+        },
+        walls,
+    ) = fastest_square_mission()?;
+    let walls: Vec<String> = walls.iter().map(|w| format!("{w:.3}")).collect();
     rows.push(Row {
         figure: "lockstep mission speed (square.toml: scomberd's control loop and link with the plant, one thread)".into(),
         value: Value::Scalar(sim_s / wall_s.max(1e-9)),
@@ -89,7 +125,8 @@ pub fn run(sizes: &Sizes) -> Result<Vec<Row>, String> {
         baseline: Value::Scalar(1.0),
         unit: "sim-s per wall-s",
         note: format!(
-            "{sim_s:.1} s simulated in {wall_s:.3} s wall, {cpu_s:.3} s of this thread's CPU ({:.0} sim-s per CPU-s); target (issue 15) 2000 on one core",
+            "fastest of {SQUARE_RUNS} runs (wall {} s): {sim_s:.1} s simulated in {wall_s:.3} s wall, {cpu_s:.3} s of this thread's CPU ({:.0} sim-s per CPU-s); target (issue 15) 2000 on one core",
+            walls.join(" / "),
             sim_s / cpu_s.max(1e-9)
         ),
     });

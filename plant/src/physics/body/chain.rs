@@ -70,6 +70,20 @@ pub struct Chain {
     pub bodies: [Cylinder; 4],
 }
 
+impl ChainPose {
+    /// Whether body 0 (the forebody) sits at the origin of the forebody frame, unrotated and
+    /// not moving with the crank, as [`Chain::pose`] always puts it.
+    pub fn forebody_is_the_reference(&self) -> bool {
+        self.centre_m[0] == [0.0; 2]
+            && self.dcentre_dphi[0] == [0.0; 2]
+            && self.d2centre_dphi2[0] == [0.0; 2]
+            && self.sin_angle[0] == 0.0
+            && self.cos_angle[0] == 1.0
+            && self.dangle_dphi[0] == 0.0
+            && self.d2angle_dphi2[0] == 0.0
+    }
+}
+
 impl Chain {
     /// Total rigid mass (kg).
     pub fn mass_kg(&self) -> f64 {
@@ -152,7 +166,6 @@ impl Chain {
     /// Equations of motion (virtual power over the chain, see [`crate::physics::body`]):
     /// forebody-frame accelerations and the tail crank's acceleration / shaft torque.
     /// Returns `None` only if the mass matrix is not positive definite (non-finite state).
-    #[allow(clippy::needless_range_loop)] // index form mirrors the matrix algebra
     pub fn accelerations(
         &self,
         pose: &ChainPose,
@@ -161,9 +174,41 @@ impl Chain {
         ext: &ExternalLoads,
         tail: TailDof,
     ) -> Option<ChainAccel> {
+        let shortcut = pose.forebody_is_the_reference();
+        self.accelerations_with(pose, xi, phi_rate, ext, tail, shortcut)
+    }
+
+    /// [`Chain::accelerations`], with the forebody's share taken as its mass diagonal and
+    /// loads (`forebody_shortcut`, for a pose where it is the reference) or by the general step.
+    #[allow(clippy::needless_range_loop)] // index form mirrors the matrix algebra
+    fn accelerations_with(
+        &self,
+        pose: &ChainPose,
+        xi: [f64; 3],
+        phi_rate: f64,
+        ext: &ExternalLoads,
+        tail: TailDof,
+        forebody_shortcut: bool,
+    ) -> Option<ChainAccel> {
         let mut mass = [[0.0f64; 4]; 4];
         let mut rhs = [0.0f64; 4];
-        for (i, body) in self.bodies.iter().enumerate() {
+        let mut first = 0;
+        if forebody_shortcut {
+            // The forebody's frame is the reference: G₀ = [I | 0], ν₀ = ξ and no
+            // velocity-product term, so its share is its mass diagonal and its own loads —
+            // what the general step below computes for it, without the products by 0 and 1
+            // (`forebody_shortcut_gives_the_bits_of_the_general_step`).
+            let body = &self.bodies[0];
+            let md = body.mass_diagonal();
+            let damp = body.damping_loads(xi);
+            let cor = body.coriolis(xi);
+            for k in 0..3 {
+                mass[k][k] = md[k];
+                rhs[k] = damp[k] - cor[k] - md[k] * 0.0;
+            }
+            first = 1;
+        }
+        for (i, body) in self.bodies.iter().enumerate().skip(first) {
             let rho = pose.centre_m[i];
             let drho = pose.dcentre_dphi[i];
             let d2rho = pose.d2centre_dphi2[i];
@@ -261,7 +306,7 @@ impl Chain {
                 m4[3][3] += inertia_kg_m2;
                 let mut r4 = rhs;
                 r4[3] += torque_nm;
-                let acc = cholesky_solve(m4, r4)?;
+                let acc = cholesky_solve4(&m4, &r4)?;
                 Some(ChainAccel {
                     body_accel: [acc[0], acc[1], acc[2]],
                     tail_accel_rad_s2: acc[3],
@@ -270,6 +315,42 @@ impl Chain {
             }
         }
     }
+}
+
+/// A diagonal element of the Cholesky factor: `√sum`, or `None` where [`cholesky_solve`]
+/// rejects the matrix.
+fn pivot(sum: f64) -> Option<f64> {
+    if sum > 0.0 && sum.is_finite() {
+        Some(sum.sqrt())
+    } else {
+        None
+    }
+}
+
+/// [`cholesky_solve`] for 4 × 4, written out: the same operations in the same order, so the
+/// same bits (`cholesky_solve4_gives_the_bits_of_the_generic_solve`), without the loops the
+/// compiler leaves in the generic one (the chain's solve is a tenth of a lockstep run).
+/// Reads the lower triangle, as the generic one does.
+pub fn cholesky_solve4(m: &[[f64; 4]; 4], b: &[f64; 4]) -> Option<[f64; 4]> {
+    let l00 = pivot(m[0][0])?;
+    let l10 = m[1][0] / l00;
+    let l11 = pivot(m[1][1] - l10 * l10)?;
+    let l20 = m[2][0] / l00;
+    let l21 = (m[2][1] - l20 * l10) / l11;
+    let l22 = pivot(m[2][2] - l20 * l20 - l21 * l21)?;
+    let l30 = m[3][0] / l00;
+    let l31 = (m[3][1] - l30 * l10) / l11;
+    let l32 = (m[3][2] - l30 * l20 - l31 * l21) / l22;
+    let l33 = pivot(m[3][3] - l30 * l30 - l31 * l31 - l32 * l32)?;
+    let y0 = b[0] / l00;
+    let y1 = (b[1] - l10 * y0) / l11;
+    let y2 = (b[2] - l20 * y0 - l21 * y1) / l22;
+    let y3 = (b[3] - l30 * y0 - l31 * y1 - l32 * y2) / l33;
+    let x3 = y3 / l33;
+    let x2 = (y2 - l32 * x3) / l22;
+    let x1 = (y1 - l21 * x2 - l31 * x3) / l11;
+    let x0 = (y0 - l10 * x1 - l20 * x2 - l30 * x3) / l00;
+    Some([x0, x1, x2, x3])
 }
 
 /// Solve `m x = b` for a symmetric positive-definite `m` (Cholesky, `m = L Lᵀ`).
@@ -445,6 +526,114 @@ mod tests {
         }
         assert!(cholesky_solve([[1.0, 2.0], [2.0, 1.0]], [1.0, 1.0]).is_none());
         assert!(cholesky_solve([[f64::NAN]], [1.0]).is_none());
+    }
+
+    #[test]
+    fn forebody_shortcut_gives_the_bits_of_the_general_step() {
+        // The lockstep's and the sweep's results depend on it, for both couplings and both
+        // tail modes, at moving states (an exact 0 may differ in sign only, which no sum of
+        // the solve keeps).
+        let p = VehicleParams::default_vehicle().expect("shipped vehicle");
+        let v = Vehicle::new(&p).expect("vehicle");
+        let wave = TailWave::from_wave(
+            p.body.tail_link_lengths_m,
+            p.tail.tip_amplitude_m,
+            p.tail.wavelength_m,
+            p.tail.envelope_exponent,
+        )
+        .expect("wave");
+        let mut rng = crate::rng::SplitMix64::new(11);
+        let mut u = || rng.uniform() * 2.0 - 1.0;
+        for coupling in [Coupling::Printed, Coupling::Kirchhoff] {
+            let mut chain = v.chain().clone();
+            for c in &mut chain.bodies {
+                c.coupling = coupling;
+            }
+            for k in 0..500 {
+                let pose = chain.pose(&wave.shape(u() * 40.0));
+                assert!(pose.forebody_is_the_reference());
+                let xi = [u() * 1.5, u() * 0.3, u() * 2.0];
+                let phi_rate = u() * 30.0;
+                let ext = ExternalLoads {
+                    forebody: [u(), u(), u() * 0.1],
+                    caudal: crate::physics::tail::CaudalLoads {
+                        thrust_n: u(),
+                        lateral_n: u(),
+                        moment_nm: u() * 0.05,
+                    },
+                };
+                let tail = if k % 2 == 0 {
+                    TailDof::Driven {
+                        inertia_kg_m2: 1e-3 * (1.0 + u().abs()),
+                        torque_nm: u(),
+                    }
+                } else {
+                    TailDof::Prescribed {
+                        accel_rad_s2: u() * 50.0,
+                    }
+                };
+                let bits = |a: ChainAccel| {
+                    [
+                        a.body_accel[0],
+                        a.body_accel[1],
+                        a.body_accel[2],
+                        a.tail_accel_rad_s2,
+                        a.tail_shaft_torque_nm,
+                    ]
+                    .map(f64::to_bits)
+                };
+                let fast = chain.accelerations_with(&pose, xi, phi_rate, &ext, tail, true);
+                let general = chain.accelerations_with(&pose, xi, phi_rate, &ext, tail, false);
+                assert_eq!(
+                    fast.map(bits),
+                    general.map(bits),
+                    "{coupling:?} ξ {xi:?} φ̇ {phi_rate}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn cholesky_solve4_gives_the_bits_of_the_generic_solve() {
+        // Random SPD matrices A Aᵀ + d I over many scales, a few indefinite and non-finite ones.
+        let mut rng = crate::rng::SplitMix64::new(7);
+        let mut u = || rng.uniform() * 2.0 - 1.0;
+        let (mut solved, mut rejected) = (0, 0);
+        for k in 0..2000 {
+            let a: [[f64; 4]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| u()));
+            let scale = 10f64.powi(k % 9 - 4);
+            let shift = if k % 50 == 0 {
+                -3.0
+            } else {
+                1e-3 * f64::from(k % 7)
+            };
+            let mut m = [[0.0; 4]; 4];
+            for i in 0..4 {
+                for j in 0..4 {
+                    m[i][j] = scale * (0..4).map(|q| a[i][q] * a[j][q]).sum::<f64>();
+                }
+                m[i][i] += scale * shift;
+            }
+            if k % 333 == 0 {
+                m[(k % 4) as usize][(k % 4) as usize] = f64::NAN;
+            }
+            let b: [f64; 4] = std::array::from_fn(|_| u() * scale);
+            let (fast, generic) = (cholesky_solve4(&m, &b), cholesky_solve(m, b));
+            assert_eq!(
+                fast.map(|x| x.map(f64::to_bits)),
+                generic.map(|x| x.map(f64::to_bits)),
+                "{m:?} {b:?}"
+            );
+            if fast.is_some() {
+                solved += 1;
+            } else {
+                rejected += 1;
+            }
+        }
+        assert!(
+            solved > 1000 && rejected > 10,
+            "{solved} solved, {rejected} rejected"
+        );
     }
 
     #[test]

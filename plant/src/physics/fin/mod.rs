@@ -327,18 +327,43 @@ impl Fins {
     /// element's normal force on each fin (Eq. 8, 14). The crank equation loads one fin state at
     /// two accelerations; with this the drag is evaluated once (the same arithmetic, so the
     /// same bits, as two [`Fins::loads`] calls).
+    ///
+    /// A closed gate (0: outside the power stroke, or a feathered fin) with finite inputs gives
+    /// every element a zero force (of either sign) and zero added mass, so nothing below is
+    /// evaluated: [`FinDrag::closed`], and [`Fins::loads_with`] returns the loads those zeros
+    /// sum to, bit for bit (`closed_gate_gives_the_bits_of_the_element_loop`).
     pub fn drag(&self, kin: &FinKinematics, surge_m_s: f64, yaw_rate_rad_s: f64) -> FinDrag {
-        let (sin_g, cos_g) = kin.yaw_rad.sin_cos();
         let gate = self.gate(kin);
+        let rel_rate = self.relative_rate(kin, yaw_rate_rad_s);
+        if gate == 0.0 && rel_rate.is_finite() && surge_m_s.is_finite() && kin.yaw_rad.is_finite() {
+            return FinDrag::closed();
+        }
+        self.element_drag(kin, gate, rel_rate, surge_m_s)
+    }
+
+    /// The fin's yaw rate in the flow (Eq. 8's γ̇, read as `[model] eq9_rate` says, less the
+    /// body's yaw rate when `fin_body_yaw_rate`).
+    fn relative_rate(&self, kin: &FinKinematics, yaw_rate_rad_s: f64) -> f64 {
         let fin_rate = match self.law.eq9_rate {
             Eq9Rate::GlyphLength => kin.yaw_rate_rad_s,
             Eq9Rate::PivotDistance => kin.yaw_rate_rad_s * kin.glyph_length_over_pivot,
         };
-        let rel_rate = if self.law.body_yaw_rate {
+        if self.law.body_yaw_rate {
             fin_rate - yaw_rate_rad_s
         } else {
             fin_rate
-        };
+        }
+    }
+
+    /// [`Fins::drag`] element by element, whatever the gate.
+    fn element_drag(
+        &self,
+        kin: &FinKinematics,
+        gate: f64,
+        rel_rate: f64,
+        surge_m_s: f64,
+    ) -> FinDrag {
+        let (sin_g, cos_g) = kin.yaw_rad.sin_cos();
         let am_gate = match self.law.added_mass {
             FinAddedMass::Gated => gate * gate,
             FinAddedMass::None => 0.0,
@@ -378,12 +403,22 @@ impl Fins {
             cos_g,
             am_gate,
             normal_n,
+            closed: false,
         }
     }
 
     /// Loads from the drag of this fin state (see [`Fins::drag`]) at the yaw acceleration and
     /// transmission ratio of `kin`.
     pub fn loads_with(&self, drag: &FinDrag, kin: &FinKinematics) -> FinLoads {
+        if drag.closed && kin.yaw_accel_rad_s2.is_finite() {
+            // Every term of the loop below is a zero (added mass: 0 × finite γ̈), and sums
+            // that start at +0 stay +0 whatever the zeros' signs.
+            return FinLoads {
+                crank_load_torque_nm: 0.0 * kin.dyaw_dtheta,
+                fin_inertia_reaction_nm: self.structural_yaw_inertia_kg_m2 * kin.yaw_accel_rad_s2,
+                ..FinLoads::default()
+            };
+        }
         let mut out = FinLoads::default();
         for (i, e) in self.elements.iter().enumerate() {
             let mut element_moment = 0.0;
@@ -421,6 +456,21 @@ pub struct FinDrag {
     am_gate: f64,
     /// Normal force along e_n of each element (innermost first) on fin B and F, N.
     normal_n: [[f64; 2]; ELEMENTS],
+    /// The gate is closed: every element's force and added mass are zero (the fields above
+    /// are not evaluated).
+    closed: bool,
+}
+
+impl FinDrag {
+    fn closed() -> FinDrag {
+        FinDrag {
+            sin_g: 0.0,
+            cos_g: 0.0,
+            am_gate: 0.0,
+            normal_n: [[0.0; 2]; ELEMENTS],
+            closed: true,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -254,3 +254,73 @@ fn bad_fin_params_name_key_value_and_range() {
     let e = Fins::new(&paper_fin(), 1.0).unwrap_err().to_string();
     assert!(e.contains("water.density_kg_m3"), "{e}");
 }
+
+/// Every field of a load, as bits (so +0 and −0 differ).
+fn load_bits(l: &FinLoads) -> Vec<u64> {
+    let mut bits = vec![
+        l.yaw_moment_nm.to_bits(),
+        l.surge_force_n.to_bits(),
+        l.sway_force_n.to_bits(),
+        l.crank_load_torque_nm.to_bits(),
+        l.fin_inertia_reaction_nm.to_bits(),
+    ];
+    bits.extend(l.per_element_moment_nm.iter().map(|m| m.to_bits()));
+    bits
+}
+
+#[test]
+fn closed_gate_gives_the_bits_of_the_element_loop() {
+    // The lockstep's and the sweep's results depend on it: with the gate closed, `loads`
+    // must return exactly what evaluating every element would, for every fin reading.
+    let mut laws = vec![FinLaw::paper(), FinLaw::corrected()];
+    for base in [FinLaw::paper(), FinLaw::corrected()] {
+        laws.push(FinLaw {
+            net_force: !base.net_force,
+            ..base
+        });
+        laws.push(FinLaw {
+            body_yaw_rate: !base.body_yaw_rate,
+            ..base
+        });
+        laws.push(FinLaw {
+            eq9_rate: Eq9Rate::PivotDistance,
+            force: FinForce::SignedNormal,
+            ..base
+        });
+        laws.push(FinLaw {
+            cn: FinCn::AlphaRamp,
+            added_mass: FinAddedMass::None,
+            ..base
+        });
+    }
+    let m = mech();
+    let (mut closed, mut open) = (0, 0);
+    for law in laws {
+        let f = Fins::with_law(&paper_fin(), RHO, law).expect("fins build");
+        for k in 0..720 {
+            let theta = f64::from(k) * 0.0173 - 1.0;
+            let w = f64::from(k % 13) * 2.1 - 12.0;
+            let accel = f64::from(k % 9) * 40.0 - 160.0;
+            let kin = m.kinematics(theta, w, accel);
+            let (surge, r) = (f64::from(k % 7) * 0.1 - 0.2, f64::from(k % 5) * 0.3 - 0.6);
+            let fast = f.loads(&kin, surge, r);
+            let gate = f.gate(&kin);
+            let full = f.loads_with(
+                &f.element_drag(&kin, gate, f.relative_rate(&kin, r), surge),
+                &kin,
+            );
+            assert_eq!(
+                load_bits(&fast),
+                load_bits(&full),
+                "{law:?} θ {theta} ω {w}"
+            );
+            if gate == 0.0 {
+                closed += 1;
+            } else {
+                open += 1;
+            }
+        }
+    }
+    // Both paths were exercised.
+    assert!(closed > 1000 && open > 1000, "closed {closed}, open {open}");
+}

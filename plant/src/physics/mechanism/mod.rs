@@ -231,8 +231,24 @@ pub struct Mechanism {
 }
 
 /// Wraps an angle into [0, 2π).
+///
+/// The same bits as `rem_euclid(TAU)` (the remainder is exact), without its `fmod` for angles
+/// within one turn of the range: x itself on [0, 2π), x − 2π on [2π, 4π) (exact: Sterbenz),
+/// and on (−2π, 0) the x + 2π that `rem_euclid` computes there.
 pub fn wrap_tau(angle_rad: f64) -> f64 {
-    let w = angle_rad.rem_euclid(TAU);
+    let x = angle_rad;
+    if (0.0..TAU).contains(&x) {
+        return x;
+    }
+    if (TAU..2.0 * TAU).contains(&x) {
+        let w = x - TAU;
+        return if w >= TAU { 0.0 } else { w };
+    }
+    if x > -TAU && x < 0.0 {
+        let w = x + TAU;
+        return if w >= TAU { 0.0 } else { w };
+    }
+    let w = x.rem_euclid(TAU);
     if w >= TAU { 0.0 } else { w }
 }
 

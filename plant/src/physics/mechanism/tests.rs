@@ -249,3 +249,37 @@ fn bad_params_are_errors_naming_the_key() {
         "{e}"
     );
 }
+
+#[test]
+fn wrap_tau_gives_the_bits_of_rem_euclid() {
+    let reference = |x: f64| {
+        let w = x.rem_euclid(TAU);
+        if w >= TAU { 0.0 } else { w }
+    };
+    let below = |x: f64| f64::from_bits(x.to_bits() - 1);
+    let mut xs = vec![
+        0.0,
+        -0.0,
+        TAU,
+        below(TAU),
+        2.0 * TAU,
+        below(2.0 * TAU),
+        -TAU,
+        below(-TAU),
+        -1e-300,
+        -f64::EPSILON,
+        1e300,
+        -1e300,
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    xs.extend((-4000..4000).map(|k| f64::from(k) * 0.00731 + 0.5e-3));
+    for x in xs {
+        let (got, want) = (wrap_tau(x), reference(x));
+        assert!(
+            got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+            "wrap_tau({x:e}) = {got:e}, rem_euclid {want:e}"
+        );
+    }
+}
