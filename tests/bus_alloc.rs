@@ -1,15 +1,18 @@
-//! What the control loop's bus calls allocate in steady state (the rig's counting global allocator,
-//! armed on the publishing thread only): polling the IMU and the command server, nothing; publishing a
-//! sample, exactly one small allocation, which is iceoryx2 0.10's own: `Publisher::loan_uninit`
-//! wraps every loaned chunk in a reference-counted shared state (`ChunkMutSharedState::new`,
-//! an `Rc` of 48 bytes, freed when the sample is sent). Anything beyond that is ours and fails
-//! this test.
+//! What the control loop's bus calls allocate in steady state (the rig's counting global
+//! allocator, armed on the publishing thread only, in front of scomberd's own allocator):
+//! polling the IMU and the command server, nothing; publishing a sample, exactly one small
+//! allocation, which is iceoryx2 0.10's own: `Publisher::loan_uninit` wraps every loaned chunk
+//! in a reference-counted shared state (`ChunkMutSharedState::new`, an `Rc` of 48 bytes, freed
+//! when the sample is sent). On a thread the pool serves (`service::rt_alloc`, as scomberd's
+//! control thread), that allocation comes from the pool: no system-allocator call at all.
+//! Anything beyond that is ours and fails this test.
 
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
 
 use scomber_daemon::bus::daemon_side::DaemonBus;
 use scomber_daemon::bus::messages::{Event, VehicleState};
+use scomber_daemon::service::rt_alloc;
 use scomber_daemon::vocabulary::Mode;
 
 use scomber_rig::alloc::{CountingAlloc, count};
@@ -17,17 +20,10 @@ use scomber_rig::alloc::{CountingAlloc, count};
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;
 
-#[test]
-fn state_and_event_publishing_do_not_allocate() {
-    let prefix = format!("scomber-alloc-{}", std::process::id());
-    let mut bus =
-        DaemonBus::<iceoryx2::service::ipc::Service>::open(&prefix, "alloc-test").unwrap();
+/// (system allocations of 1000 state publishes, of 1000 IMU + command polls, of 100 event
+/// publishes) on this thread.
+fn allocations(bus: &mut DaemonBus<iceoryx2::service::ipc::Service>) -> (u64, u64, u64) {
     let state = VehicleState::unknown();
-    for _ in 0..100 {
-        bus.publish_state(&state).unwrap();
-        bus.latest_imu().unwrap();
-        bus.serve_commands(|_| unreachable!("no client")).unwrap();
-    }
     let (_, states) = count(|| {
         for _ in 0..1000 {
             bus.publish_state(&state).unwrap();
@@ -45,9 +41,39 @@ fn state_and_event_publishing_do_not_allocate() {
             bus.publish_event(&event).unwrap();
         }
     });
+    (states, polls, events)
+}
+
+#[test]
+fn publishing_allocates_one_loan_each_which_the_pool_serves() {
+    let prefix = format!("scomber-alloc-{}", std::process::id());
+    let mut bus =
+        DaemonBus::<iceoryx2::service::ipc::Service>::open(&prefix, "alloc-test").unwrap();
+    for _ in 0..100 {
+        bus.publish_state(&VehicleState::unknown()).unwrap();
+        bus.latest_imu().unwrap();
+        bus.serve_commands(|_| unreachable!("no client")).unwrap();
+    }
     assert_eq!(
-        (states, polls, events),
+        allocations(&mut bus),
         (1000, 0, 100),
-        "allocations: (1000 states, 1000 polls, 100 events); expected one iceoryx2 loan each"
+        "system allocations, unserved thread: (1000 states, 1000 polls, 100 events); expected one iceoryx2 loan each"
     );
+    let before = rt_alloc::stats();
+    rt_alloc::serve_this_thread();
+    let served = allocations(&mut bus);
+    rt_alloc::stop_serving_this_thread();
+    let after = rt_alloc::stats();
+    assert_eq!(
+        served,
+        (0, 0, 0),
+        "system allocations with the pool serving the thread"
+    );
+    assert_eq!(
+        after.pool_allocs - before.pool_allocs,
+        1100,
+        "one pool block per loan"
+    );
+    assert_eq!(after.fallbacks, before.fallbacks, "nothing fell back");
+    assert_eq!(after.blocks_in_use, 0, "every loan's block was freed");
 }

@@ -5,7 +5,13 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use scomber_daemon::service::config::DaemonConfig;
+use scomber_daemon::service::rt_alloc::RtAlloc;
 use scomber_daemon::service::{logging, run};
+
+/// Small allocations of the control thread from a fixed pool (iceoryx2's per-sample state when
+/// it publishes), everything else from the system: `service::rt_alloc`.
+#[global_allocator]
+static ALLOC: RtAlloc = RtAlloc;
 
 /// Navigation, guidance and control of the Scomber robotic mackerel: reads the IMU from the
 /// vehicle bus and the encoders from the counter interface, drives the fin mechanism and the

@@ -2,10 +2,10 @@
 //! Nothing here blocks.
 //!
 //! [`DaemonInputs`] (IMU subscriber, command server) and [`DaemonOutputs`] (state and event
-//! publishers) can live on different threads, each with its own node: scomberd polls its inputs
-//! on the real-time control thread, where polling allocates nothing, and publishes from a
-//! publisher thread, because iceoryx2 0.10 allocates a small shared state for every sample it
-//! loans. [`DaemonBus`] holds both on one thread (tools, tests, fake daemons).
+//! publishers) each have their own node. scomberd keeps both on its real-time control thread:
+//! polling allocates nothing, and the small shared state iceoryx2 0.10 allocates for every
+//! sample it loans comes from that thread's pool (`service::rt_alloc`). [`DaemonBus`] holds
+//! both (tools, tests, fake daemons).
 
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::Node;

@@ -1,19 +1,20 @@
 //! scomberd's world: IMU samples, position fixes and operator commands from the iceoryx2 bus, encoder counts
 //! from the counter files, duties to the serial link's thread and its status back, states and
-//! events to the [publisher thread](crate::service::publisher_thread).
+//! events published on the bus.
 //!
-//! The IMU and position-fix subscribers and the command server live on the control thread (iceoryx2 ports are not
-//! `Send`); states and events go to the publisher thread, because iceoryx2 0.10 allocates for
-//! every sample it publishes (`daemon/tests/bus_alloc.rs`). So a steady-state tick allocates
-//! nothing: the link status is copied field by field, events go through a bounded channel, the
-//! encoder reader reuses its buffer, the duty hand-over is a mutex slot plus a bounded channel.
+//! All bus ports live on the control thread (iceoryx2 ports are not `Send`), the state and
+//! event publishers included: iceoryx2 0.10 allocates one small shared state for every sample
+//! it publishes (`tests/bus_alloc.rs`), which scomberd's allocator serves from the control
+//! thread's pool ([`crate::service::rt_alloc`]). So a steady-state tick makes no
+//! system-allocator call: the link status is copied field by field, the encoder reader reuses
+//! its buffer, the duty hand-over is a mutex slot plus a bounded channel.
 //! Reclaiming the ports of dead monitors (which allocates a lot) is the shell's housekeeping
 //! task, not this thread's.
 
 use iceoryx2::service::Service;
 use tokio::sync::watch;
 
-use crate::bus::daemon_side::DaemonInputs;
+use crate::bus::daemon_side::{DaemonInputs, DaemonOutputs};
 use crate::bus::error::BusError;
 use crate::bus::messages::{CommandReply, CommandRequest, Event, VehicleState};
 use crate::ngc::{EncoderReading, ImuMeasurement, PositionFixMeasurement};
@@ -21,14 +22,14 @@ use crate::sabertooth::Channel;
 use crate::sabertooth::link::{DutySender, LinkStatus, MotorDuties};
 use crate::service::config::DaemonConfig;
 use crate::service::encoder_file::EncoderFile;
-use crate::service::publisher_thread::{Outgoing, PublisherThread};
 use crate::service::state::LinkSnapshot;
 use crate::service::world::ControlWorld;
 
 /// The vehicle's (or `scomber-plant hil`'s) hardware as scomberd reaches it.
 pub struct BusWorld<S: Service> {
     bus: DaemonInputs<S>,
-    publisher: PublisherThread,
+    outputs: DaemonOutputs<S>,
+    publish_failures: u64,
     duties: DutySender,
     link_status: watch::Receiver<LinkStatus>,
     fin_encoder: EncoderFile,
@@ -41,7 +42,7 @@ pub struct BusWorld<S: Service> {
 
 impl<S: Service + 'static> BusWorld<S> {
     /// Cleans up shared memory of dead processes, opens the daemon's bus inputs on this thread
-    /// and its outputs on the publisher thread.
+    /// and its outputs, on this thread.
     pub fn open(
         cfg: &DaemonConfig,
         duties: DutySender,
@@ -55,10 +56,11 @@ impl<S: Service + 'static> BusWorld<S> {
             Err(e) => tracing::warn!("stale shared-memory cleanup failed: {e}"),
         }
         let bus = DaemonInputs::<S>::open(&cfg.bus.prefix, &cfg.bus.node_name)?;
-        let publisher = PublisherThread::start::<S>(&cfg.bus.prefix, &cfg.bus.node_name)?;
+        let outputs = DaemonOutputs::<S>::open(&cfg.bus.prefix, &cfg.bus.node_name)?;
         Ok(BusWorld {
             bus,
-            publisher,
+            outputs,
+            publish_failures: 0,
             duties,
             link_status,
             fin_encoder: EncoderFile::new(&cfg.encoder_files.fin_count_path),
@@ -133,15 +135,25 @@ impl<S: Service> ControlWorld for BusWorld<S> {
     }
 
     fn publish_state(&mut self, state: &VehicleState) {
-        self.publisher.send(Outgoing::State(*state));
+        let result = self.outputs.publish_state(state).map(|_| ());
+        self.count_failure(result);
     }
 
     fn publish_event(&mut self, event: &Event) {
-        self.publisher.send(Outgoing::Event(*event));
+        let result = self.outputs.publish_event(event).map(|_| ());
+        self.count_failure(result);
     }
+}
 
-    fn flush(&mut self) {
-        self.publisher.finish();
+impl<S: Service> BusWorld<S> {
+    /// A failed publish is logged at 1, 2, 4, ... failures (monitors see a sequence gap).
+    fn count_failure(&mut self, result: Result<(), BusError>) {
+        if let Err(e) = result {
+            self.publish_failures += 1;
+            if self.publish_failures.is_power_of_two() {
+                tracing::warn!(failures = self.publish_failures, "bus publish failed: {e}");
+            }
+        }
     }
 }
 

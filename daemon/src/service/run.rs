@@ -15,6 +15,7 @@ use crate::sabertooth::link::LinkHandle;
 use crate::service::config::DaemonConfig;
 use crate::service::control_thread::{self, Shared};
 use crate::service::notify::Notifier;
+use crate::service::rt_alloc;
 use crate::time::monotonic_ns;
 
 /// How the daemon ended (the process exit code follows from it).
@@ -45,6 +46,9 @@ pub async fn run(cfg: DaemonConfig) -> Exit {
             .spawn(move || {
                 control_thread::run::<ipc::Service>(&cfg, duties, status, shared, move || {
                     let _ = ready_tx.send(());
+                    // From the first tick on (the bus and the core are set up), the thread's
+                    // small allocations (iceoryx2's per-sample state) come from the pool.
+                    rt_alloc::serve_this_thread();
                 })
             })
     };
@@ -104,6 +108,7 @@ pub async fn run(cfg: DaemonConfig) -> Exit {
     // second in the benchmark), and a process that creates a node cleans the dead ones itself
     // (iceoryx2's `cleanup_dead_nodes_on_creation`), so a new monitor does not wait for this.
     let mut housekeeping = tokio::time::interval(Duration::from_secs(10));
+    let mut fallbacks_seen = 0;
     let exit = loop {
         tokio::select! {
             _ = sigterm.recv() => break None,
@@ -115,6 +120,15 @@ pub async fn run(cfg: DaemonConfig) -> Exit {
                     Ok(Ok(report)) if report.cleaned > 0 => tracing::info!(?report, "reclaimed resources of dead processes"),
                     Ok(Err(e)) => tracing::warn!("dead-process cleanup failed: {e}"),
                     _ => {}
+                }
+                let pool = rt_alloc::stats();
+                if pool.fallbacks > fallbacks_seen {
+                    tracing::warn!(
+                        fallbacks = pool.fallbacks,
+                        pool_allocs = pool.pool_allocs,
+                        "control thread allocated from the system allocator (did not fit its pool)"
+                    );
+                    fallbacks_seen = pool.fallbacks;
                 }
             }
             _ = watchdog.tick() => {
@@ -142,6 +156,12 @@ pub async fn run(cfg: DaemonConfig) -> Exit {
             }
         }
     };
+    let pool = rt_alloc::stats();
+    tracing::info!(
+        pool_allocs = pool.pool_allocs,
+        fallbacks = pool.fallbacks,
+        "control thread allocation pool"
+    );
     finish(link, exit).await
 }
 

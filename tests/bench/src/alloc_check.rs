@@ -1,10 +1,13 @@
-//! The control loop allocates nothing in steady state: the rig's counting global allocator (installed
-//! by the `scomber-bench` binary) counts allocations made on the calling thread while it drives
+//! The control loop makes no system-allocator call in steady state: the rig's counting global
+//! allocator (installed by the `scomber-bench` binary, in front of scomberd's own allocator)
+//! counts allocations that reached the system allocator on the calling thread while it drives
 //! the daemon's real shell tick, `ControlLoop::<Ipc>::tick` (IMU receive from the bus, two
 //! counter-file reads, link status copy, command service, `Core::step`, duty hand-over to a real
 //! `LinkHandle`, state translation and publish), in heading hold against the bench's weaving IMU
-//! ([`super::weave`], which the daemon's IMU plausibility checks accept), after a warm-up; and, as the
-//! baseline, `Core::step` alone on the same inputs (tests/ngc_alloc.rs asserts 0 there).
+//! ([`super::weave`], which the daemon's IMU plausibility checks accept), after a warm-up, with
+//! the thread's allocation pool serving it as scomberd's control thread's does
+//! (`service::rt_alloc`: iceoryx2's per-sample state); and, as the baseline, `Core::step`
+//! alone on the same inputs (tests/ngc_alloc.rs asserts 0 there).
 //! Times are simulated (`now_ns` advances 10 ms per tick, no sleeping).
 
 use std::time::Duration;
@@ -19,16 +22,22 @@ use scomber_daemon::service::bus_world::BusWorld;
 use scomber_daemon::service::config::DaemonConfig;
 use scomber_daemon::service::control_thread::ControlLoop;
 use scomber_daemon::service::encoder_file::{EncoderFile, write_count_atomically};
+use scomber_daemon::service::rt_alloc;
 use scomber_daemon::vocabulary::Mode;
 
 use super::table::{Row, Value};
 use scomber_rig::alloc::count;
 use scomber_rig::procs::TempDir;
 
-/// Allocations made by `f` on this thread (the rig's counting allocator, which the
-/// `scomber-bench` binary installs).
-pub fn count_allocations(f: impl FnOnce()) -> u64 {
-    count(f).1
+/// System-allocator allocations made by `f` on this thread (the rig's counting allocator,
+/// which the `scomber-bench` binary installs), with the thread's pool serving it as it serves
+/// scomberd's control thread: (system allocations, pool allocations).
+pub fn count_allocations(f: impl FnOnce()) -> (u64, u64) {
+    let pool0 = rt_alloc::stats().pool_allocs;
+    rt_alloc::serve_this_thread();
+    let (_, system) = count(f);
+    rt_alloc::stop_serving_this_thread();
+    (system, rt_alloc::stats().pool_allocs - pool0)
 }
 
 const TICK_NS: u64 = 10_000_000;
@@ -93,10 +102,11 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
             control.tick(now);
             core.step(&input, 0.01);
         } else {
-            shell_allocs += count_allocations(|| control.tick(now));
+            shell_allocs += count_allocations(|| control.tick(now)).0;
             core_allocs += count_allocations(|| {
                 core.step(&input, 0.01);
-            });
+            })
+            .0;
         }
         if let Ok(Some(s)) = monitor.latest_state() {
             duties = (s.fin_duty, s.tail_duty);
@@ -133,6 +143,7 @@ pub fn breakdown(calls: usize) -> Result<String, String> {
     let n = calls.max(1);
     let per = |total: u64| total as f64 / n as f64;
     let (mut a_enc, mut a_imu, mut a_pub, mut a_cmd, mut a_clean, mut a_duty) = (0, 0, 0, 0, 0, 0);
+    let mut pooled_pub = 0;
     for k in 0..n + 100 {
         imu.publish(&ImuSample::new(k as u64 + 1, 0.0, 0.0, true))
             .map_err(|e| e.to_string())?;
@@ -140,32 +151,37 @@ pub fn breakdown(calls: usize) -> Result<String, String> {
         let c = |f: &mut dyn FnMut()| {
             if warm {
                 f();
-                0
+                (0, 0)
             } else {
                 count_allocations(f)
             }
         };
-        a_enc += c(&mut || drop(enc.read_count()));
-        a_imu += c(&mut || drop(bus.latest_imu()));
-        a_pub += c(&mut || drop(bus.publish_state(&VehicleState::default())));
-        a_cmd += c(&mut || drop(bus.serve_commands(|_| Default::default())));
+        a_enc += c(&mut || drop(enc.read_count())).0;
+        a_imu += c(&mut || drop(bus.latest_imu())).0;
+        let (system, pooled) = c(&mut || drop(bus.publish_state(&VehicleState::default())));
+        a_pub += system;
+        pooled_pub += pooled;
+        a_cmd += c(&mut || drop(bus.serve_commands(|_| Default::default()))).0;
         a_clean += c(&mut || {
             let _ = bus.cleanup_dead_nodes();
-        });
+        })
+        .0;
         a_duty += c(&mut || {
             duties.set_duties(MotorDuties {
                 channel_1: 0.1,
                 channel_2: 0.0,
             })
-        });
+        })
+        .0;
         std::thread::sleep(Duration::from_micros(200));
     }
     drop(link);
     Ok(format!(
-        "per call: encoder read {:.2}, latest_imu {:.2}, publish_state {:.2}, serve_commands {:.2}, cleanup_dead_nodes {:.2}, set_duties {:.2}",
+        "system allocations per call: encoder read {:.2}, latest_imu {:.2}, publish_state {:.2} (pool {:.2}), serve_commands {:.2}, cleanup_dead_nodes {:.2}, set_duties {:.2}",
         per(a_enc),
         per(a_imu),
         per(a_pub),
+        per(pooled_pub),
         per(a_cmd),
         per(a_clean),
         per(a_duty)
@@ -180,14 +196,14 @@ pub fn run(ticks: usize) -> Result<Vec<Row>, String> {
     let parts = breakdown(ticks.min(1000)).unwrap_or_else(|e| format!("breakdown failed: {e}"));
     Ok(vec![Row {
         figure: format!(
-            "heap allocations in {ticks} ControlLoop::tick calls (heading hold, after 500 warm-up)"
+            "system-allocator calls in {ticks} ControlLoop::tick calls (heading hold, after 500 warm-up)"
         ),
         value: Value::Scalar(shell as f64),
         baseline_name: format!("Core::step alone, {ticks} steps"),
         baseline: Value::Scalar(core as f64),
         unit: "allocations",
         note: format!(
-            "{:.2} per tick; counting global allocator, this thread only; real LinkHandle without a device (link down); {parts}",
+            "{:.2} per tick; system-allocator calls (the pool serving this thread, as scomberd's control thread), this thread only; real LinkHandle without a device (link down); {parts}",
             shell as f64 / ticks.max(1) as f64
         ),
     }])

@@ -1,11 +1,11 @@
 //! Scenario 2: publish-to-receive latency of a `VehicleState` to monitor processes, with one
 //! and with eight monitors attached, three ways in the same run:
 //!
-//! - the daemon's state path: handed to scomberd's own [`PublisherThread`] as its control
-//!   thread does (`send(Outgoing::State)`), which publishes it (`DaemonOutputs::publish_state`)
-//!   on its own thread — the hop included;
+//! - the daemon's state path: `DaemonOutputs::publish_state` on the calling thread, as
+//!   scomberd's control thread does (event-history update, then the loan of iceoryx2's
+//!   `send_copy`, served from the thread's allocation pool: [`rt_alloc`]);
 //! - raw iceoryx2: the same service (`STATE_QOS`) and payload, one `Publisher::send_copy` on the
-//!   calling thread (no hop, no event-history update);
+//!   calling thread (no event-history update);
 //! - UDP loopback datagrams of the same size.
 //!
 //! The publisher stamps each message with `CLOCK_MONOTONIC` just before the hand-over (one
@@ -20,9 +20,10 @@ use std::process::{ChildStdout, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use iceoryx2::service::port_factory::PortFactory as _;
+use scomber_daemon::bus::daemon_side::DaemonOutputs;
 use scomber_daemon::bus::services::STATE_QOS;
 use scomber_daemon::bus::{Ipc, ServiceNames, VehicleState, monotonic_ns, node};
-use scomber_daemon::service::publisher_thread::{Outgoing, PublisherThread};
+use scomber_daemon::service::rt_alloc;
 use scomber_daemon::time::sleep_until_ns;
 
 use super::monitor_child::Transport;
@@ -108,7 +109,7 @@ fn collect(monitors: Vec<Monitor>) -> Result<(Vec<f64>, usize), String> {
 /// How a state reaches iceoryx2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum IoxPath {
-    /// scomberd's publisher thread (the control thread's hand-over, then its publish).
+    /// scomberd's outputs, published on this thread as its control thread does.
     Daemon,
     /// One `send_copy` on a plain publisher of the state service.
     Raw,
@@ -130,7 +131,7 @@ fn run_iox(path: IoxPath, n_monitors: usize, messages: usize) -> Result<(Vec<f64
         IoxPath::Daemon => (
             None,
             Some(
-                PublisherThread::start::<Ipc>(&prefix, "bench-publisher")
+                DaemonOutputs::<Ipc>::open(&prefix, "bench-publisher")
                     .map_err(|e| e.to_string())?,
             ),
         ),
@@ -147,31 +148,35 @@ fn run_iox(path: IoxPath, n_monitors: usize, messages: usize) -> Result<(Vec<f64
     }
     let mut publish = |state: VehicleState| -> Result<(), String> {
         if let Some(d) = daemon.as_mut() {
-            d.send(Outgoing::State(state));
+            d.publish_state(&state).map_err(|e| e.to_string())?;
         }
         if let Some(r) = &raw {
             r.send_copy(state).map_err(|e| format!("{e:?}"))?;
         }
         Ok(())
     };
-    let mut deadline = monotonic_ns();
-    for _ in 0..messages {
-        deadline += PUBLISH_PERIOD_NS;
-        sleep_until_ns(deadline);
-        publish(VehicleState {
-            stamp_ns: monotonic_ns(),
-            ..VehicleState::default()
-        })?;
-    }
-    for _ in 0..5 {
-        std::thread::sleep(Duration::from_millis(20));
-        publish(VehicleState::default())?;
-    }
-    let out = collect(monitors);
-    if let Some(mut d) = daemon.take() {
-        d.finish();
-    }
-    out
+    // Both paths publish with this thread's pool serving its small allocations, as
+    // scomberd's control thread does.
+    rt_alloc::serve_this_thread();
+    let sent = (|| {
+        let mut deadline = monotonic_ns();
+        for _ in 0..messages {
+            deadline += PUBLISH_PERIOD_NS;
+            sleep_until_ns(deadline);
+            publish(VehicleState {
+                stamp_ns: monotonic_ns(),
+                ..VehicleState::default()
+            })?;
+        }
+        for _ in 0..5 {
+            std::thread::sleep(Duration::from_millis(20));
+            publish(VehicleState::default())?;
+        }
+        Ok::<(), String>(())
+    })();
+    rt_alloc::stop_serving_this_thread();
+    sent?;
+    collect(monitors)
 }
 
 fn run_udp(n_monitors: usize, messages: usize) -> Result<(Vec<f64>, usize), String> {
@@ -217,7 +222,7 @@ pub fn run(_scomberd: &Path, messages: usize) -> Result<Vec<Row>, String> {
             }
         };
         let figure = format!(
-            "VehicleState publish → receive, daemon's state path (publisher thread), {n} monitor {}",
+            "VehicleState publish → receive, daemon's state path (DaemonOutputs::publish_state on the publishing thread), {n} monitor {}",
             plural("process", "processes")
         );
         let value = summarize(&daemon).map_or(Value::Missing, Value::Dist);
@@ -239,7 +244,8 @@ pub fn run(_scomberd: &Path, messages: usize) -> Result<Vec<Row>, String> {
         rows.push(Row {
             figure,
             value,
-            baseline_name: "raw iceoryx2 send_copy, same service and payload, no hop".into(),
+            baseline_name:
+                "raw iceoryx2 send_copy, same service and payload, no event-history update".into(),
             baseline: summarize(&raw).map_or(Value::Missing, Value::Dist),
             unit: "µs",
             note: received,

@@ -1,42 +1,50 @@
 //! The one counting allocator of the suites and the benchmark: counts allocations and
 //! reallocations made on a thread while it has counting armed ([`count`]); other threads (the
-//! test harness's, a bus's background threads) are not counted.
+//! test harness's, a bus's background threads) are not counted. It sits in front of scomberd's
+//! own allocator ([`RtAlloc`]), so what it counts is what reached the system allocator: on a
+//! thread that [`serve_this_thread`](scomber_daemon::service::rt_alloc::serve_this_thread)
+//! opted in, allocations the pool served are not counted (the pool's own counters are
+//! [`rt_alloc::stats`](scomber_daemon::service::rt_alloc::stats)); on any other thread, all are.
 //!
 //! A binary installs it with
 //! `#[global_allocator] static ALLOC: scomber_rig::alloc::CountingAlloc = scomber_rig::alloc::CountingAlloc;`.
 
-use std::alloc::{GlobalAlloc, Layout, System};
+use std::alloc::{GlobalAlloc, Layout};
 use std::cell::Cell;
+
+use scomber_daemon::service::rt_alloc::{RtAlloc, in_pool};
 
 thread_local! {
     static ARMED: Cell<bool> = const { Cell::new(false) };
     static COUNT: Cell<u64> = const { Cell::new(0) };
 }
 
-/// Counts allocations (and reallocations) of threads that armed counting.
+/// Counts system-allocator allocations (and reallocations) of threads that armed counting.
 pub struct CountingAlloc;
 
-fn note() {
-    let _ = ARMED.try_with(|a| {
-        if a.get() {
-            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-        }
-    });
+/// Counts `p` if the thread armed counting and `p` is not a pool block.
+fn note(p: *mut u8) -> *mut u8 {
+    if !in_pool(p) {
+        let _ = ARMED.try_with(|a| {
+            if a.get() {
+                let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+            }
+        });
+    }
+    p
 }
 
-// SAFETY: forwards to the system allocator; the bookkeeping is a const-initialised
-// thread-local that never allocates.
+// SAFETY: forwards to scomberd's allocator (the pool or the system allocator); the bookkeeping
+// is a const-initialised thread-local that never allocates.
 unsafe impl GlobalAlloc for CountingAlloc {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc(layout) }
+        note(unsafe { RtAlloc.alloc(layout) })
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
+        unsafe { RtAlloc.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        unsafe { System.realloc(ptr, layout, new_size) }
+        note(unsafe { RtAlloc.realloc(ptr, layout, new_size) })
     }
 }
 

@@ -8,7 +8,7 @@
 //! busy the runtime is; `set_duties` from the control loop's own std thread is a mutex slot
 //! plus a channel wake-up, no runtime needed; and it adds no crates (tokio-serial pulls in
 //! mio-serial). The cost: two OS threads per link (the core thread, which writes, and a
-//! reader thread that blocks in `read` with a short timeout and forwards bytes).
+//! reader thread that blocks in `read` with a timeout ([`READ_POLL`]) and forwards bytes).
 //!
 //! Loss of the line is detected three ways: the reader's `read` fails (port vanished: the
 //! kernel reports hang-up), a write fails, or the core reports a reply timeout (packet
@@ -34,8 +34,12 @@ use super::{LinkConfig, LinkError, LinkStatus};
 use crate::time::Mono;
 use crate::vocabulary::LinkState;
 
-/// Read timeout of the reader thread; bounds how long it takes to notice a session end.
-const READ_POLL: Duration = Duration::from_millis(20);
+/// Read timeout of the reader thread: it wakes this often on an idle line only to look at its
+/// stop flag, so this bounds how long ending a session waits for it (after the stop frames are
+/// written). 100 ms: 10 idle wake-ups a second (at 20 ms, 50 a second, the reader thread took
+/// 11 % of scomberd's CPU at 100 Hz control), and shutdown's stop, drain (at most
+/// [`STOP_DRAIN_LIMIT`]) and this wait stay within the 400 ms the service gives the link.
+const READ_POLL: Duration = Duration::from_millis(100);
 /// Write timeout: a port that cannot take a frame within this is a lost line.
 const WRITE_TIMEOUT: Duration = Duration::from_millis(500);
 /// Longest wait without a deadline (the core always has one while connected).
