@@ -10,6 +10,7 @@
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
 
+use scomber_daemon::bus::MonitorBus;
 use scomber_daemon::bus::daemon_side::DaemonBus;
 use scomber_daemon::bus::messages::{Event, VehicleState};
 use scomber_daemon::service::rt_alloc;
@@ -76,4 +77,40 @@ fn publishing_allocates_one_loan_each_which_the_pool_serves() {
     );
     assert_eq!(after.fallbacks, before.fallbacks, "nothing fell back");
     assert_eq!(after.blocks_in_use, 0, "every loan's block was freed");
+}
+
+#[test]
+fn a_monitor_attaching_costs_one_publish_system_allocations_and_keeps_no_pool_block() {
+    // iceoryx2 connects a new subscriber on the publisher's next send (its connection state is
+    // larger than a pool block): on scomberd's control thread that publish calls the system
+    // allocator (counted as pool fallbacks, logged by the service's housekeeping); the
+    // publishes after it do not, and no pool block stays taken.
+    type S = iceoryx2::service::ipc::Service;
+    let prefix = format!("scomber-alloc-attach-{}", std::process::id());
+    let mut bus = DaemonBus::<S>::open(&prefix, "alloc-attach").unwrap();
+    let state = VehicleState::unknown();
+    let mut monitors = Vec::new();
+    for k in 0..3 {
+        monitors.push(MonitorBus::<S>::open(&prefix, &format!("attach-{k}")).unwrap());
+        let before = rt_alloc::stats();
+        rt_alloc::serve_this_thread();
+        let (_, first) = count(|| bus.publish_state(&state).unwrap());
+        let (_, steady) = count(|| {
+            for _ in 0..100 {
+                bus.publish_state(&state).unwrap();
+            }
+        });
+        rt_alloc::stop_serving_this_thread();
+        let after = rt_alloc::stats();
+        assert!(first > 0, "connecting monitor {k} allocated nothing?");
+        assert_eq!(steady, 0, "steady publishes after monitor {k} attached");
+        assert_eq!(after.fallbacks - before.fallbacks, first);
+        assert_eq!(after.blocks_in_use, 0, "a pool block stayed taken");
+    }
+    let newest = monitors[2].states().unwrap().last().map(|s| s.sequence);
+    assert_eq!(
+        newest,
+        Some(bus.stats().states_published),
+        "the last monitor has the newest state"
+    );
 }

@@ -121,12 +121,14 @@ pub async fn run(cfg: DaemonConfig) -> Exit {
                     Ok(Err(e)) => tracing::warn!("dead-process cleanup failed: {e}"),
                     _ => {}
                 }
+                // The control thread's system-allocator calls: none in steady state; iceoryx2
+                // connecting a new subscriber on a publish makes some (tests/bus_alloc.rs).
                 let pool = rt_alloc::stats();
                 if pool.fallbacks > fallbacks_seen {
-                    tracing::warn!(
+                    tracing::info!(
                         fallbacks = pool.fallbacks,
                         pool_allocs = pool.pool_allocs,
-                        "control thread allocated from the system allocator (did not fit its pool)"
+                        "control thread used the system allocator (a subscriber attaching does)"
                     );
                     fallbacks_seen = pool.fallbacks;
                 }
