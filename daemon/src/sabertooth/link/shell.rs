@@ -8,7 +8,7 @@
 //! busy the runtime is; `set_duties` from the control loop's own std thread is a mutex slot
 //! plus a channel wake-up, no runtime needed; and it adds no crates (tokio-serial pulls in
 //! mio-serial). The cost: two OS threads per link (the core thread, which writes, and a
-//! reader thread that blocks in `read` with a timeout ([`READ_POLL`]) and forwards bytes).
+//! reader thread that blocks in `read` with a timeout (`READ_POLL`) and forwards bytes).
 //!
 //! Loss of the line is detected three ways: the reader's `read` fails (port vanished: the
 //! kernel reports hang-up), a write fails, or the core reports a reply timeout (packet

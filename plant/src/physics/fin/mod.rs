@@ -330,7 +330,7 @@ impl Fins {
     ///
     /// A closed gate (0: outside the power stroke, or a feathered fin) with finite inputs gives
     /// every element a zero force (of either sign) and zero added mass, so nothing below is
-    /// evaluated: [`FinDrag::closed`], and [`Fins::loads_with`] returns the loads those zeros
+    /// evaluated (a closed `FinDrag`), and [`Fins::loads_with`] returns the loads those zeros
     /// sum to, bit for bit (`closed_gate_gives_the_bits_of_the_element_loop`).
     pub fn drag(&self, kin: &FinKinematics, surge_m_s: f64, yaw_rate_rad_s: f64) -> FinDrag {
         let gate = self.gate(kin);
