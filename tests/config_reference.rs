@@ -19,6 +19,7 @@ use scomber_daemon::params::{MARKDOWN_HEADER, Param, markdown_rows};
 use scomber_daemon::sabertooth::link::config::PARAMS as LINK;
 use scomber_daemon::service::config::{BUS_PARAMS, ENCODER_FILES_PARAMS, MOTORS_PARAMS};
 use scomber_daemon::service::realtime::PARAMS as REALTIME;
+use scomber_daemon::service::wake::PARAMS as LOOP;
 use scomber_plant::physics::fix_source::FIX_PARAMS as PLANT_FIX;
 use scomber_plant::physics::imu::IMU_PARAMS as PLANT_IMU;
 use scomber_plant::sim_config::PARAMS as PLANT;
@@ -36,6 +37,7 @@ fn reference() -> String {
         markdown_rows("motors.", MOTORS_PARAMS),
         markdown_rows("encoder_files.", ENCODER_FILES_PARAMS),
         markdown_rows("realtime.", REALTIME),
+        markdown_rows("loop.", LOOP),
         markdown_rows("link.", LINK),
     ]
     .concat();
@@ -67,6 +69,7 @@ fn table_keys() -> BTreeSet<String> {
     keys("motors.", MOTORS_PARAMS, &mut out);
     keys("encoder_files.", ENCODER_FILES_PARAMS, &mut out);
     keys("realtime.", REALTIME, &mut out);
+    keys("loop.", LOOP, &mut out);
     keys("link.", LINK, &mut out);
     keys("ahrs.", AHRS, &mut out);
     keys("gnss.", GNSS, &mut out);

@@ -6,9 +6,16 @@
 //! on the real-time control thread, where polling allocates nothing, and publishes from a
 //! publisher thread, because iceoryx2 0.10 allocates a small shared state for every sample it
 //! loans. [`DaemonBus`] holds both on one thread (tools, tests, fake daemons).
+//!
+//! The inputs can also wait, with a timeout, for the IMU publisher's wake-up on the
+//! `<prefix>/imu` event service ([`DaemonInputs::attach_imu_listener`],
+//! [`DaemonInputs::wait_imu`]): scomberd's `loop.wake = "imu_event"`. The wait allocates nothing.
 
+use core::time::Duration;
+
+use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
-use iceoryx2::prelude::Node;
+use iceoryx2::prelude::{FileDescriptorBased, Node};
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
@@ -36,11 +43,21 @@ pub struct DaemonBusStats {
 pub struct DaemonInputs<S: Service> {
     names: ServiceNames,
     imu: TopicSubscriber<S, ImuSample>,
+    /// The newest IMU sample drained and not yet handed out.
+    held_imu: Option<ImuSample>,
+    imu_listener: Option<ImuListener<S>>,
     position_fix: TopicSubscriber<S, PositionFix>,
     server: CommandServer<S>,
     command_service: CommandService<S>,
     stats: DaemonBusStats,
     node: Node<S>,
+}
+
+/// The IMU wake-up listener and its socket's descriptor.
+struct ImuListener<S: Service> {
+    fd: i32,
+    listener: Listener<S>,
+    _service: EventFactory<S>,
 }
 
 /// The daemon's outputs: the state and event publishers and the event wake-up.
@@ -84,6 +101,19 @@ impl<S: Service> DaemonBus<S> {
     /// See [`DaemonInputs::latest_imu`].
     pub fn latest_imu(&mut self) -> Result<Option<ImuSample>, BusError> {
         self.inputs.latest_imu()
+    }
+
+    /// See [`DaemonInputs::attach_imu_listener`].
+    pub fn attach_imu_listener(&mut self) -> Result<(), BusError>
+    where
+        Listener<S>: FileDescriptorBased,
+    {
+        self.inputs.attach_imu_listener()
+    }
+
+    /// See [`DaemonInputs::wait_imu`].
+    pub fn wait_imu(&self, timeout: Duration) -> Result<u64, BusError> {
+        self.inputs.wait_imu(timeout)
     }
 
     /// See [`DaemonInputs::drain_position_fixes`].
@@ -142,6 +172,8 @@ impl<S: Service> DaemonInputs<S> {
         let command_service = node::open_command::<S>(&node, &names.command)?;
         Ok(DaemonInputs {
             imu,
+            held_imu: None,
+            imu_listener: None,
             position_fix,
             server: node::command_server(&command_service, &names.command)?,
             command_service,
@@ -155,13 +187,78 @@ impl<S: Service> DaemonInputs<S> {
         self.stats
     }
 
-    /// Drains the IMU queue and returns the newest sample (by sequence order of arrival), or
-    /// `None` if nothing arrived since the last call.
+    /// Drains the IMU queue and returns the newest sample (by order of arrival), or `None` if
+    /// nothing arrived since the last call.
     pub fn latest_imu(&mut self) -> Result<Option<ImuSample>, BusError> {
+        self.poll_imu()?;
+        Ok(self.held_imu.take())
+    }
+
+    /// Drains the IMU queue and keeps the newest sample for the next [`Self::latest_imu`];
+    /// returns it (or the one still kept from an earlier poll), `None` if there is none.
+    pub fn poll_imu(&mut self) -> Result<Option<&ImuSample>, BusError> {
         let mut newest = None;
         let received = self.imu.drain(|sample| newest = Some(sample))?;
         self.stats.imu_received += received as u64;
-        Ok(newest)
+        if newest.is_some() {
+            self.held_imu = newest;
+        }
+        Ok(self.held_imu.as_ref())
+    }
+
+    /// Attaches a listener to the `<prefix>/imu` event service (idempotent); from then on
+    /// [`Self::wait_imu`] returns on an IMU publisher's wake-up.
+    pub fn attach_imu_listener(&mut self) -> Result<(), BusError>
+    where
+        Listener<S>: FileDescriptorBased,
+    {
+        if self.imu_listener.is_none() {
+            let service = node::open_event::<S>(&self.node, &self.names.imu)?;
+            let listener = node::listener(&service, &self.names.imu)?;
+            // SAFETY: only reads the descriptor's number; the listener owns it and lives in
+            // `self` as long as the number is used.
+            let fd = unsafe { listener.file_descriptor().native_handle() };
+            self.imu_listener = Some(ImuListener {
+                fd,
+                listener,
+                _service: service,
+            });
+        }
+        Ok(())
+    }
+
+    /// Waits at most `timeout` for an IMU wake-up, then collects every pending one (they
+    /// coalesce); returns how many were collected (0: the timeout or a signal). The wait is a
+    /// `ppoll` on the listener's socket: an hrtimer, so the thread's timer slack and scheduling
+    /// class apply as to `clock_nanosleep` (iceoryx2's own `timed_wait` sets `SO_RCVTIMEO`,
+    /// rounded to scheduler ticks, and a zero timeout blocks forever). Without a listener
+    /// attached it sleeps `timeout`. Allocates nothing.
+    pub fn wait_imu(&self, timeout: Duration) -> Result<u64, BusError> {
+        let Some(imu) = &self.imu_listener else {
+            std::thread::sleep(timeout);
+            return Ok(0);
+        };
+        let mut fds = libc::pollfd {
+            fd: imu.fd,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        let ts = libc::timespec {
+            tv_sec: timeout.as_secs() as libc::time_t,
+            tv_nsec: libc::c_long::from(timeout.subsec_nanos() as i32),
+        };
+        // SAFETY: one valid pollfd and a valid timespec for the call's duration; no sigmask.
+        let ready = unsafe { libc::ppoll(&mut fds, 1, &ts, core::ptr::null()) };
+        if ready <= 0 {
+            // 0: timed out; -1: EINTR (a signal) or an error the next try_wait reports.
+            return Ok(0);
+        }
+        imu.listener
+            .try_wait(|_| {})
+            .map_err(|e| BusError::Receive {
+                service: self.names.imu.clone(),
+                detail: format!("IMU wake-up listener: {e:?}"),
+            })
     }
 
     /// Hands every position fix received since the last call to `f`, oldest first (fixes from

@@ -20,7 +20,8 @@ pub const MAX_PREFIX_LEN: usize = 200;
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ServiceNames {
     pub prefix: String,
-    /// Publish-subscribe [`super::ImuSample`]: `<prefix>/imu`.
+    /// Publish-subscribe [`super::ImuSample`], and an event service of the same name that the
+    /// IMU publisher notifies after each sample (the daemon's tick wakes on it): `<prefix>/imu`.
     pub imu: String,
     /// Publish-subscribe [`super::VehicleState`]: `<prefix>/state`.
     pub state: String,
@@ -138,7 +139,8 @@ pub const EVENTS_QOS: PubSubQos = PubSubQos {
     max_nodes: MAX_MONITORS + 8,
 };
 
-/// Limits of the event (wake-up) service `<prefix>/events`.
+/// Limits of the event (wake-up) services `<prefix>/events` and `<prefix>/imu` (notifiers: the
+/// daemon for events, up to `IMU_QOS.max_publishers` IMU publishers for the IMU).
 pub const EVENT_NOTIFY_MAX_LISTENERS: usize = MAX_MONITORS;
 pub const EVENT_NOTIFY_MAX_NOTIFIERS: usize = 2;
 
@@ -166,6 +168,8 @@ const _: () = assert!(STATE_QOS.max_subscribers >= 8 + 4);
 const _: () = assert!(EVENTS_QOS.max_subscribers >= 8 + 4);
 const _: () = assert!(COMMAND_QOS.max_clients >= 8 + 4);
 const _: () = assert!(EVENTS_QOS.history_size > 1);
+// Every IMU publisher notifies.
+const _: () = assert!(EVENT_NOTIFY_MAX_NOTIFIERS >= IMU_QOS.max_publishers);
 
 #[cfg(test)]
 mod tests {

@@ -9,7 +9,15 @@
 //! encoder reader reuses its buffer, the duty hand-over is a mutex slot plus a bounded channel.
 //! Reclaiming the ports of dead monitors (which allocates a lot) is the shell's housekeeping
 //! task, not this thread's.
+//!
+//! With `loop.wake = "imu_event"` the control thread also waits here for the IMU publisher's
+//! wake-up ([`BusWorld::wait_imu`], a `ppoll` that allocates nothing) and looks whether a new
+//! sample is held ([`BusWorld::poll_imu_stamp`]) before it ticks.
 
+use std::time::Duration;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::FileDescriptorBased;
 use iceoryx2::service::Service;
 use tokio::sync::watch;
 
@@ -35,6 +43,7 @@ pub struct BusWorld<S: Service> {
     tail_encoder: EncoderFile,
     fin_read_ok: bool,
     tail_read_ok: bool,
+    imu_wait_ok: bool,
     fin_channel: Channel,
     tail_channel: Channel,
 }
@@ -65,9 +74,46 @@ impl<S: Service + 'static> BusWorld<S> {
             tail_encoder: EncoderFile::new(&cfg.encoder_files.tail_count_path),
             fin_read_ok: true,
             tail_read_ok: true,
+            imu_wait_ok: true,
             fin_channel: cfg.motors.fin_channel,
             tail_channel: cfg.motors.tail_channel,
         })
+    }
+}
+
+impl<S: Service> BusWorld<S> {
+    /// Attaches the IMU wake-up listener (`loop.wake = "imu_event"`).
+    pub fn attach_imu_listener(&mut self) -> Result<(), BusError>
+    where
+        Listener<S>: FileDescriptorBased,
+    {
+        self.bus.attach_imu_listener()
+    }
+
+    /// Waits at most `timeout` for an IMU wake-up (see [`DaemonInputs::wait_imu`]). A failed
+    /// wait is logged and counts as a timeout: the loop then ticks on its deadline.
+    pub fn wait_imu(&mut self, timeout: Duration) {
+        if let Err(e) = self.bus.wait_imu(timeout) {
+            if self.imu_wait_ok {
+                tracing::warn!("IMU wake-up wait failed (ticking on the deadline): {e}");
+            }
+            self.imu_wait_ok = false;
+            std::thread::sleep(timeout);
+        } else {
+            self.imu_wait_ok = true;
+        }
+    }
+
+    /// The publication stamp (ns) of the newest IMU sample received since the last tick, if any.
+    pub fn poll_imu_stamp(&mut self) -> Option<u64> {
+        match self.bus.poll_imu() {
+            Ok(sample) => sample.map(|s| s.stamp_ns),
+            Err(e) => {
+                // The tick's own receive reports it again; the deadline keeps the loop going.
+                tracing::debug!("IMU poll failed: {e}");
+                None
+            }
+        }
     }
 }
 

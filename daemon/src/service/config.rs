@@ -9,6 +9,7 @@
 //! | `[motors]` | which Sabertooth channel drives the fin mechanism and which the tail | [`MotorsConfig`] |
 //! | `[encoder_files]` | Linux counter `count` files of the two encoders | [`EncoderFilesConfig`] |
 //! | `[realtime]` | control-thread priority, CPU, memory locking | [`RealtimeConfig`] |
+//! | `[loop]` | what starts a control tick: the IMU sample's wake-up or the fixed grid | [`LoopConfig`] |
 //! | `[link]` | the Sabertooth serial link | [`LinkConfig`] |
 //! | `[ngc.*]` | navigation, guidance, control, speed loops, encoders, failsafes | [`NgcConfig`] |
 //! | `[ahrs]` | the serial AHRS driver `scomber-ahrs` (validated here; ignored by the daemon) | [`AhrsConfig`] |
@@ -31,6 +32,7 @@ use crate::params::{Allowed, Bound, Get, Param, check};
 use crate::sabertooth::Channel;
 use crate::sabertooth::link::LinkConfig;
 use crate::service::realtime::RealtimeConfig;
+use crate::service::wake::LoopConfig;
 
 /// Why the configuration cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -176,6 +178,9 @@ pub struct DaemonConfig {
     pub motors: MotorsConfig,
     pub encoder_files: EncoderFilesConfig,
     pub realtime: RealtimeConfig,
+    /// `[loop]` (absent: its defaults).
+    #[serde(rename = "loop", default)]
+    pub control_loop: LoopConfig,
     pub link: LinkConfig,
     pub ngc: NgcConfig,
     /// The serial AHRS driver's table (`scomber-ahrs`); not read by the daemon.
@@ -265,6 +270,7 @@ impl DaemonConfig {
             }
         }
         self.realtime.validate()?;
+        self.control_loop.validate()?;
         self.link.validate().map_err(|e| e.to_string())?;
         crate::sabertooth::link::budget::LineBudget::check(&self.link, control_hz)
             .map_err(|e| e.to_string())?;

@@ -4,8 +4,9 @@
 //! [`ControlLoop::tick`] is one control period at a given `now`: read the encoders and the
 //! newest IMU sample, answer pending operator commands, step the [`Core`], hand the duties to
 //! the serial link and, at the state rate, publish the vehicle state and any events. It reads no
-//! clock: [`run`] hands it `CLOCK_MONOTONIC` on absolute deadlines (scomberd, against the
-//! vehicle or `scomber-plant hil`); the plant's lockstep hands it simulated time. The tick
+//! clock: [`run`] hands it `CLOCK_MONOTONIC` when the IMU sample's wake-up or a deadline
+//! starts the tick (`loop.wake`, [`crate::service::wake`]; scomberd, against the vehicle or
+//! `scomber-plant hil`); the plant's lockstep hands it simulated time on its fixed steps. The tick
 //! allocates nothing in steady state (only a mission upload does, in the core); what the world
 //! must guarantee for that is in [`crate::service::bus_world`]. On the way out, always: duties
 //! zero, one final state published.
@@ -13,6 +14,10 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
+use std::time::Duration;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::FileDescriptorBased;
 use iceoryx2::service::Service;
 use tokio::sync::watch;
 
@@ -25,6 +30,7 @@ use crate::service::command_log::{Admit, RepeatLimiter};
 use crate::service::config::DaemonConfig;
 use crate::service::loop_stats::LoopStats;
 use crate::service::state::{self, LinkSnapshot};
+use crate::service::wake::{EventSchedule, Next, Wake};
 use crate::service::world::ControlWorld;
 use crate::time::{monotonic_ns, sleep_until_ns};
 use crate::vocabulary::LinkState;
@@ -49,16 +55,43 @@ pub enum ControlError {
 }
 
 /// The thread's body. `ready` is called once the bus is open and the loop is about to run.
+/// `loop.wake` decides what starts each tick ([`crate::service::wake`]).
 pub fn run<S: Service + 'static>(
     cfg: &DaemonConfig,
     duties: DutySender,
     link_status: watch::Receiver<LinkStatus>,
     shared: Arc<Shared>,
     ready: impl FnOnce(),
-) -> Result<(), ControlError> {
+) -> Result<(), ControlError>
+where
+    Listener<S>: FileDescriptorBased,
+{
     cfg.realtime.apply_to_current_thread();
     let mut control = ControlLoop::<BusWorld<S>>::open(cfg, duties, link_status)?;
+    let wake = cfg.control_loop.wake;
+    if wake == Wake::ImuEvent {
+        control.world_mut().attach_imu_listener()?;
+    }
+    tracing::info!(
+        wake = wake.name(),
+        "control ticks start on {}; loop lateness is measured against {}",
+        match wake {
+            Wake::ImuEvent => "the IMU sample's wake-up (deadline fallback)",
+            Wake::Grid => "the fixed grid",
+        },
+        wake.lateness_reference()
+    );
     ready();
+    match wake {
+        Wake::Grid => run_on_grid(&mut control, &shared),
+        Wake::ImuEvent => run_on_imu_events(&mut control, &shared),
+    }
+    control.finish(monotonic_ns());
+    Ok(())
+}
+
+/// Ticks on absolute deadlines one period apart.
+fn run_on_grid<S: Service>(control: &mut ControlLoop<BusWorld<S>>, shared: &Shared) {
     let period_ns = control.period_ns;
     let mut deadline_ns = monotonic_ns();
     while !shared.shutdown.load(Ordering::Acquire) {
@@ -73,8 +106,30 @@ pub fn run<S: Service + 'static>(
         control.tick(woke_ns);
         shared.last_tick_ns.store(monotonic_ns(), Ordering::Release);
     }
-    control.finish(monotonic_ns());
-    Ok(())
+}
+
+/// Ticks on each new IMU sample's wake-up, as [`EventSchedule`] says.
+fn run_on_imu_events<S: Service>(control: &mut ControlLoop<BusWorld<S>>, shared: &Shared) {
+    let mut schedule = EventSchedule::new(control.period_ns, monotonic_ns());
+    while !shared.shutdown.load(Ordering::Acquire) {
+        let now_ns = monotonic_ns();
+        let held = control.world_mut().poll_imu_stamp();
+        match schedule.next(now_ns, held) {
+            Next::Tick {
+                cause,
+                reference_ns,
+            } => {
+                control.record_lateness(now_ns.saturating_sub(reference_ns));
+                control.tick(now_ns);
+                schedule.ticked(now_ns, cause);
+                shared.last_tick_ns.store(monotonic_ns(), Ordering::Release);
+            }
+            Next::Sleep { until_ns } => sleep_until_ns(until_ns),
+            Next::Wait { until_ns } => control
+                .world_mut()
+                .wait_imu(Duration::from_nanos(until_ns.saturating_sub(now_ns))),
+        }
+    }
 }
 
 /// One daemon's control loop: the core plus command serving, encoder reading and state

@@ -15,4 +15,5 @@ pub mod realtime;
 pub mod run;
 pub mod sensor_process;
 pub mod state;
+pub mod wake;
 pub mod world;

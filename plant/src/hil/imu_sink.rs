@@ -11,7 +11,8 @@ use crate::physics::imu::ImuReading;
 use crate::sim_config::SimConfig;
 
 pub enum ImuSink {
-    Bus(ImuPublisherBus<Ipc>),
+    /// Boxed: the publisher (with its wake-up notifier) is ten times the serial variant.
+    Bus(Box<ImuPublisherBus<Ipc>>),
     Serial {
         port: EmulatedPort,
         output: ImuOutput,
@@ -24,10 +25,10 @@ impl ImuSink {
     pub fn open(cfg: &SimConfig) -> Result<ImuSink, super::HilError> {
         let ahrs_path = cfg.daemon.ahrs.as_ref().map(|a| a.device_path.as_path());
         match (cfg.plant.imu_output, ahrs_path) {
-            (ImuOutput::Bus, _) | (_, None) => Ok(ImuSink::Bus(ImuPublisherBus::open(
+            (ImuOutput::Bus, _) | (_, None) => Ok(ImuSink::Bus(Box::new(ImuPublisherBus::open(
                 &cfg.daemon.bus.prefix,
                 "scomber-plant-imu",
-            )?)),
+            )?))),
             (output, Some(path)) => {
                 let port = EmulatedPort::create(path).map_err(|source| super::HilError::Io {
                     what: "create the AHRS pty at",

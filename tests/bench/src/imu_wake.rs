@@ -1,11 +1,10 @@
-//! Scenario: how soon can a control tick act on an IMU sample? The alternative to scomberd's
-//! fixed 100 Hz grid is to wake the tick on the sample's arrival: the AHRS publisher notifies an
-//! iceoryx2 event service after each sample, the control thread waits on a listener. Measured
-//! here with the daemon's own bus pieces and nothing else, in the same run on the same samples:
-//! a publisher (period 10.037 ms, its own clock as in [`super::sensor_actuator`]) publishes on
-//! `<prefix>/imu` (`IMU_QOS`) and notifies `<prefix>/imu`'s event service; a grid thread wakes on
-//! absolute 10 ms deadlines and drains its subscriber; an event thread blocks on its listener
-//! (10 ms timeout) and drains its own subscriber. Each records, for every sample it sees first,
+//! Scenario: how soon can a control tick act on an IMU sample, with nothing but the bus? The
+//! floor under scomberd's two wake-up modes (`loop.wake`; the daemon itself in both modes is
+//! measured in [`super::sensor_actuator`]): the AHRS publisher ([`ImuPublisherBus`], period
+//! 10.037 ms, its own clock as in [`super::sensor_actuator`]) publishes on `<prefix>/imu` and
+//! notifies `<prefix>/imu`'s event service; a bare grid thread wakes on absolute 10 ms deadlines
+//! and drains its subscriber; a bare event thread blocks on its listener (10 ms timeout) and
+//! drains its own subscriber. In the same run, on the same samples. Each records, for every sample it sees first,
 //! publication stamp → the moment its receive returned: the part of the pipeline row that the
 //! wake-up decides (the tick's own work and the link are the same either way).
 //! Both threads run with the daemon's `RealtimeConfig` defaults (normal scheduler, 1 ns slack).
@@ -17,7 +16,7 @@ use std::time::Duration;
 
 use scomber_daemon::bus::node::{self, create_node};
 use scomber_daemon::bus::services::IMU_QOS;
-use scomber_daemon::bus::{ImuSample, Ipc, ServiceNames, TopicPublisher, TopicSubscriber};
+use scomber_daemon::bus::{ImuPublisherBus, ImuSample, Ipc, ServiceNames, TopicSubscriber};
 use scomber_daemon::service::realtime::RealtimeConfig;
 use scomber_daemon::time::{monotonic_ns, sleep_until_ns};
 use scomber_rig::procs::unique;
@@ -115,11 +114,8 @@ pub fn run(seconds: f64) -> Result<Vec<Row>, String> {
         unique()
     ))
     .map_err(|e| e.to_string())?;
-    let node = create_node::<Ipc>("bench-wake-ahrs").map_err(|e| e.to_string())?;
-    let mut publisher = TopicPublisher::<Ipc, ImuSample>::open(&node, &names.imu, &IMU_QOS)
+    let mut publisher = ImuPublisherBus::<Ipc>::open(&names.prefix, "bench-wake-ahrs")
         .map_err(|e| e.to_string())?;
-    let service = node::open_event::<Ipc>(&node, &names.imu).map_err(|e| e.to_string())?;
-    let notifier = node::notifier(&service, &names.imu).map_err(|e| e.to_string())?;
     let stop = Arc::new(AtomicBool::new(false));
     let grid_thread = grid(names.clone(), stop.clone())?;
     let event_thread = event(names.clone(), stop.clone())?;
@@ -131,9 +127,8 @@ pub fn run(seconds: f64) -> Result<Vec<Row>, String> {
             next += IMU_NS;
             sleep_until_ns(next);
             publisher
-                .publish(ImuSample::new(monotonic_ns(), 0.0, 0.0, true))
+                .publish(&ImuSample::new(monotonic_ns(), 0.0, 0.0, true))
                 .map_err(|e| e.to_string())?;
-            notifier.notify().map_err(|e| format!("notifier: {e:?}"))?;
         }
         Ok::<usize, String>(n)
     })();
@@ -144,13 +139,14 @@ pub fn run(seconds: f64) -> Result<Vec<Row>, String> {
     let (published, on_grid, on_event) = (published?, on_grid?, on_event?);
     let dist = |v: &[f64]| summarize(v).map_or(Value::Missing, Value::Dist);
     Ok(vec![Row {
-        figure: "IMU sample published → received by a control thread woken by the sample's iceoryx2 event (publisher notifies, listener waits)".into(),
+        figure: "IMU sample published → received by a bare thread woken by the sample's iceoryx2 event (ImuPublisherBus notifies, listener waits; no daemon)".into(),
         value: dist(&on_event),
-        baseline_name: "the same samples received on the fixed 100 Hz grid (scomberd today)".into(),
+        baseline_name: "the same samples received by a bare thread on the fixed 100 Hz grid".into(),
         baseline: dist(&on_grid),
         unit: "µs",
         note: format!(
-            "{published} samples at a 10.037 ms period; seen first by the event thread {}, by the grid {}; both threads normal scheduler, 1 ns slack",
+            "{published} samples at a 10.037 ms period, {} wake-ups failed; seen first by the event thread {}, by the grid {}; both threads normal scheduler, 1 ns slack",
+            publisher.notify_failed(),
             on_event.len(),
             on_grid.len()
         ),

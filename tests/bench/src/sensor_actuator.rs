@@ -22,7 +22,12 @@
 //!    tick used; for each tick that used a sample for the first time, the figure runs from that
 //!    sample's publication to the last byte of the motor frame the tick sent. The AHRS's clock is
 //!    its own (period 10.037 ms), so the sample's phase against the 100 Hz ticks sweeps a whole
-//!    period every 2.7 s: the wait for the tick is sampled uniformly.
+//!    period every 2.7 s: on the fixed grid the wait for the tick is sampled uniformly.
+//!
+//! The daemon runs the default wake-up mode (`loop.wake` of sim.toml: `imu_event`, the tick
+//! starts on the sample's iceoryx2 wake-up); a second daemon in the same run repeats the
+//! pipeline phase in the other mode (`grid`), for the row against it and for the daemon's own
+//! sample → tick in both modes. The footprint is measured in both modes too.
 //!
 //! The pty has no wire time; the baseline adds a 9-byte frame at 115200 8N1.
 
@@ -46,6 +51,7 @@ use scomber_daemon::time::sleep_until_ns;
 use scomber_daemon::vocabulary::{Fault, LinkState, Mode};
 
 use scomber_daemon::service::config::DaemonConfig;
+use scomber_daemon::service::wake::Wake;
 
 use super::Sizes;
 use super::daemon::{DaemonPaths, DaemonRun};
@@ -450,6 +456,23 @@ fn drive(session: &mut Session, sizes: &Sizes) -> Result<Driven, String> {
     }
     std::thread::sleep(Duration::from_nanos(SETTLE_NS));
     command(&mut monitor, CommandRequest::set_heading(0.0))?;
+    let (ticks, weave) = weave_ticks(session, &mut monitor, sizes)?;
+    Ok(Driven {
+        steps,
+        ticks,
+        steady,
+        weave,
+    })
+}
+
+/// The pipeline phase: the IMU weaves for `sizes.pipeline_s`; every tick's record and the
+/// line's traffic meanwhile (bytes/s host → driver, driver → host).
+fn weave_ticks(
+    session: &mut Session,
+    monitor: &mut MonitorBus<Ipc>,
+    sizes: &Sizes,
+) -> Result<(Vec<TickRecord>, (f64, f64)), String> {
+    let stimulus = session.stimulus.clone();
     stimulus.weave.store(true, Ordering::Release);
     std::thread::sleep(Duration::from_millis(500));
     let mut ticks = Vec::with_capacity((sizes.pipeline_s * 120.0) as usize);
@@ -471,19 +494,40 @@ fn drive(session: &mut Session, sizes: &Sizes) -> Result<Driven, String> {
         session.check()?;
         std::thread::sleep(Duration::from_millis(10));
     }
-    let weave = rate_since(&stimulus, w);
-    Ok(Driven {
-        steps,
-        ticks,
-        steady,
-        weave,
-    })
+    Ok((ticks, rate_since(&stimulus, w)))
 }
 
-/// The footprint rows: a scomberd with sim.toml's rates in heading hold against the bench's
-/// weaving plant (link up, IMU 100 Hz) for `sizes.pipeline_s`.
-pub fn footprint(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
-    let mut session = Session::start(scomberd, "foot", |_| {})?;
+/// The wake-up mode that is not `wake`.
+fn other(wake: Wake) -> Wake {
+    match wake {
+        Wake::ImuEvent => Wake::Grid,
+        Wake::Grid => Wake::ImuEvent,
+    }
+}
+
+/// `loop.wake = wake` in a bench config.
+fn set_wake(t: &mut toml::Table, wake: Wake) {
+    super::daemon::set(
+        t,
+        &["loop"],
+        "wake",
+        toml::Value::String(wake.name().into()),
+    );
+}
+
+/// One footprint window: a scomberd with sim.toml's rates (and `wake`, if given) in heading
+/// hold against the bench's weaving plant (link up, IMU 100 Hz) for `sizes.pipeline_s`.
+fn footprint_window(
+    scomberd: &Path,
+    sizes: &Sizes,
+    wake: Option<Wake>,
+) -> Result<(Wake, Vec<Row>), String> {
+    let mut session = Session::start(scomberd, "foot", |t| {
+        if let Some(w) = wake {
+            set_wake(t, w);
+        }
+    })?;
+    let wake = session.cfg.control_loop.wake;
     let result = (|| -> Result<Vec<Row>, String> {
         let _monitor = session.hold()?;
         session.stimulus.weave.store(true, Ordering::Release);
@@ -494,39 +538,107 @@ pub fn footprint(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
             std::thread::sleep(Duration::from_millis(50));
         }
         Ok(probe.finish(&format!(
-            "{} Hz control, {} Hz state, IMU 100 Hz weaving, link up",
-            session.cfg.ngc.rates.control_hz, session.cfg.bus.state_rate_hz
+            "loop.wake = {}, {} Hz control, {} Hz state, IMU 100 Hz weaving, link up",
+            wake.name(),
+            session.cfg.ngc.rates.control_hz,
+            session.cfg.bus.state_rate_hz
         )))
     })();
     let frames = session.end();
     let rows = result?;
     frames?;
+    Ok((wake, rows))
+}
+
+/// The footprint rows: CPU share and memory of scomberd in its default wake-up mode against
+/// the 100 Hz ticker, then its CPU share in the other mode against the default's.
+pub fn footprint(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
+    let (wake, mut rows) = footprint_window(scomberd, sizes, None)?;
+    let (other_wake, other_rows) = footprint_window(scomberd, sizes, Some(other(wake)))?;
+    if let (Some(default_cpu), Some(other_cpu)) = (rows.first().cloned(), other_rows.first()) {
+        rows.push(Row {
+            figure: format!(
+                "scomberd CPU share, loop.wake = {} (otherwise the same)",
+                other_wake.name()
+            ),
+            value: other_cpu.value,
+            baseline_name: format!(
+                "the same daemon, loop.wake = {} (the row above)",
+                wake.name()
+            ),
+            baseline: default_cpu.value,
+            unit: other_cpu.unit,
+            note: other_cpu.note.clone(),
+        });
+    }
     Ok(rows)
 }
 
-/// Rows: the serial line's traffic, command and pipeline to actuator.
-pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
-    let mut session = Session::start(scomberd, "s2a", |t| {
-        super::daemon::set(
-            t,
-            &["ngc", "speed_loops", "fin"],
-            "setpoint_rate_hz_s",
-            toml::Value::Float(1e4),
-        );
-        // Every tick's state: the pipeline row needs each tick's input and output.
-        super::daemon::set(t, &["bus"], "state_rate_hz", toml::Value::Float(100.0));
+/// The bench's daemon config for the sensor-to-actuator sessions.
+fn s2a_config(t: &mut toml::Table) {
+    super::daemon::set(
+        t,
+        &["ngc", "speed_loops", "fin"],
+        "setpoint_rate_hz_s",
+        toml::Value::Float(1e4),
+    );
+    // Every tick's state: the pipeline row needs each tick's input and output.
+    super::daemon::set(t, &["bus"], "state_rate_hz", toml::Value::Float(100.0));
+}
+
+/// The pipeline phase alone on a daemon with `loop.wake = wake`.
+fn pipeline_only(scomberd: &Path, sizes: &Sizes, wake: Wake) -> Result<PipelineOutcome, String> {
+    let mut session = Session::start(scomberd, "s2a-other", |t| {
+        s2a_config(t);
+        set_wake(t, wake);
     })?;
+    let ticks = session
+        .hold()
+        .and_then(|mut monitor| weave_ticks(&mut session, &mut monitor, sizes));
+    let frames = session.end();
+    let (ticks, _) = ticks?;
+    Ok(pipeline_latencies(&frames?, &ticks))
+}
+
+/// The pipeline row's note: the mode, the split, the bookkeeping.
+fn pipeline_note(wake: Wake, pipe: &PipelineOutcome) -> String {
+    let median = |v: &[f64]| summarize(v).map_or(f64::NAN, |s| s.p50);
+    let p99 = |v: &[f64]| summarize(v).map_or(f64::NAN, |s| s.p99);
+    format!(
+        "loop.wake = {}; weaving IMU, AHRS period 10.037 ms; sample → tick p50 {:.0} / p99 {:.0} µs, tick → last byte p50 {:.0} / p99 {:.0} µs; {} ticks unchanged (no frame), {} frames missing, {} ticks after a state gap and {} reusing the previous tick's sample skipped; 100 µs pty polling",
+        wake.name(),
+        median(&pipe.wait_us),
+        p99(&pipe.wait_us),
+        median(&pipe.tick_to_frame_us),
+        p99(&pipe.tick_to_frame_us),
+        pipe.unchanged,
+        pipe.missing,
+        pipe.gaps,
+        pipe.repeats
+    )
+}
+
+/// Rows: the serial line's traffic, the pipeline to actuator in both wake-up modes, command to
+/// actuator, and the daemon's own sample → tick in both modes.
+pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
+    let mut session = Session::start(scomberd, "s2a", s2a_config)?;
     let driven = drive(&mut session, sizes);
     let cfg = session.cfg.clone();
     let frames = session.end();
     let driven = driven?;
     let frames = frames?;
+    let wake = cfg.control_loop.wake;
+    let other_wake = other(wake);
+    let pipe_other = pipeline_only(scomberd, sizes, other_wake)?;
     let baseline = Value::Dist(loop_plus_wire());
     let baseline_name = "one control period + one 9-byte frame at 115200 8N1".to_string();
     let cmd = command_latencies(&frames, &driven.steps);
     let pipe = pipeline_latencies(&frames, &driven.ticks);
-    let median = |v: &[f64]| summarize(v).map_or(f64::NAN, |s| s.p50);
-    let p99 = |v: &[f64]| summarize(v).map_or(f64::NAN, |s| s.p99);
+    let dist = |v: &[f64]| summarize(v).map_or(Value::Missing, Value::Dist);
+    let (event, grid) = match wake {
+        Wake::ImuEvent => (&pipe, &pipe_other),
+        Wake::Grid => (&pipe_other, &pipe),
+    };
     let budget = LineBudget::compute(&cfg.link, cfg.ngc.rates.control_hz);
     let budget_bytes_s = budget.host_to_driver_bit_s / BITS_PER_BYTE;
     let line = |figure: &str, (host, driver): (f64, f64)| {
@@ -552,22 +664,20 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
             driven.weave,
         ),
         Row {
-            figure: "IMU sample published → the tick that first used it → last byte of that tick's fin frame".into(),
-            value: summarize(&pipe.latencies_us).map_or(Value::Missing, Value::Dist),
+            figure: format!("IMU sample published → the tick that first used it → last byte of that tick's fin frame (loop.wake = {}, the default)", wake.name()),
+            value: dist(&pipe.latencies_us),
             baseline_name: baseline_name.clone(),
             baseline,
             unit: "µs",
-            note: format!(
-                "fixed 100 Hz grid; weaving IMU, AHRS period 10.037 ms; sample → tick p50 {:.0} / p99 {:.0} µs, tick → last byte p50 {:.0} / p99 {:.0} µs; {} ticks unchanged (no frame), {} frames missing, {} ticks after a state gap and {} reusing the previous tick's sample skipped; 100 µs pty polling",
-                median(&pipe.wait_us),
-                p99(&pipe.wait_us),
-                median(&pipe.tick_to_frame_us),
-                p99(&pipe.tick_to_frame_us),
-                pipe.unchanged,
-                pipe.missing,
-                pipe.gaps,
-                pipe.repeats
-            ),
+            note: pipeline_note(wake, &pipe),
+        },
+        Row {
+            figure: format!("the same pipeline, loop.wake = {}", other_wake.name()),
+            value: dist(&pipe_other.latencies_us),
+            baseline_name: format!("loop.wake = {} (the row above)", wake.name()),
+            baseline: dist(&pipe.latencies_us),
+            unit: "µs",
+            note: pipeline_note(other_wake, &pipe_other),
         },
         Row {
             figure: "heading setpoint step by command (±0.5 rad, IMU steady) → last byte of the first fin frame with the new sign".into(),
@@ -576,10 +686,25 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
             baseline,
             unit: "µs",
             note: format!(
-                "{} steps, {} timed out (> 2 s), {} not settled; stamp just before the command is sent (bus, next tick, heading control, fin speed loop at its fastest ramp, link thread)",
+                "loop.wake = {}; {} steps, {} timed out (> 2 s), {} not settled; stamp just before the command is sent (bus, next tick, heading control, fin speed loop at its fastest ramp, link thread)",
+                wake.name(),
                 driven.steps.len(),
                 cmd.timeouts,
                 cmd.unsettled
+            ),
+        },
+        Row {
+            figure: "IMU sample published → the scomberd tick that first used it (its state's stamp), loop.wake = imu_event".into(),
+            value: dist(&event.wait_us),
+            baseline_name: "the same daemon and AHRS, loop.wake = grid (fixed 100 Hz grid)".into(),
+            baseline: dist(&grid.wait_us),
+            unit: "µs",
+            note: format!(
+                "the pipeline rows' sample → tick part; ticks that first used a sample with a frame: {} (event), {} (grid); ticks reusing the previous tick's sample: {} (event), {} (grid); both daemons sim.toml's [realtime] (normal scheduler, 1 ns slack)",
+                event.wait_us.len(),
+                grid.wait_us.len(),
+                event.repeats,
+                grid.repeats
             ),
         },
     ];

@@ -62,6 +62,8 @@ pub struct WireDuty {
 pub struct Controls {
     /// Publish IMU samples at all.
     pub imu_on: bool,
+    /// Period of the IMU samples, ns (the player's 1 ms loop quantises it).
+    pub imu_period_ns: u64,
     /// The `valid` flag of the published samples.
     pub imu_valid: bool,
     /// Heading published, rad.
@@ -84,6 +86,7 @@ impl Default for Controls {
     fn default() -> Self {
         Controls {
             imu_on: true,
+            imu_period_ns: IMU_NS,
             imu_valid: true,
             heading_rad: 0.0,
             freeze: [false; 2],
@@ -292,7 +295,7 @@ fn play(
         }
 
         if now >= next_imu {
-            next_imu = (next_imu + IMU_NS).max(now);
+            next_imu = (next_imu + c.imu_period_ns).max(now);
             if c.imu_on {
                 imu.publish(&ImuSample::new(
                     monotonic_ns(),

@@ -211,6 +211,12 @@ impl Rig {
     /// As [`Rig::with_imu_output`], with `extra` TOML appended to the rig's config (e.g. a
     /// `[plant.position_fix]` table).
     pub fn with_config(tag: &str, imu_output: &str, extra: &str) -> Rig {
+        Rig::with_bus_and_config(tag, imu_output, "", extra)
+    }
+
+    /// As [`Rig::with_config`], with `bus_extra` TOML lines added to the rig's `[bus]` table
+    /// (e.g. `state_rate_hz = 100.0`).
+    pub fn with_bus_and_config(tag: &str, imu_output: &str, bus_extra: &str, extra: &str) -> Rig {
         // The test's own log: warnings and errors; RUST_LOG still overrides.
         scomber_daemon::service::logging::init("warn");
         let unique = format!("{}-{tag}", std::process::id());
@@ -221,7 +227,7 @@ impl Rig {
         let tail_count = dir.join("counter/counter0/count1/count");
         let config = dir.join("sim.toml");
         let text = format!(
-            "include = [{sim:?}]\n\n[bus]\nprefix = {prefix:?}\n\n[link]\ndevice_path = {device:?}\n\n\
+            "include = [{sim:?}]\n\n[bus]\nprefix = {prefix:?}\n{bus_extra}\n\n[link]\ndevice_path = {device:?}\n\n\
              [encoder_files]\nfin_count_path = {fin:?}\ntail_count_path = {tail:?}\n\n\
              [ahrs]\ndevice_path = {ahrs:?}\n\n[plant]\nimu_output = {imu_output:?}\n{extra}",
             sim = configs_dir().join("sim.toml").display().to_string(),
