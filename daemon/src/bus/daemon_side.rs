@@ -249,9 +249,18 @@ impl<S: Service> DaemonInputs<S> {
         };
         // SAFETY: one valid pollfd and a valid timespec for the call's duration; no sigmask.
         let ready = unsafe { libc::ppoll(&mut fds, 1, &ts, core::ptr::null()) };
-        if ready <= 0 {
-            // 0: timed out; -1: EINTR (a signal) or an error the next try_wait reports.
+        if ready == 0 {
             return Ok(0);
+        }
+        if ready < 0 {
+            let e = std::io::Error::last_os_error();
+            if e.kind() == std::io::ErrorKind::Interrupted {
+                return Ok(0);
+            }
+            return Err(BusError::Receive {
+                service: self.names.imu.clone(),
+                detail: format!("IMU wake-up listener: ppoll: {e}"),
+            });
         }
         imu.listener
             .try_wait(|_| {})

@@ -112,8 +112,9 @@ fn run_on_grid<S: Service>(control: &mut ControlLoop<BusWorld<S>>, shared: &Shar
 fn run_on_imu_events<S: Service>(control: &mut ControlLoop<BusWorld<S>>, shared: &Shared) {
     let mut schedule = EventSchedule::new(control.period_ns, monotonic_ns());
     while !shared.shutdown.load(Ordering::Acquire) {
-        let now_ns = monotonic_ns();
+        // Polled first, so a held sample is never stamped after `now`.
         let held = control.world_mut().poll_imu_stamp();
+        let now_ns = monotonic_ns();
         match schedule.next(now_ns, held) {
             Next::Tick {
                 cause,

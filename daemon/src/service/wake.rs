@@ -9,9 +9,10 @@
 //!   uses the newest sample);
 //! - no sample → tick at a deadline: [`GRACE_PERIODS`] after a sample tick (one period plus
 //!   grace, so an AHRS a little slower than the loop, or late, does not race its own timeout),
-//!   then on a grid of one control period from that deadline while none comes. A silent or dead
-//!   AHRS therefore leaves the loop ticking at the control rate, and the core's IMU staleness
-//!   check and failsafe run exactly as on the grid.
+//!   then on a grid of one control period from that deadline while no sample wakes the loop
+//!   before the next deadline. A silent or dead AHRS therefore leaves the loop ticking at the
+//!   control rate, and the core's IMU staleness check and failsafe run exactly as on the grid;
+//!   a publisher that does not notify has its samples used by the deadline ticks.
 //!
 //! The lateness a tick records ([`Next::Tick::reference_ns`]): against the sample's
 //! publication stamp (or the earliest moment the gap allowed, if later) for a sample tick,
@@ -139,13 +140,15 @@ impl EventSchedule {
     pub fn next(&self, now_ns: u64, held_stamp_ns: Option<u64>) -> Next {
         let earliest_ns = self.last_tick_ns + self.min_gap_ns;
         match held_stamp_ns {
-            Some(stamp_ns) if now_ns >= earliest_ns => Next::Tick {
-                cause: Cause::Sample,
-                reference_ns: stamp_ns.max(earliest_ns),
-            },
+            // The deadline first: a sample found only at the deadline (its publisher does not
+            // notify, or notified late) keeps the loop on the grid.
             _ if now_ns >= self.deadline_ns => Next::Tick {
                 cause: Cause::Deadline,
                 reference_ns: self.deadline_ns,
+            },
+            Some(stamp_ns) if now_ns >= earliest_ns => Next::Tick {
+                cause: Cause::Sample,
+                reference_ns: stamp_ns.max(earliest_ns),
             },
             Some(_) => Next::Sleep {
                 until_ns: earliest_ns,
@@ -173,9 +176,20 @@ mod tests {
 
     const P: u64 = 10_000_000;
 
-    /// Runs the schedule against samples published at `stamps` (arriving at once), for
-    /// `until_ns`, the thread waking exactly when told; returns (tick time, cause, sample used).
+    /// Runs the schedule against samples published at `stamps` (arriving at once, with a
+    /// wake-up), for `until_ns`, the thread waking exactly when told; returns (tick time, cause,
+    /// sample used).
     fn simulate(stamps: &[u64], until_ns: u64) -> Vec<(u64, Cause, Option<u64>)> {
+        simulate_with(stamps, until_ns, true)
+    }
+
+    /// As [`simulate`]; `notifies` false: the publisher sends no wake-up (a wait lasts until
+    /// its deadline).
+    fn simulate_with(
+        stamps: &[u64],
+        until_ns: u64,
+        notifies: bool,
+    ) -> Vec<(u64, Cause, Option<u64>)> {
         let mut s = EventSchedule::new(P, 0);
         let (mut now, mut next_sample, mut held) = (0u64, 0usize, None::<u64>);
         let mut ticks = Vec::new();
@@ -190,11 +204,12 @@ mod tests {
                     s.ticked(now, cause);
                 }
                 Next::Sleep { until_ns } => now = until_ns,
-                Next::Wait { until_ns } => {
+                Next::Wait { until_ns } if notifies => {
                     now = stamps
                         .get(next_sample)
                         .map_or(until_ns, |&t| t.min(until_ns))
                 }
+                Next::Wait { until_ns } => now = until_ns,
             }
         }
         ticks
@@ -230,23 +245,28 @@ mod tests {
         }
         assert_eq!(deadline.len(), 199);
         // The IMU's return: its first sample starts a tick (at least half a period after the
-        // last deadline tick).
-        let back = deadline[deadline.len() - 1] + 3 * P / 10;
+        // last deadline tick, before the next deadline).
         let mut s = EventSchedule::new(P, 0);
-        s.ticked(deadline[deadline.len() - 1], Cause::Deadline);
+        s.ticked(3 * P / 2, Cause::Deadline);
+        assert_eq!(s.deadline_ns(), 5 * P / 2);
+        let back = 3 * P / 2 + 3 * P / 10;
+        assert_eq!(s.next(back, Some(back)), Next::Sleep { until_ns: 2 * P });
         assert_eq!(
-            s.next(back, Some(back)),
-            Next::Sleep {
-                until_ns: deadline[deadline.len() - 1] + P / 2
-            }
-        );
-        assert_eq!(
-            s.next(back + P / 5, Some(back)),
+            s.next(2 * P, Some(back)),
             Next::Tick {
                 cause: Cause::Sample,
-                reference_ns: back + P / 5
+                reference_ns: 2 * P
             }
         );
+    }
+
+    #[test]
+    fn samples_without_wake_ups_are_used_on_the_grid_one_period_apart() {
+        let stamps: Vec<u64> = (1..=300).map(|k| k * 10_037_000).collect();
+        let ticks = simulate_with(&stamps, 300 * P, false);
+        assert!(ticks.iter().all(|t| t.1 == Cause::Deadline), "{ticks:?}");
+        assert!(ticks.windows(2).all(|w| w[1].0 - w[0].0 == P), "{ticks:?}");
+        assert!(ticks.len() >= 298, "{} ticks", ticks.len());
     }
 
     #[test]
