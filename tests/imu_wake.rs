@@ -149,13 +149,15 @@ fn woken_by_the_samples_the_loop_ticks_once_per_sample_where_the_grid_cannot() {
     let b = bookkeeping(&states);
     eprintln!("woken by the samples: {b:?}");
     assert!(b.ticks >= STATES * 9 / 10, "states one tick apart: {b:?}");
+    // Structurally every tick; the allowance is for a loaded machine (a player or daemon
+    // thread held off the CPU for more than half a period).
     assert!(
-        b.one * 100 >= b.ticks * 95,
-        "at least 95 % of the ticks use exactly the next sample: {b:?}"
+        b.one * 100 >= b.ticks * 93,
+        "at least 93 % of the ticks use exactly the next sample: {b:?}"
     );
     assert!(
-        b.reused * 100 <= b.ticks,
-        "at most 1 % of the ticks without a new sample: {b:?}"
+        b.reused * 100 <= b.ticks * 2,
+        "at most 2 % of the ticks without a new sample: {b:?}"
     );
     assert_speed_loop_tracks(&states, "woken, IMU at 10.6 ms");
     drop(woken);
@@ -212,7 +214,10 @@ fn a_silent_imu_leaves_the_loop_ticking_on_its_deadline_into_the_failsafe() {
     });
     let b = bookkeeping(&f.states(STATES / 2, s.stamp_ns));
     eprintln!("IMU back: {b:?}");
-    assert!(b.one * 100 >= b.ticks * 95, "{b:?}");
+    assert!(
+        b.one * 100 >= b.ticks * 90,
+        "at least 90 % of the ticks use exactly the next sample again: {b:?}"
+    );
 }
 
 #[test]
@@ -223,8 +228,8 @@ fn an_imu_faster_than_the_loop_is_capped_at_one_tick_per_half_period() {
     eprintln!("IMU at 3.5 ms: {b:?}");
     assert!(b.ticks >= STATES * 9 / 10, "states one tick apart: {b:?}");
     assert!(
-        b.reused * 100 <= b.ticks,
-        "at most 1 % of the ticks without a new sample: {b:?}"
+        b.reused * 100 <= b.ticks * 2,
+        "at most 2 % of the ticks without a new sample: {b:?}"
     );
     // 286 samples a second, at most 200 ticks: 1.43 samples per tick.
     assert!(

@@ -111,10 +111,18 @@ fn run_on_grid<S: Service>(control: &mut ControlLoop<BusWorld<S>>, shared: &Shar
 /// Ticks on each new IMU sample's wake-up, as [`EventSchedule`] says.
 fn run_on_imu_events<S: Service>(control: &mut ControlLoop<BusWorld<S>>, shared: &Shared) {
     let mut schedule = EventSchedule::new(control.period_ns, monotonic_ns());
+    // Right after a tick nothing is held (the tick took the newest sample; one published since
+    // has its wake-up pending), so the wait needs no poll first.
+    let mut just_ticked = false;
     while !shared.shutdown.load(Ordering::Acquire) {
-        // Polled first, so a held sample is never stamped after `now`.
-        let held = control.world_mut().poll_imu_stamp();
+        // Polled before `now` is read, so a held sample is never stamped after `now`.
+        let held = if just_ticked {
+            None
+        } else {
+            control.world_mut().poll_imu_stamp()
+        };
         let now_ns = monotonic_ns();
+        just_ticked = false;
         match schedule.next(now_ns, held) {
             Next::Tick {
                 cause,
@@ -124,6 +132,7 @@ fn run_on_imu_events<S: Service>(control: &mut ControlLoop<BusWorld<S>>, shared:
                 control.tick(now_ns);
                 schedule.ticked(now_ns, cause);
                 shared.last_tick_ns.store(monotonic_ns(), Ordering::Release);
+                just_ticked = true;
             }
             Next::Sleep { until_ns } => sleep_until_ns(until_ns),
             Next::Wait { until_ns } => control
