@@ -1,4 +1,7 @@
-//! Control-loop timing statistics: how far each tick woke from its ideal deadline.
+//! Control-loop timing statistics: how late each tick started after its reference — its
+//! absolute deadline (`loop.wake = "grid"`), or the publication of the IMU sample that woke it
+//! (`"imu_event"`; a tick without a sample: its deadline), as
+//! [`crate::service::wake::EventSchedule`] says. The control thread logs which at start.
 //!
 //! A fixed ring of the last [`WINDOW`] lateness samples; percentiles are computed on a stack copy
 //! with a selection (no allocation), so the statistics can be taken inside the real-time loop.
@@ -6,7 +9,7 @@
 /// Number of ticks the percentiles are taken over (10.24 s at 100 Hz).
 pub const WINDOW: usize = 1024;
 
-/// Lateness of control ticks, in nanoseconds after their absolute deadline.
+/// Lateness of control ticks, in nanoseconds after their reference (deadline or IMU sample).
 #[derive(Debug, Clone)]
 pub struct LoopStats {
     lateness_ns: [u32; WINDOW],
@@ -14,7 +17,7 @@ pub struct LoopStats {
     filled: usize,
     /// Ticks run since start.
     pub ticks: u64,
-    /// Ticks that started more than one period late (a deadline was missed).
+    /// Ticks that started more than one period late (a deadline, or a sample, was missed).
     pub overruns: u64,
     /// Largest lateness since start, ns.
     pub max_lateness_ns: u64,
@@ -42,7 +45,8 @@ impl Default for LoopStats {
 }
 
 impl LoopStats {
-    /// Records one tick that woke `lateness_ns` after its deadline, for a loop of `period_ns`.
+    /// Records one tick that started `lateness_ns` after its reference, for a loop of
+    /// `period_ns`.
     pub fn record(&mut self, lateness_ns: u64, period_ns: u64) {
         self.lateness_ns[self.next] = lateness_ns.min(u32::MAX as u64) as u32;
         self.next = (self.next + 1) % WINDOW;

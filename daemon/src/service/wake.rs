@@ -69,8 +69,9 @@ pub const PARAMS: &[Param<LoopConfig>] = &[Param {
     meaning: "what starts a control tick: `imu_event` = the IMU publisher's iceoryx2 wake-up on \
               `<prefix>/imu` (at most one tick per half control period; without a sample, a \
               deadline 1.5 periods after the last sample tick, then one period apart), `grid` = \
-              absolute deadlines 1/control_hz apart. Chosen by measurement: sample → tick \
-              74 / 147 µs (p50 / p99) woken, 5.2 / 9.9 ms on the grid (README, benchmark)",
+              absolute deadlines 1/control_hz apart. Chosen by measurement (README, \
+              \"Waking the tick on the IMU sample\"): the daemon's sample → tick p50 0.17 ms \
+              woken, 4.7 ms on the grid",
     get: Get::Other,
 }];
 

@@ -529,20 +529,30 @@ fn footprint_window(
     })?;
     let wake = session.cfg.control_loop.wake;
     let result = (|| -> Result<Vec<Row>, String> {
-        let _monitor = session.hold()?;
+        let mut monitor = session.hold()?;
         session.stimulus.weave.store(true, Ordering::Release);
         let probe = Footprint::start(session.daemon.pid())?;
+        let state_wait = Duration::from_secs(2);
+        let first = session.daemon.wait_for_state(&mut monitor, state_wait)?;
         let until = std::time::Instant::now() + Duration::from_secs_f64(sizes.pipeline_s);
         while std::time::Instant::now() < until {
             session.check()?;
             std::thread::sleep(Duration::from_millis(50));
         }
-        Ok(probe.finish(&format!(
+        let last = session.daemon.wait_for_state(&mut monitor, state_wait)?;
+        let mut rows = probe.finish(&format!(
             "loop.wake = {}, {} Hz control, {} Hz state, IMU 100 Hz weaving, link up",
             wake.name(),
             session.cfg.ngc.rates.control_hz,
             session.cfg.bus.state_rate_hz
-        )))
+        ));
+        // How many ticks the CPU share paid for (the states' own count and stamps).
+        let ticks = last.loop_count.saturating_sub(first.loop_count) as f64;
+        let span_s = last.stamp_ns.saturating_sub(first.stamp_ns) as f64 * 1e-9;
+        if let Some(cpu) = rows.first_mut() {
+            cpu.note = format!("{}; {:.1} ticks/s (loop_count)", cpu.note, ticks / span_s);
+        }
+        Ok(rows)
     })();
     let frames = session.end();
     let rows = result?;
