@@ -81,3 +81,44 @@ fn check_says_what_the_control_thread_would_be_granted() {
         let _ = std::fs::remove_dir_all(dir);
     }
 }
+
+#[test]
+fn check_says_what_starts_the_control_tick() {
+    for (name, to, want) in [
+        (
+            "wake-event",
+            "wake = \"imu_event\"",
+            "loop.wake = imu_event; loop lateness measured against the IMU sample's publication",
+        ),
+        (
+            "wake-grid",
+            "wake = \"grid\"",
+            "loop.wake = grid; loop lateness measured against the fixed grid's absolute deadlines",
+        ),
+    ] {
+        let path = variant(name, "wake = \"imu_event\"", to);
+        let out = Command::new(env!("CARGO_BIN_EXE_scomberd"))
+            .arg("--config")
+            .arg(&path)
+            .arg("--check")
+            .output()
+            .unwrap_or_else(|e| panic!("cannot run scomberd: {e}"));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{stdout}");
+        assert!(
+            stdout
+                .lines()
+                .any(|l| l.starts_with("scomberd: control tick: ") && l.contains(want)),
+            "{name}: {stdout}"
+        );
+        if let Some(dir) = path.parent() {
+            let _ = std::fs::remove_dir_all(dir);
+        }
+    }
+    let bad = variant("wake-bad", "wake = \"imu_event\"", "wake = \"timer\"");
+    let (ok, err) = check(&bad);
+    assert!(!ok && err.contains("wake"), "{err}");
+    if let Some(dir) = bad.parent() {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}

@@ -36,6 +36,12 @@ fn main() -> ExitCode {
         // What the control thread would be granted here (tried on a short-lived thread).
         let granted = cfg.realtime.probe();
         println!("scomberd: real-time: {}", granted.describe(&cfg.realtime));
+        let wake = cfg.control_loop.wake;
+        println!(
+            "scomberd: control tick: loop.wake = {}; loop lateness measured against {}",
+            wake.name(),
+            wake.lateness_reference()
+        );
         return ExitCode::SUCCESS;
     }
     let runtime = match tokio::runtime::Builder::new_multi_thread()
