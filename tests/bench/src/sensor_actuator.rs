@@ -573,7 +573,7 @@ pub fn footprint(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
             ),
             value: other_cpu.value,
             baseline_name: format!(
-                "the same daemon, loop.wake = {} (the row above)",
+                "the same daemon, loop.wake = {} (the CPU share two rows above)",
                 wake.name()
             ),
             baseline: default_cpu.value,
