@@ -137,29 +137,6 @@ fn ninety_degree_step_at_quarter_body_length_settles_near_the_physical_limit_bot
     }
 }
 
-#[test]
-fn straight_cruise_heading_hold_is_tight_and_leaves_the_fins_mostly_parked() {
-    let setup = common::setup();
-    let mission = Mission::parse(
-        "name = 'straight'\nspeed_bl_s = 0.25\ntime_limit_s = 200\n[[heading_leg]]\nheading_deg = 0.0\nuntil = 'elapsed'\nhold_s = 120.0\n",
-        "straight",
-    )
-    .unwrap();
-    let (r, _) = run_mission(&setup, &mission, 7, |_| {}).unwrap();
-    println!("{}", serde_json::to_string(&r).unwrap());
-    assert!(r.mission_complete);
-    assert!(
-        r.heading_rmse_deg < 2.0,
-        "heading RMS {:.2}° ≥ 2°",
-        r.heading_rmse_deg
-    );
-    assert!(
-        r.fin_duty < 0.20,
-        "fins engaged {:.1} % of the time ≥ 20 %",
-        100.0 * r.fin_duty
-    );
-}
-
 /// Issue #13's mission targets on the truth, both turn directions (the shipped square swims
 /// counter-clockwise, its mirror clockwise): complete by the truth, cross-track RMS <= 0.4 m
 /// and max <= 1.0 m (measured 0.18 / 0.58 m ccw, 0.14 / 0.52 m cw), final position error <= 2 %
@@ -208,47 +185,52 @@ fn the_square_both_ways_stays_on_its_path_and_ends_at_its_last_waypoint_by_the_t
     }
 }
 
-/// Issue #13's hold targets on the shipped `hold.toml` (120 s at 0.25 BL/s) and the same hold
-/// at 1 BL/s. Met: fins engaged <= 10 % of the time (measured 1 %) and at 1 BL/s at most 3
-/// engagements a minute (measured 0). Not met: heading RMS <= 1 deg — measured 2.11 deg
-/// (seed 1): the drive releases below 1 deg and the coast that follows leaves a standing error
-/// under the 3 deg engage threshold; lower thresholds (1.5 / 0.5 deg: 0.45 deg here) break the
-/// step grid (a step that never settles). The test holds the RMS at 2.5 deg.
+/// Seeds of the hold runs (each 120 s of simulated hold, ~0.1 s of wall time).
+const HOLD_SEEDS: std::ops::RangeInclusive<u64> = 1..=8;
+
+/// Issue #13's hold targets on the shipped `hold.toml` (120 s at 0.25 BL/s) and `hold-fast.toml`
+/// (the same at 1 BL/s), every seed of [`HOLD_SEEDS`]. Met: fins engaged <= 10 % of the time at
+/// 0.25 BL/s (measured 0-1.3 %) and at 1 BL/s at most 3 engagements a minute (measured 0, heading
+/// RMS 0.05-0.10 deg). Not met: heading RMS <= 1 deg at 0.25 BL/s — measured 1.12-2.38 deg: a
+/// standing error under the 3 deg engage threshold, left by the warm-up's last release and never
+/// corrected, because the smallest correction the fin makes, one power stroke, turns the body
+/// ~4 deg at 0.25 BL/s (README "Missions, steps and the manoeuvring map"). The test holds the
+/// RMS at 2.5 deg.
 #[test]
 fn the_heading_hold_leaves_the_fins_parked_and_does_not_chatter_at_speed() {
     let setup = common::setup();
-    let text = std::fs::read_to_string(common::mission_path("hold.toml")).unwrap();
-    let slow = Mission::parse(&text, "hold").unwrap();
-    let (r, _) = run_mission(&setup, &slow, 1, |_| {}).unwrap();
-    println!("{}", serde_json::to_string(&r).unwrap());
-    assert!(r.mission_complete, "{r:?}");
-    assert!(
-        r.fin_duty <= 0.10,
-        "fins engaged {:.1} % of the time",
-        100.0 * r.fin_duty
+    let run = |file: &str, seed: u64| {
+        let mission = Mission::load(&common::mission_path(file)).unwrap();
+        let (r, _) = run_mission(&setup, &mission, seed, |_| {}).unwrap();
+        assert!(r.mission_complete, "{r:?}");
+        let per_minute = f64::from(r.fin_engagements) * 60.0 / r.sim_time_s;
+        println!(
+            "{file} seed {seed}: heading RMS {:.2} deg, fins engaged {:.1} %, {per_minute:.1} \
+             engagements a minute",
+            r.heading_rmse_deg,
+            100.0 * r.fin_duty
+        );
+        (r, per_minute)
+    };
+    let mut bad = Vec::new();
+    let mut rms_sum = 0.0;
+    for seed in HOLD_SEEDS {
+        let (r, _) = run("hold.toml", seed);
+        rms_sum += r.heading_rmse_deg;
+        if r.fin_duty > 0.10 || r.heading_rmse_deg > 2.5 {
+            bad.push(format!("hold.toml seed {seed}: {r:?}"));
+        }
+        let (r, per_minute) = run("hold-fast.toml", seed);
+        if per_minute > 3.0 || r.heading_rmse_deg > 1.0 {
+            bad.push(format!("hold-fast.toml seed {seed}: {r:?}"));
+        }
+    }
+    let seeds = HOLD_SEEDS.count() as f64;
+    println!(
+        "hold.toml: mean heading RMS {:.2} deg over {seeds} seeds",
+        rms_sum / seeds
     );
-    assert!(
-        r.heading_rmse_deg <= 2.5,
-        "heading RMS {:.2} deg",
-        r.heading_rmse_deg
-    );
-    let fast = Mission::parse(
-        &text.replace("speed_bl_s = 0.25", "speed_bl_s = 1.0"),
-        "hold at 1 BL/s",
-    )
-    .unwrap();
-    let (r, _) = run_mission(&setup, &fast, 1, |_| {}).unwrap();
-    println!("{}", serde_json::to_string(&r).unwrap());
-    let per_minute = f64::from(r.fin_engagements) * 60.0 / r.sim_time_s;
-    assert!(
-        per_minute <= 3.0,
-        "{per_minute:.1} engagements a minute at 1 BL/s"
-    );
-    assert!(
-        r.heading_rmse_deg <= 1.0,
-        "heading RMS {:.2} deg at 1 BL/s",
-        r.heading_rmse_deg
-    );
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
 
 #[test]

@@ -11,6 +11,12 @@ pub struct TraceSample {
     pub heading_rad: f64,
     /// The core's heading setpoint, rad (NaN outside heading-controlled modes).
     pub heading_setpoint_rad: f64,
+    /// The core's heading estimate, rad (wrapped).
+    pub heading_estimate_rad: f64,
+    /// True yaw rate of the forebody, rad/s.
+    pub yaw_rate_rad_s: f64,
+    /// The core's yaw-rate estimate, rad/s.
+    pub yaw_rate_estimate_rad_s: f64,
     pub fin_engaged: bool,
     /// Measured fin crank frequency, signed, Hz.
     pub fin_hz: f64,
