@@ -6,13 +6,18 @@
 //! when the sample is sent). On a thread the pool serves (`service::rt_alloc`, as scomberd's
 //! control thread), that allocation comes from the pool: no system-allocator call at all.
 //! Anything beyond that is ours and fails this test.
+//! Waiting for the IMU wake-up (`loop.wake = "imu_event"`), timed out or woken, and collecting
+//! the wake-ups: nothing.
 
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
 
+use std::time::Duration;
+
 use scomber_daemon::bus::MonitorBus;
 use scomber_daemon::bus::daemon_side::DaemonBus;
-use scomber_daemon::bus::messages::{Event, VehicleState};
+use scomber_daemon::bus::messages::{Event, ImuSample, VehicleState};
+use scomber_daemon::bus::{ImuPublisherBus, Ipc};
 use scomber_daemon::service::rt_alloc;
 use scomber_daemon::vocabulary::Mode;
 
@@ -112,5 +117,47 @@ fn a_monitor_attaching_costs_one_publish_system_allocations_and_keeps_no_pool_bl
         newest,
         Some(bus.stats().states_published),
         "the last monitor has the newest state"
+    );
+}
+
+#[test]
+fn waiting_for_the_imu_wake_up_does_not_allocate() {
+    let prefix = format!("scomber-alloc-wake-{}", std::process::id());
+    let mut bus = DaemonBus::<Ipc>::open(&prefix, "alloc-wake-daemon").unwrap();
+    bus.attach_imu_listener().unwrap();
+    let mut imu = ImuPublisherBus::<Ipc>::open(&prefix, "alloc-wake-imu").unwrap();
+    let sample = ImuSample::new(1, 0.0, 0.0, true);
+    for _ in 0..20 {
+        imu.publish(&sample).unwrap();
+        bus.wait_imu(Duration::from_millis(100)).unwrap();
+        bus.latest_imu().unwrap();
+        bus.wait_imu(Duration::from_micros(50)).unwrap();
+    }
+    // Woken: a wake-up is pending each time (published outside the counted closure).
+    let mut woken = 0;
+    let mut allocations = 0;
+    for _ in 0..200 {
+        imu.publish(&sample).unwrap();
+        let (n, a) = count(|| {
+            let n = bus.wait_imu(Duration::from_millis(100)).unwrap();
+            bus.latest_imu().unwrap();
+            n
+        });
+        woken += u64::from(n > 0);
+        allocations += a;
+    }
+    // Timed out: nothing pending.
+    let (timeouts, timed_out_allocations) = count(|| {
+        (0..200)
+            .map(|_| bus.wait_imu(Duration::from_micros(20)).unwrap())
+            .filter(|n| *n == 0)
+            .count()
+    });
+    assert_eq!(woken, 200, "every published sample's wake-up was collected");
+    assert_eq!(timeouts, 200, "nothing pending: every wait timed out");
+    assert_eq!(
+        (allocations, timed_out_allocations),
+        (0, 0),
+        "allocations in 200 woken and 200 timed-out waits"
     );
 }
