@@ -146,6 +146,13 @@ pub async fn run(cfg: DaemonConfig) -> Exit {
     let exit = match exit {
         Some(failed) => failed,
         None => {
+            // Before the thread tears its bus down (which allocates, served or not).
+            let pool = rt_alloc::stats();
+            tracing::info!(
+                pool_allocs = pool.pool_allocs,
+                fallbacks = pool.fallbacks,
+                "control thread allocation pool"
+            );
             tracing::info!("signal received: stopping the motors");
             notifier.stopping();
             shared.shutdown.store(true, Ordering::Release);
@@ -158,12 +165,6 @@ pub async fn run(cfg: DaemonConfig) -> Exit {
             }
         }
     };
-    let pool = rt_alloc::stats();
-    tracing::info!(
-        pool_allocs = pool.pool_allocs,
-        fallbacks = pool.fallbacks,
-        "control thread allocation pool"
-    );
     finish(link, exit).await
 }
 
