@@ -1,15 +1,17 @@
 //! PNG plot of a lockstep mission: the true path against the numbered waypoints, equal scales,
 //! start and end marked (left); heading (unwrapped) against its setpoint over time, the setpoint
 //! drawn only where there is one (top right); fin-drive activity, measured crank frequency and
-//! engaged periods, over time (bottom right). Legends sit in a strip above each panel, never
-//! over the data.
+//! engaged periods, over time (middle right); the fin crank's angle against the park
+//! (feathered) angle, with the parked intervals shaded (bottom right: between turns the crank
+//! must come to rest at `park_crank_rad`, paper §2.2 phase 3). Legends sit in a strip above
+//! each panel, never over the data.
 
 use std::path::Path;
 
 use plotters::prelude::*;
-use scomber_daemon::ctl::plot::{LEGEND_STRIP_PX, equal_scale, legend_strip};
+use scomber_daemon::ctl::plot::{LEGEND_STRIP_PX, Panel, equal_scale, legend_strip};
 
-use super::trace::Trace;
+use super::trace::{Trace, TraceSample};
 use crate::studies::sweep_plot::{PlotError, register_embedded_font};
 
 pub fn draw_mission(path: &Path, trace: &Trace, title: &str) -> Result<(), PlotError> {
@@ -35,11 +37,12 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 fn draw(path: &Path, trace: &Trace, title: &str) -> Result<(), Box<dyn std::error::Error>> {
-    let root = BitMapBackend::new(path, (1500, 700)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1500, 960)).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(title, ("sans-serif", 24))?;
     let (left, right) = root.split_horizontally(700);
-    let (top, bottom) = right.split_vertically(330);
+    let (top, rest) = right.split_vertically(330);
+    let (middle, bottom) = rest.split_vertically(300);
     let s = &trace.samples;
 
     // Path.
@@ -173,7 +176,7 @@ fn draw(path: &Path, trace: &Trace, title: &str) -> Result<(), Box<dyn std::erro
     let (f0, f1) = bounds(s.iter().map(|p| p.fin_hz));
     let fmax = f0.abs().max(f1.abs()).max(0.5) * 1.1;
     let shade = RGBColor(255, 200, 120);
-    let (strip, bottom) = bottom.split_vertically(LEGEND_STRIP_PX);
+    let (strip, middle) = middle.split_vertically(LEGEND_STRIP_PX);
     legend_strip(
         &strip,
         true,
@@ -182,7 +185,7 @@ fn draw(path: &Path, trace: &Trace, title: &str) -> Result<(), Box<dyn std::erro
             (shade, "fin drive engaged"),
         ],
     )?;
-    let mut chart = ChartBuilder::on(&bottom)
+    let mut chart = ChartBuilder::on(&middle)
         .caption(
             "fin drive: crank frequency (signed) and engaged",
             ("sans-serif", 18),
@@ -207,6 +210,146 @@ fn draw(path: &Path, trace: &Trace, title: &str) -> Result<(), Box<dyn std::erro
         s.iter().map(|p| (p.time_s, p.fin_hz)),
         BLACK,
     ))?;
+    draw_crank(&bottom, trace, t_end)?;
     root.present()?;
     Ok(())
+}
+
+/// The fin crank's angle (true, degrees in [0, 360)) against the park angle, parked intervals
+/// shaded: the drive's parking between turns.
+fn draw_crank(
+    area: &Panel<'_>,
+    trace: &Trace,
+    t_end: f64,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let s = &trace.samples;
+    let park_deg = trace.park_crank_rad.to_degrees();
+    let parked_shade = RGBColor(120, 200, 140);
+    let (strip, area) = area.split_vertically(LEGEND_STRIP_PX);
+    legend_strip(
+        &strip,
+        true,
+        &[
+            (BLACK, "crank angle (true)"),
+            (RED, "park angle"),
+            (parked_shade, "parked"),
+        ],
+    )?;
+    let mut chart = ChartBuilder::on(&area)
+        .caption(
+            "fin crank: angle, park angle and parked intervals",
+            ("sans-serif", 18),
+        )
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..t_end, 0.0..360.0)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("crank deg")
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    chart.draw_series(s.windows(2).filter(|w| w[0].fin_parked).map(|w| {
+        Rectangle::new(
+            [(w[0].time_s, 0.0), (w[1].time_s, 360.0)],
+            parked_shade.mix(0.5).filled(),
+        )
+    }))?;
+    chart.draw_series(LineSeries::new(
+        [(0.0, park_deg), (t_end, park_deg)],
+        RED.stroke_width(2),
+    ))?;
+    for run in crank_runs_deg(s) {
+        chart.draw_series(LineSeries::new(run, BLACK))?;
+    }
+    Ok(())
+}
+
+/// The crank angle over time, degrees, as lines that never cross the wrap at 360 degrees (a
+/// new line where the angle jumps by more than half a turn between samples).
+fn crank_runs_deg(s: &[TraceSample]) -> Vec<Vec<(f64, f64)>> {
+    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut last: Option<f64> = None;
+    for p in s {
+        let a = p.fin_crank_rad.to_degrees();
+        match (last, runs.last_mut()) {
+            (Some(l), Some(run)) if (a - l).abs() <= 180.0 => run.push((p.time_s, a)),
+            _ => runs.push(vec![(p.time_s, a)]),
+        }
+        last = Some(a);
+    }
+    runs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::studies::mission_run::run_mission;
+    use scomber_daemon::mission_file::Mission;
+
+    #[test]
+    fn crank_lines_break_at_the_wrap_only() {
+        let sample = |t: f64, deg: f64| TraceSample {
+            time_s: t,
+            x_m: 0.0,
+            y_m: 0.0,
+            heading_rad: 0.0,
+            heading_setpoint_rad: 0.0,
+            fin_engaged: true,
+            fin_parked: false,
+            fin_crank_rad: deg.to_radians(),
+            fin_hz: 0.0,
+            tail_hz: 0.0,
+            true_tail_hz: 0.0,
+        };
+        let s: Vec<_> = [
+            (0.0, 300.0),
+            (0.1, 350.0),
+            (0.2, 10.0),
+            (0.3, 60.0),
+            (0.4, 30.0),
+        ]
+        .iter()
+        .map(|&(t, d)| sample(t, d))
+        .collect();
+        let runs = crank_runs_deg(&s);
+        assert_eq!(runs.len(), 2, "{runs:?}");
+        assert_eq!(runs[0].len(), 2);
+        assert_eq!(runs[1].len(), 3);
+        assert!(crank_runs_deg(&[]).is_empty());
+    }
+
+    /// The plot's parked intervals are where the crank is: on the square, the fins are parked
+    /// most of the time, and whenever the core says parked the true crank is within the latch
+    /// (3x `park_tolerance_rad`) of the park angle; the plot draws.
+    #[test]
+    fn parked_intervals_show_the_crank_at_the_park_angle_and_the_plot_draws() {
+        let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/sim.toml");
+        let setup = crate::sim_config::SimConfig::load(&path)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .lockstep_setup();
+        let mission = Mission::load(&path.with_file_name("missions/square.toml")).unwrap();
+        let (_, trace) = run_mission(&setup, &mission, 1, |_| {}).unwrap();
+        let fd = &setup.ngc.fin_drive;
+        let parked: Vec<_> = trace.samples.iter().filter(|p| p.fin_parked).collect();
+        let fraction = parked.len() as f64 / trace.samples.len() as f64;
+        println!("parked {:.0} % of the square", 100.0 * fraction);
+        assert!(fraction > 0.3, "parked {fraction:.2} of the time");
+        for p in parked {
+            let off = scomber_daemon::ngc::table::wrap_pi(p.fin_crank_rad - trace.park_crank_rad);
+            assert!(
+                off.abs() <= 3.0 * fd.park_tolerance_rad + 0.02,
+                "t {:.2} s: parked with the crank {:.3} rad off",
+                p.time_s,
+                off
+            );
+        }
+        let dir = std::env::temp_dir().join(format!("scomber-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let png = dir.join("square.png");
+        draw_mission(&png, &trace, "square").unwrap();
+        assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -150,7 +150,10 @@ pub fn run_mission(
         start.heading_deg.to_radians(),
         mission.speed_bl_s,
     )?;
-    let mut trace = Trace::default();
+    let mut trace = Trace {
+        park_crank_rad: setup.ngc.fin_drive.park_crank_rad,
+        ..Trace::default()
+    };
     let mut faults_seen = FaultSet::EMPTY;
     let t0 = sim.time_s();
     let energy0 = sim.plant().electrical_energy_j;
@@ -241,6 +244,8 @@ pub fn run_mission(
             heading_rad: plant.heading_rad,
             heading_setpoint_rad: tel.heading_setpoint_rad,
             fin_engaged: tel.fin_engaged,
+            fin_parked: tel.fin_parked,
+            fin_crank_rad: plant.fin_crank_rad.rem_euclid(std::f64::consts::TAU),
             fin_hz: tel.fin_hz_measured,
             tail_hz: tel.tail_hz_measured,
             true_tail_hz: plant.tail_crank_rate_rad_s / std::f64::consts::TAU,

@@ -12,6 +12,10 @@ pub struct TraceSample {
     /// The core's heading setpoint, rad (NaN outside heading-controlled modes).
     pub heading_setpoint_rad: f64,
     pub fin_engaged: bool,
+    /// The core's parked flag: drive released and the crank at the feathered angle.
+    pub fin_parked: bool,
+    /// True fin crank angle (the plant's), rad in [0, 2 pi) (0 = start of the power stroke).
+    pub fin_crank_rad: f64,
     /// Measured fin crank frequency, signed, Hz.
     pub fin_hz: f64,
     /// Measured tail-beat frequency, Hz.
@@ -26,6 +30,8 @@ pub struct Trace {
     pub samples: Vec<TraceSample>,
     /// Waypoints of the mission, if any (for the plot).
     pub waypoints: Vec<(f64, f64)>,
+    /// The fin crank's park (feathered) angle, rad (`[ngc.fin_drive] park_crank_rad`).
+    pub park_crank_rad: f64,
     /// Every write of the link to the driver (when the set-up asked to record it).
     pub wire: Vec<crate::lockstep::WireWrite>,
 }
