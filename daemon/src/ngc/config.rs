@@ -194,18 +194,24 @@ pub struct HeadingControlConfig {
     pub release_rate_deg_s: f64,
     /// Minimum time between engage/release transitions, s.
     pub min_dwell_s: f64,
-    /// Feedback gain from yaw-rate error to fin frequency, Hz per rad/s.
-    pub rate_gain_hz_per_rad_s: f64,
+    /// Feedback gain from yaw-rate error to fin frequency, Hz per rad/s; one entry per row of
+    /// `manoeuvring_map.speed_m_s` (linear between rows, clamped outside, as every entry of
+    /// the speed schedule below).
+    pub rate_gain_hz_per_rad_s: Vec<f64>,
     /// Yaw angular acceleration available at `fin_drive.max_hz` from rest, rad/s^2.
     pub yaw_accel_max_rad_s2: f64,
-    /// Fraction of `yaw_accel_max_rad_s2` the braking profile plans with (margin), 0..1.
-    pub brake_accel_fraction: f64,
-    /// Time to reverse the fin motor, added to the stopping angle as `|r| * lead`, s.
-    pub brake_lead_s: f64,
+    /// Braking deceleration the braking profile plans with, as a multiple of
+    /// `yaw_accel_max_rad_s2`, per speed row (braking from a turn also has the body's damping,
+    /// so it may exceed 1).
+    pub brake_accel_fraction: Vec<f64>,
+    /// Time to reverse the fin motor, added to the stopping angle as `|r| * lead`, s, per
+    /// speed row.
+    pub brake_lead_s: Vec<f64>,
     /// Cap on the commanded turn rate as a fraction of the map's rate at max_hz, 0..1.
     pub turn_rate_fraction: f64,
-    /// Near the target the desired rate is at most |error| / this (exponential end game), s.
-    pub approach_time_s: f64,
+    /// Near the target the desired rate is at most |error| / this (exponential end game), s,
+    /// per speed row.
+    pub approach_time_s: Vec<f64>,
     /// Steady turn rate per (speed, motor frequency).
     pub manoeuvring_map: ManoeuvringMap,
 }

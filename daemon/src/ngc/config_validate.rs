@@ -405,8 +405,8 @@ pub const PARAMS: &[Param<NgcConfig>] = ngc_params![
         key: "heading_control.rate_gain_hz_per_rad_s",
         unit: "Hz/(rad/s)",
         allowed: &[Allowed::Closed(n(0.0), n(1000.0))],
-        meaning: "yaw-rate feedback gain",
-        get: Get::Num(|c| c.heading_control.rate_gain_hz_per_rad_s),
+        meaning: "yaw-rate feedback gain, per manoeuvring-map speed row",
+        get: Get::List(|c| c.heading_control.rate_gain_hz_per_rad_s.as_slice()),
     },
     Param {
         key: "heading_control.yaw_accel_max_rad_s2",
@@ -418,16 +418,16 @@ pub const PARAMS: &[Param<NgcConfig>] = ngc_params![
     Param {
         key: "heading_control.brake_accel_fraction",
         unit: "",
-        allowed: &[Allowed::Closed(n(0.05), n(1.0))],
-        meaning: "fraction of it the braking plan counts on",
-        get: Get::Num(|c| c.heading_control.brake_accel_fraction),
+        allowed: &[Allowed::Closed(n(0.05), n(3.0))],
+        meaning: "multiple of it the braking plan counts on, per speed row",
+        get: Get::List(|c| c.heading_control.brake_accel_fraction.as_slice()),
     },
     Param {
         key: "heading_control.brake_lead_s",
         unit: "s",
         allowed: &[Allowed::Closed(n(0.0), n(10.0))],
-        meaning: "motor-reversal lead added to the braking point",
-        get: Get::Num(|c| c.heading_control.brake_lead_s),
+        meaning: "motor-reversal lead added to the braking point, per speed row",
+        get: Get::List(|c| c.heading_control.brake_lead_s.as_slice()),
     },
     Param {
         key: "heading_control.turn_rate_fraction",
@@ -440,8 +440,8 @@ pub const PARAMS: &[Param<NgcConfig>] = ngc_params![
         key: "heading_control.approach_time_s",
         unit: "s",
         allowed: &[Allowed::Closed(n(1e-3), n(60.0))],
-        meaning: "time constant of the final approach",
-        get: Get::Num(|c| c.heading_control.approach_time_s),
+        meaning: "time constant of the final approach, per speed row",
+        get: Get::List(|c| c.heading_control.approach_time_s.as_slice()),
     },
     Param {
         key: "heading_control.manoeuvring_map.motor_hz",
@@ -664,6 +664,19 @@ impl NgcConfig {
                 format!("{:?}", m.motor_hz),
                 format!("covering fin_drive [{}, {}] Hz", f.min_hz, f.max_hz),
             ));
+        }
+        let h = &self.heading_control;
+        for (name, per_row) in [
+            ("rate_gain_hz_per_rad_s", &h.rate_gain_hz_per_rad_s),
+            ("brake_accel_fraction", &h.brake_accel_fraction),
+            ("brake_lead_s", &h.brake_lead_s),
+            ("approach_time_s", &h.approach_time_s),
+        ] {
+            check_same_len(
+                &format!("heading_control.{name}"),
+                m.speed_m_s.len(),
+                per_row.len(),
+            )?;
         }
         for (name, rows) in [
             ("turn_rate_rad_s", &m.turn_rate_rad_s),

@@ -13,7 +13,7 @@ use super::encoder::Encoder;
 use super::failsafe::{self, Monitors, Observations, Reactions};
 use super::fin_scheduler::{FinCommand, FinScheduler, Tracking};
 use super::guidance::{LosGuidance, TurnLead};
-use super::heading_control::{turn_demand, turn_rate};
+use super::heading_control::{scheduled, turn_demand, turn_rate};
 use super::imu_plausibility::{ImuChecks, ImuPlausibility};
 pub use super::interface::{BODY_LENGTH_M, Command, CoreInput, CoreOutput, Rejection, Telemetry};
 use super::mission::{Waypoint, check_mission};
@@ -536,10 +536,10 @@ impl Core {
             }
             Mode::Mission => {
                 let speed = nav.speed_m_s.max(0.0);
+                let lead_s = scheduled(&cfg.heading_control, nav.speed_m_s).brake_lead_s;
                 let lead = TurnLead {
                     radius_m: speed / turn_rate_rad_s,
-                    build_up_m: speed
-                        * (0.5 * turn_rate_rad_s / accel_rad_s2 + cfg.heading_control.brake_lead_s),
+                    build_up_m: speed * (0.5 * turn_rate_rad_s / accel_rad_s2 + lead_s),
                 };
                 match self.los.step(
                     &cfg.guidance,
@@ -583,7 +583,7 @@ impl Core {
         let top = turn_rate(&hc.manoeuvring_map, self.cfg.fin_drive.max_hz, speed_m_s);
         (
             (self.cfg.guidance.turn_rate_fraction * top).max(1e-3),
-            (hc.yaw_accel_max_rad_s2 * hc.brake_accel_fraction).max(1e-6),
+            scheduled(hc, speed_m_s).brake_decel_rad_s2,
         )
     }
 

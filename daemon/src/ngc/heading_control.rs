@@ -23,8 +23,41 @@
 //!    `±k r_m`.
 //! 4. Frequency: feed-forward from the inverted manoeuvring map at `r_d`, plus feedback
 //!    `k_r (r_d - r)`; a rate above `r_d` reverses the motor (braking an overshoot).
+//!
+//! `a`, `t_lead`, the approach time and `k_r` are scheduled with the speed ([`scheduled`]):
+//! one value per row of the manoeuvring map, linear between rows. The fins' authority falls
+//! with the speed (the map's top rate at 3 Hz: 0.48 rad/s at 0.125 BL/s, 0.18 at 1 BL/s, paper
+//! Table 3's radii growing with the speed), and the heading estimate lags by about a tail beat,
+//! which is 8x longer at 0.125 BL/s than at 1 BL/s: one constant cannot suit every speed.
 
 use super::config::{HeadingControlConfig, ManoeuvringMap};
+use super::table::interp;
+
+/// The heading controller's speed-scheduled values at one speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scheduled {
+    /// Yaw-rate feedback gain, Hz per rad/s.
+    pub rate_gain_hz_per_rad_s: f64,
+    /// Planned braking deceleration, rad/s².
+    pub brake_decel_rad_s2: f64,
+    /// Motor-reversal lead, s.
+    pub brake_lead_s: f64,
+    /// Time constant of the final approach, s.
+    pub approach_time_s: f64,
+}
+
+/// The speed schedule at `speed_m_s` (linear between the manoeuvring map's rows, clamped
+/// outside; NaN speed gives the first row).
+pub fn scheduled(cfg: &HeadingControlConfig, speed_m_s: f64) -> Scheduled {
+    let rows = &cfg.manoeuvring_map.speed_m_s;
+    let at = |ys: &[f64]| interp(rows, ys, speed_m_s);
+    Scheduled {
+        rate_gain_hz_per_rad_s: at(&cfg.rate_gain_hz_per_rad_s),
+        brake_decel_rad_s2: (cfg.yaw_accel_max_rad_s2 * at(&cfg.brake_accel_fraction)).max(1e-6),
+        brake_lead_s: at(&cfg.brake_lead_s),
+        approach_time_s: at(&cfg.approach_time_s).max(1e-3),
+    }
+}
 
 /// Steady turn rate of column `j` of the map at `speed_m_s`, rad/s.
 fn column_rate(m: &ManoeuvringMap, j: usize, speed_m_s: f64) -> f64 {
@@ -95,12 +128,12 @@ pub fn motor_hz_for_rate(m: &ManoeuvringMap, rate_rad_s: f64, speed_m_s: f64) ->
     m.motor_hz[cols - 1]
 }
 
-/// Stopping angle from yaw rate `rate_rad_s` with full reverse thrust, rad (step 1 above).
-pub fn stopping_angle_rad(cfg: &HeadingControlConfig, r_max_rad_s: f64, rate_rad_s: f64) -> f64 {
-    let a = cfg.yaw_accel_max_rad_s2 * cfg.brake_accel_fraction;
+/// Stopping angle from yaw rate `rate_rad_s` with full reverse thrust, rad (step 1 above),
+/// with the braking of schedule `s`.
+pub fn stopping_angle_rad(s: &Scheduled, r_max_rad_s: f64, rate_rad_s: f64) -> f64 {
     let rm2 = r_max_rad_s * r_max_rad_s;
     let r = rate_rad_s.abs();
-    rm2 / (2.0 * a) * (r * r / rm2).ln_1p() + r * cfg.brake_lead_s
+    rm2 / (2.0 * s.brake_decel_rad_s2) * (r * r / rm2).ln_1p() + r * s.brake_lead_s
 }
 
 /// Signed fin-frequency demand and the desired yaw rate of one control step.
@@ -131,9 +164,10 @@ pub fn turn_demand(
     }
     let map = &cfg.manoeuvring_map;
     let r_m = turn_rate(map, max_hz, speed_m_s).max(1e-6);
-    let a = cfg.yaw_accel_max_rad_s2 * cfg.brake_accel_fraction;
+    let s = scheduled(cfg, speed_m_s);
+    let a = s.brake_decel_rad_s2;
     let cap = cfg.turn_rate_fraction * r_m;
-    let e_eff = (err_rad.abs() - rate_rad_s.abs() * cfg.brake_lead_s).max(0.0);
+    let e_eff = (err_rad.abs() - rate_rad_s.abs() * s.brake_lead_s).max(0.0);
     let arg = 2.0 * a * e_eff / (r_m * r_m);
     let profile = if arg > 50.0 {
         f64::INFINITY
@@ -142,11 +176,11 @@ pub fn turn_demand(
     };
     // Near the target, an exponential approach (`|e| / approach_time_s`) instead of the
     // braking curve's infinite slope at zero error: no bang-bang chatter in the end game.
-    let linear = err_rad.abs() / cfg.approach_time_s;
+    let linear = err_rad.abs() / s.approach_time_s;
     let rate_des =
         (setpoint_rate_rad_s + err_rad.signum() * profile.min(cap).min(linear)).clamp(-cap, cap);
     let ff = rate_des.signum() * motor_hz_for_rate(map, rate_des, speed_m_s);
-    let fb = cfg.rate_gain_hz_per_rad_s * (rate_des - rate_rad_s);
+    let fb = s.rate_gain_hz_per_rad_s * (rate_des - rate_rad_s);
     TurnDemand {
         fin_hz_signed: (ff + fb).clamp(-max_hz, max_hz),
         rate_des_rad_s: rate_des,
@@ -172,12 +206,12 @@ mod tests {
             release_deg: 1.0,
             release_rate_deg_s: 1.0,
             min_dwell_s: 1.0,
-            rate_gain_hz_per_rad_s: 20.0,
+            rate_gain_hz_per_rad_s: vec![20.0; 2],
             yaw_accel_max_rad_s2: 0.3,
-            brake_accel_fraction: 0.8,
-            brake_lead_s: 0.2,
+            brake_accel_fraction: vec![0.8; 2],
+            brake_lead_s: vec![0.2; 2],
             turn_rate_fraction: 1.0,
-            approach_time_s: 1e-3,
+            approach_time_s: vec![1e-3; 2],
             manoeuvring_map: map(),
         }
     }
@@ -210,7 +244,7 @@ mod tests {
         let far_neg = turn_demand(&c, 3.0, -1.5, 0.0, 0.1, 0.0);
         assert_eq!(far_neg.fin_hz_signed, -3.0);
         // Turning at full rate, inside the stopping angle: reverse the motor.
-        let theta = stopping_angle_rad(&c, 0.24, 0.24);
+        let theta = stopping_angle_rad(&scheduled(&c, 0.1), 0.24, 0.24);
         let brake = turn_demand(&c, 3.0, 0.5 * theta, 0.24, 0.1, 0.0);
         assert!(brake.fin_hz_signed < -1.0, "{brake:?}");
         // Overshot (error negative, still turning positive): full reverse.
@@ -244,9 +278,40 @@ mod tests {
     #[test]
     fn desired_rate_profile_matches_stopping_angle() {
         let mut c = cfg();
-        c.brake_lead_s = 0.0;
+        c.brake_lead_s = vec![0.0; 2];
         let d = turn_demand(&c, 3.0, 0.05, 0.0, 0.1, 0.0);
-        let theta = stopping_angle_rad(&c, 0.24, d.rate_des_rad_s);
+        let theta = stopping_angle_rad(&scheduled(&c, 0.1), 0.24, d.rate_des_rad_s);
         assert!((theta - 0.05).abs() < 1e-9, "theta {theta}");
+    }
+
+    #[test]
+    fn the_schedule_interpolates_between_the_map_rows_and_clamps_outside() {
+        let mut c = cfg();
+        c.rate_gain_hz_per_rad_s = vec![10.0, 24.0];
+        c.brake_accel_fraction = vec![1.0, 2.0];
+        c.brake_lead_s = vec![0.1, 0.3];
+        c.approach_time_s = vec![0.4, 0.8];
+        // Rows at 0.1 and 0.8 m/s: halfway at 0.45 m/s.
+        let mid = scheduled(&c, 0.45);
+        assert!((mid.rate_gain_hz_per_rad_s - 17.0).abs() < 1e-12, "{mid:?}");
+        assert!((mid.brake_decel_rad_s2 - 0.45).abs() < 1e-12, "{mid:?}");
+        assert!((mid.brake_lead_s - 0.2).abs() < 1e-12, "{mid:?}");
+        assert!((mid.approach_time_s - 0.6).abs() < 1e-12, "{mid:?}");
+        assert_eq!(scheduled(&c, 0.0), scheduled(&c, 0.1));
+        assert_eq!(scheduled(&c, 2.0).rate_gain_hz_per_rad_s, 24.0);
+        assert_eq!(scheduled(&c, f64::NAN), scheduled(&c, 0.1));
+        // The feedback acts with the speed's gain: the same 0.01 rad/s rate error gives
+        // 0.1 Hz at the slow row (10 Hz per rad/s) and 0.24 Hz at the fast one (24).
+        let slow = turn_demand(&c, 3.0, 0.0, 0.0, 0.1, 0.01);
+        let fast = turn_demand(&c, 3.0, 0.0, 0.0, 0.8, 0.01);
+        let ff = |v: f64| motor_hz_for_rate(&c.manoeuvring_map, 0.01, v);
+        assert!(
+            (slow.fin_hz_signed - ff(0.1) - 0.1).abs() < 1e-9,
+            "{slow:?}"
+        );
+        assert!(
+            (fast.fin_hz_signed - ff(0.8) - 0.24).abs() < 1e-9,
+            "{fast:?}"
+        );
     }
 }

@@ -18,6 +18,10 @@
 //! - [`motor_cruise`], [`motor_cruise_at`]: straight cruise in lockstep, the tail gearmotor
 //!   under the core's speed loop (what the cruise map should be on this plant; printed, not
 //!   written: `ngc_maps` says why).
+//! - [`fin_reversal`]: the fin gearmotor reversed from a steady turn in lockstep (the core's
+//!   speed loop): how long the crank takes to reverse (the heading controller's
+//!   `brake_lead_s`), and the turn rate the motor-driven crank makes against the ideal
+//!   constant crank rate the manoeuvring map and `min_time_s` assume.
 //! - [`step_sideslip_gain_s`], [`sway_decay_m`]: the dead reckoning's sideslip
 //!   (`[ngc.sideslip]`): the lateral drift of a lockstep heading step per radian and per m/s,
 //!   and the distance over which the sway decays after a turn.
@@ -387,6 +391,134 @@ pub fn motor_cruise_at(
     })
 }
 
+/// The fin drive reversed from a steady turn, in lockstep ([`fin_reversal`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FinReversal {
+    /// Time from the reversal command to the crank's rate crossing zero, s (mean).
+    pub zero_s: f64,
+    /// Time from the command to the crank first reaching 90 % of the reversed frequency, s.
+    pub full_s: f64,
+    /// Heading turned from the reversal command until the turn stops (the tail-beat centred
+    /// average of the yaw rate crosses zero; the heading there, beat-averaged), rad (mean).
+    pub stop_rad: f64,
+    /// Mean yaw rate of the motor-driven turn before the reversal, rad/s.
+    pub motor_rate_rad_s: f64,
+    /// Mean yaw rate of the same turn with the crank rate prescribed at the frequency (what the
+    /// manoeuvring map and `min_time_s` assume), from the same state, rad/s.
+    pub ideal_rate_rad_s: f64,
+}
+
+impl FinReversal {
+    /// The stopping plan's motor-reversal lead, s: until the crank passes zero the fins still
+    /// turn the fish on; from there the reversed moment (about the blade speed squared, paper
+    /// Eq. 14) grows with the crank's rate, so of a ramp of length `T` to full reverse it
+    /// misses about `2 T / 3` against an instant reversal.
+    pub fn lead_s(&self) -> f64 {
+        self.zero_s + 2.0 / 3.0 * (self.full_s - self.zero_s).max(0.0)
+    }
+}
+
+/// The fin gearmotor reversed in lockstep (the core's speed loop, Manual drive): cruise at
+/// `speed_bl_s` with the tail at the core's setpoint, the fins at `max_hz` for `turn_s`, then
+/// `-max_hz`; means over `phases` reversal moments spread over one tail beat (the load, and so
+/// the crank's speed, varies over the stroke). The turn rates are over the last `turn_s / 2`
+/// before the reversal, whole beats of the tail: the motor-driven crank's, and the ideal
+/// crank's (prescribed rate, tail at the same frequency) from the same state, after as long
+/// again to settle.
+pub fn fin_reversal(
+    setup: &LockstepSetup,
+    speed_bl_s: f64,
+    max_hz: f64,
+    turn_s: f64,
+    phases: usize,
+) -> Result<FinReversal, MissionRunError> {
+    let manual = |sim: &mut Lockstep, fin_hz_signed: f64, tail_hz: f64| {
+        sim.command(Command::Manual {
+            fin_hz_signed,
+            tail_hz,
+        })
+        .map_err(|e| MissionRunError::Rejected {
+            what: "the manual fin frequency",
+            reason: e.message,
+        })
+    };
+    let phases = phases.max(1);
+    let mut sum = FinReversal {
+        zero_s: 0.0,
+        full_s: 0.0,
+        stop_rad: 0.0,
+        motor_rate_rad_s: 0.0,
+        ideal_rate_rad_s: 0.0,
+    };
+    for k in 0..phases {
+        let mut sim = start_cruise(setup, 0.0, 0.0, 0.0, speed_bl_s)?;
+        let tail_hz = sim.output().telemetry.tail_hz_commanded;
+        let dt = sim.control_dt_s();
+        let beat_s = 1.0 / tail_hz.max(0.05);
+        manual(&mut sim, max_hz, tail_hz)?;
+        let half = ((0.5 * turn_s / beat_s).round().max(1.0) * beat_s / dt).round() as usize;
+        let offset = (k as f64 / phases as f64 * beat_s / dt).round() as usize;
+        for _ in 0..(0.5 * turn_s / dt).round() as usize + offset {
+            sim.step();
+        }
+        // The ideal drive from the same state, over the same whole beats.
+        let mut ideal = sim.vehicle().clone();
+        ideal.set_tail_mode(TailDriveMode::ConstantFrequency {
+            tail_hz: sim.plant().tail_crank_rate_rad_s.abs().max(TAU * 0.05) / TAU,
+        });
+        ideal.set_fin_mode(FinDriveMode::ConstantCrankRate {
+            crank_rate_rad_s: TAU * max_hz,
+        });
+        let span_s = half as f64 * dt;
+        let h0 = sim.plant().heading_rad;
+        let mut headings = Vec::new();
+        for _ in 0..half {
+            sim.step();
+            headings.push(sim.plant().heading_rad);
+        }
+        sum.motor_rate_rad_s += (sim.plant().heading_rad - h0) / span_s;
+        run_for(&mut ideal, span_s);
+        let h0 = ideal.state().heading_rad;
+        run_for(&mut ideal, span_s);
+        sum.ideal_rate_rad_s += (ideal.state().heading_rad - h0) / span_s;
+        manual(&mut sim, -max_hz, tail_hz)?;
+        let at_reversal = headings.len();
+        let h_reversal = sim.plant().heading_rad;
+        let (mut zero, mut full) = (None, None);
+        let mut t = 0.0;
+        while t < 5.0 + beat_s {
+            sim.step();
+            headings.push(sim.plant().heading_rad);
+            t += dt;
+            let crank_hz = sim.plant().fin_crank_rate_rad_s / TAU;
+            if zero.is_none() && crank_hz <= 0.0 {
+                zero = Some(t);
+            }
+            if full.is_none() && crank_hz <= -0.9 * max_hz {
+                full = Some(t);
+            }
+        }
+        // The stop: where the rate averaged over the beat centred on it crosses zero.
+        let w = ((beat_s / dt).round() as usize / 2).max(1);
+        let stop = (at_reversal.max(w)..headings.len() - w)
+            .find(|&c| headings[c + w] <= headings[c - w])
+            .map_or(h_reversal, |c| {
+                headings[c - w..=c + w].iter().sum::<f64>() / (2 * w + 1) as f64
+            });
+        sum.stop_rad += stop - h_reversal;
+        sum.zero_s += zero.unwrap_or(t);
+        sum.full_s += full.unwrap_or(t);
+    }
+    let n = phases as f64;
+    Ok(FinReversal {
+        zero_s: sum.zero_s / n,
+        full_s: sum.full_s / n,
+        stop_rad: sum.stop_rad / n,
+        motor_rate_rad_s: sum.motor_rate_rad_s / n,
+        ideal_rate_rad_s: sum.ideal_rate_rad_s / n,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -421,6 +553,25 @@ mod tests {
     }
 
     /// Turning to port the body slips to starboard (positive gain), for some metres after.
+    #[test]
+    fn the_motor_driven_crank_turns_slower_than_the_ideal_and_reverses_in_a_fraction_of_a_second() {
+        let setup = setup();
+        for speed in [0.125, 0.25, 0.5, 1.0] {
+            let r = fin_reversal(&setup, speed, 3.0, 20.0, 8).unwrap();
+            println!("{speed} BL/s: {r:?}, lead {:.3} s", r.lead_s());
+            let ratio = r.motor_rate_rad_s / r.ideal_rate_rad_s;
+            assert!(r.ideal_rate_rad_s > 0.1, "{r:?}");
+            assert!((0.5..0.95).contains(&ratio), "motor / ideal {ratio:.2}");
+            assert!(
+                0.0 < r.zero_s && r.zero_s < r.full_s && r.full_s < 1.0,
+                "{r:?}"
+            );
+            assert!(r.zero_s < r.lead_s() && r.lead_s() < r.full_s, "{r:?}");
+            // Stopped within a few degrees: short of the 5 deg band.
+            assert!((0.0..5f64.to_radians()).contains(&r.stop_rad), "{r:?}");
+        }
+    }
+
     #[test]
     fn a_turn_slips_outwards_and_the_slip_decays_over_metres() {
         let setup = setup();

@@ -122,7 +122,8 @@ pub fn measure(params: &VehicleParams, threads: usize) -> Result<NgcMaps, MapsEr
 /// load (`speed_loops.*.hz_per_duty`).
 pub fn tuning_figures(setup: &LockstepSetup) -> Result<String, String> {
     use crate::studies::calibration::{
-        Channel, crank_hz_per_duty, step_sideslip_gain_s, sway_decay_m, yaw_accel_rad_s2,
+        Channel, crank_hz_per_duty, fin_reversal, step_sideslip_gain_s, sway_decay_m,
+        yaw_accel_rad_s2,
     };
     let params = &setup.vehicle;
     let mut out = String::new();
@@ -155,6 +156,20 @@ pub fn tuning_figures(setup: &LockstepSetup) -> Result<String, String> {
             "# lockstep cruise at {v} m/s (tail motor under its speed loop): {:.4} Hz, {:+.1} % against the constant-frequency trim {trim:.4} Hz\n",
             c.tail_hz,
             100.0 * (c.tail_hz / trim - 1.0)
+        ));
+    }
+    let max_hz = setup.ngc.fin_drive.max_hz;
+    for s in PAPER_SPEED_BL_S {
+        let r = fin_reversal(setup, s, max_hz, 20.0, 8).map_err(|e| e.to_string())?;
+        out.push_str(&format!(
+            "# fin reversal at {s} BL/s (lockstep, {max_hz} -> -{max_hz} Hz): crank through zero after {:.3} s, 90 % reversed after {:.3} s: brake_lead_s {:.2} s; stopped {:.1} deg after the command; motor-driven turn {:.4} rad/s = {:.2} x the ideal constant crank's {:.4} rad/s\n",
+            r.zero_s,
+            r.full_s,
+            r.lead_s(),
+            r.stop_rad.to_degrees(),
+            r.motor_rate_rad_s,
+            r.motor_rate_rad_s / r.ideal_rate_rad_s,
+            r.ideal_rate_rad_s
         ));
     }
     for d in [0.5, 0.75, 1.0] {

@@ -317,26 +317,4 @@ mod tests {
         let (never, _, _) = judge(&[0.0, 0.0], 1.0, 1.0, 1, 0.1);
         assert_eq!(never, None);
     }
-
-    /// The acceptance grid on the shipped configuration: every step of ±30°, ±90°, ±170° at
-    /// 0.125-1 BL/s settles within 3x the plant's own limit with at most 5° overshoot (measured
-    /// with `cargo run -p scomber-plant --example step_grid`: ratios 1.26-2.59, overshoot
-    /// <= 3.78°; the README's step table).
-    #[test]
-    fn the_step_grid_converges_near_the_limit_without_overshoot() {
-        let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/sim.toml");
-        let setup = crate::sim_config::SimConfig::load(&path)
-            .unwrap_or_else(|e| panic!("{e}"))
-            .lockstep_setup();
-        for speed in [0.125, 0.25, 0.5, 1.0] {
-            for heading in [30.0, -30.0, 90.0, -90.0, 170.0, -170.0] {
-                let r = run_step(&setup, heading, speed, 40.0).unwrap();
-                let ratio = r
-                    .ratio_to_min
-                    .unwrap_or_else(|| panic!("not settled: {r:?}"));
-                assert!(ratio <= 3.0, "{r:?}");
-                assert!(r.overshoot_deg <= 5.0, "{r:?}");
-            }
-        }
-    }
 }
