@@ -183,10 +183,13 @@ fn robust_to_a_mismatched_plant() {
 }
 
 /// The toy plant's other three mismatches (fin moment x1.4; damping at the low end; both). On
-/// this plant they are not met today: at 0.125 BL/s a 30° step overshoots past the band and
-/// stays out (x1.4: 5.3°, x1.6 with less damping: 7°), at 1 BL/s settling takes 4–48x the
-/// physical minimum (x1.6 with less damping: 17° overshoot, 15 engagements). A finding for
-/// the heading controller (`cargo test --test ngc_lockstep -- --ignored`).
+/// this plant they are not met today (speed-scheduled heading control, `cargo test --test
+/// ngc_lockstep -- --ignored`): at 0.125 BL/s the drive hunts around a heading it never brings
+/// into the band (x1.4: a -90° step stays 5.0° off, 36 reversals; x1.6 with less damping: 30°
+/// and -90° steps stay 6.3° / 6.1° off), and at 1 BL/s settling takes ~8x the physical minimum
+/// (x1.6 with less damping: a -90° step never settles, 17 engagements). A finding for the
+/// heading controller: its feed-forward is the manoeuvring map, so a fin 1.4-1.6x stronger than
+/// the map turns past every demand.
 #[test]
 #[ignore = "not met by today's controller on the physics plant: see the doc comment"]
 fn robust_to_a_stronger_fin_and_a_weaker_damping() {

@@ -204,8 +204,8 @@ pub struct HeadingControlConfig {
     /// `yaw_accel_max_rad_s2`, per speed row (braking from a turn also has the body's damping,
     /// so it may exceed 1).
     pub brake_accel_fraction: Vec<f64>,
-    /// Time to reverse the fin motor, added to the stopping angle as `|r| * lead`, s, per
-    /// speed row.
+    /// Lead added to the stopping angle as `|r| * lead`, s, per speed row: the fin motor's
+    /// reversal, less what the body's damping brakes on top of `brake_accel_fraction`.
     pub brake_lead_s: Vec<f64>,
     /// Cap on the commanded turn rate as a fraction of the map's rate at max_hz, 0..1.
     pub turn_rate_fraction: f64,

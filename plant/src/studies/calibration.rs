@@ -19,8 +19,9 @@
 //!   under the core's speed loop (what the cruise map should be on this plant; printed, not
 //!   written: `ngc_maps` says why).
 //! - [`fin_reversal`]: the fin gearmotor reversed from a steady turn in lockstep (the core's
-//!   speed loop): how long the crank takes to reverse (the heading controller's
-//!   `brake_lead_s`), and the turn rate the motor-driven crank makes against the ideal
+//!   speed loop): how long the crank takes to reverse (the motor's part of the heading
+//!   controller's `brake_lead_s`; `configs/ngc.toml` says why the plan counts on less), how
+//!   far the turn runs on, and the turn rate the motor-driven crank makes against the ideal
 //!   constant crank rate the manoeuvring map and `min_time_s` assume.
 //! - [`step_sideslip_gain_s`], [`sway_decay_m`]: the dead reckoning's sideslip
 //!   (`[ngc.sideslip]`): the lateral drift of a lockstep heading step per radian and per m/s,
@@ -409,7 +410,7 @@ pub struct FinReversal {
 }
 
 impl FinReversal {
-    /// The stopping plan's motor-reversal lead, s: until the crank passes zero the fins still
+    /// The motor's reversal lead, s: until the crank passes zero the fins still
     /// turn the fish on; from there the reversed moment (about the blade speed squared, paper
     /// Eq. 14) grows with the crank's rate, so of a ramp of length `T` to full reverse it
     /// misses about `2 T / 3` against an instant reversal.
@@ -500,7 +501,7 @@ pub fn fin_reversal(
         }
         // The stop: where the rate averaged over the beat centred on it crosses zero.
         let w = ((beat_s / dt).round() as usize / 2).max(1);
-        let stop = (at_reversal.max(w)..headings.len() - w)
+        let stop = (at_reversal.max(w)..headings.len().saturating_sub(w))
             .find(|&c| headings[c + w] <= headings[c - w])
             .map_or(h_reversal, |c| {
                 headings[c - w..=c + w].iter().sum::<f64>() / (2 * w + 1) as f64
