@@ -211,6 +211,9 @@ struct StepArgs {
     /// Print the report as JSON on stdout (otherwise a summary).
     #[arg(long, value_enum)]
     report: Option<Report>,
+    /// Draw the path, heading, fin activity and crank parking after the step to this PNG file.
+    #[arg(long, value_name = "FILE.png")]
+    plot: Option<PathBuf>,
     #[command(flatten)]
     perturb: PerturbArgs,
 }
@@ -574,12 +577,22 @@ fn print_mission_summary(r: &MissionReport) {
 fn run_step(args: &StepArgs) -> Result<(), String> {
     step_response::check_inputs(args.heading_deg, args.speed_bl_s, args.run_s)
         .map_err(|e| format!("step: {e}"))?;
+    check_png(&args.plot)?;
     let mut setup = args.perturb.setup(&args.config)?;
     if let Some(seed) = args.seed {
         setup.hardware.imu.seed = seed;
     }
-    let r = step_response::run_step(&setup, args.heading_deg, args.speed_bl_s, args.run_s)
-        .map_err(|e| e.to_string())?;
+    let (r, trace) =
+        step_response::run_step_traced(&setup, args.heading_deg, args.speed_bl_s, args.run_s)
+            .map_err(|e| e.to_string())?;
+    if let Some(path) = &args.plot {
+        let title = format!(
+            "heading step {:+.0} deg at {} BL/s",
+            args.heading_deg, args.speed_bl_s
+        );
+        draw_mission(path, &trace, &title).map_err(|e| e.to_string())?;
+        eprintln!("scomber-plant: plot written to {}", path.display());
+    }
     match args.report {
         Some(Report::Json) => println!(
             "{}",

@@ -237,19 +237,9 @@ pub fn run_mission(
         }
         engaged += usize::from(tel.fin_engaged);
         n += 1;
-        trace.samples.push(TraceSample {
-            time_s: now - t0,
-            x_m: plant.com_x_m,
-            y_m: plant.com_y_m,
-            heading_rad: plant.heading_rad,
-            heading_setpoint_rad: tel.heading_setpoint_rad,
-            fin_engaged: tel.fin_engaged,
-            fin_parked: tel.fin_parked,
-            fin_crank_rad: plant.fin_crank_rad.rem_euclid(std::f64::consts::TAU),
-            fin_hz: tel.fin_hz_measured,
-            tail_hz: tel.tail_hz_measured,
-            true_tail_hz: plant.tail_crank_rate_rad_s / std::f64::consts::TAU,
-        });
+        trace
+            .samples
+            .push(TraceSample::record(now - t0, &plant, &tel));
 
         if !waypoints.is_empty() {
             complete = tel.mission_complete;

@@ -20,7 +20,7 @@ use std::f64::consts::TAU;
 use scomber_daemon::ngc::Command;
 
 use super::mission_run::{FinReversals, MissionRunError, start_cruise};
-use super::trace::{beat_average, beat_window};
+use super::trace::{Trace, TraceSample, beat_average, beat_window};
 use crate::lockstep::LockstepSetup;
 use crate::physics::vehicle::{FinDriveMode, PlantInput, TailDriveMode, Vehicle};
 
@@ -80,6 +80,16 @@ pub fn run_step(
     speed_bl_s: f64,
     run_s: f64,
 ) -> Result<StepReport, MissionRunError> {
+    run_step_traced(setup, heading_deg, speed_bl_s, run_s).map(|(r, _)| r)
+}
+
+/// [`run_step`], and the run's trace from the step on (for the plot).
+pub fn run_step_traced(
+    setup: &LockstepSetup,
+    heading_deg: f64,
+    speed_bl_s: f64,
+    run_s: f64,
+) -> Result<(StepReport, Trace), MissionRunError> {
     let mut sim = start_cruise(setup, 0.0, 0.0, 0.0, speed_bl_s)?;
     let target_rad = heading_deg.to_radians();
     let turn_sign = if heading_deg >= 0.0 { 1.0 } else { -1.0 };
@@ -104,8 +114,15 @@ pub fn run_step(
     let mut last_engaged_s: Option<f64> = None;
     let mut min_gap_s: Option<f64> = None;
     let mut reversals = FinReversals::default();
+    let mut trace = Trace {
+        park_crank_rad: setup.ngc.fin_drive.park_crank_rad,
+        ..Trace::default()
+    };
     while sim.time_s() - t0 < run_s {
         let tel = sim.step().telemetry;
+        trace
+            .samples
+            .push(TraceSample::record(sim.time_s() - t0, sim.plant(), &tel));
         reversals.observe(tel.fin_engaged, tel.fin_hz_commanded);
         let e = tel.fin_engagements;
         if e != engagements {
@@ -133,7 +150,7 @@ pub fn run_step(
     let settled = settled_at.filter(|t| *t < run_s - 1.0);
     let max_hz = setup.ngc.fin_drive.max_hz;
     let min_time = min_turn_time_s(&at_step, target_unwrapped, max_hz, tail_hz.max(0.0), run_s);
-    Ok(StepReport {
+    let report = StepReport {
         heading_deg,
         speed_bl_s,
         settling_time_s: settled,
@@ -145,7 +162,8 @@ pub fn run_step(
         min_time_s: min_time,
         ratio_to_min: settled.zip(min_time).map(|(s, m)| s / m),
         run_s,
-    })
+    };
+    Ok((report, trace))
 }
 
 /// Settling time (entering the band for good; `None` if outside at the end), overshoot and

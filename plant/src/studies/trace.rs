@@ -24,6 +24,30 @@ pub struct TraceSample {
     pub true_tail_hz: f64,
 }
 
+impl TraceSample {
+    /// The sample of one control period `time_s` into the run: the plant's truth and the
+    /// core's telemetry.
+    pub fn record(
+        time_s: f64,
+        plant: &crate::physics::vehicle::PlantState,
+        tel: &scomber_daemon::ngc::Telemetry,
+    ) -> TraceSample {
+        TraceSample {
+            time_s,
+            x_m: plant.com_x_m,
+            y_m: plant.com_y_m,
+            heading_rad: plant.heading_rad,
+            heading_setpoint_rad: tel.heading_setpoint_rad,
+            fin_engaged: tel.fin_engaged,
+            fin_parked: tel.fin_parked,
+            fin_crank_rad: plant.fin_crank_rad.rem_euclid(std::f64::consts::TAU),
+            fin_hz: tel.fin_hz_measured,
+            tail_hz: tel.tail_hz_measured,
+            true_tail_hz: plant.tail_crank_rate_rad_s / std::f64::consts::TAU,
+        }
+    }
+}
+
 /// The recorded run.
 #[derive(Debug, Clone, Default)]
 pub struct Trace {
