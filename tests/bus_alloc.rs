@@ -50,8 +50,12 @@ fn allocations(bus: &mut DaemonBus<iceoryx2::service::ipc::Service>) -> (u64, u6
     (states, polls, events)
 }
 
+/// The pool's counters are the process's: tests that read them run one at a time.
+static POOL_COUNTERS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 #[test]
 fn publishing_allocates_one_loan_each_which_the_pool_serves() {
+    let _counters = POOL_COUNTERS.lock().unwrap_or_else(|e| e.into_inner());
     let prefix = format!("scomber-alloc-{}", std::process::id());
     let mut bus =
         DaemonBus::<iceoryx2::service::ipc::Service>::open(&prefix, "alloc-test").unwrap();
@@ -86,6 +90,7 @@ fn publishing_allocates_one_loan_each_which_the_pool_serves() {
 
 #[test]
 fn a_monitor_attaching_costs_one_publish_system_allocations_and_keeps_no_pool_block() {
+    let _counters = POOL_COUNTERS.lock().unwrap_or_else(|e| e.into_inner());
     // iceoryx2 connects a new subscriber on the publisher's next send (its connection state is
     // larger than a pool block): on scomberd's control thread that publish calls the system
     // allocator (counted as pool fallbacks, logged by the service's housekeeping); the
