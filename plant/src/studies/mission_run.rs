@@ -150,7 +150,10 @@ pub fn run_mission(
         start.heading_deg.to_radians(),
         mission.speed_bl_s,
     )?;
-    let mut trace = Trace::default();
+    let mut trace = Trace {
+        park_crank_rad: setup.ngc.fin_drive.park_crank_rad,
+        ..Trace::default()
+    };
     let mut faults_seen = FaultSet::EMPTY;
     let t0 = sim.time_s();
     let energy0 = sim.plant().electrical_energy_j;
@@ -234,20 +237,9 @@ pub fn run_mission(
         }
         engaged += usize::from(tel.fin_engaged);
         n += 1;
-        trace.samples.push(TraceSample {
-            time_s: now - t0,
-            x_m: plant.com_x_m,
-            y_m: plant.com_y_m,
-            heading_rad: plant.heading_rad,
-            heading_setpoint_rad: tel.heading_setpoint_rad,
-            heading_estimate_rad: tel.heading_est_rad,
-            yaw_rate_rad_s: plant.yaw_rate_rad_s,
-            yaw_rate_estimate_rad_s: tel.yaw_rate_est_rad_s,
-            fin_engaged: tel.fin_engaged,
-            fin_hz: tel.fin_hz_measured,
-            tail_hz: tel.tail_hz_measured,
-            true_tail_hz: plant.tail_crank_rate_rad_s / std::f64::consts::TAU,
-        });
+        trace
+            .samples
+            .push(TraceSample::record(now - t0, &plant, &tel));
 
         if !waypoints.is_empty() {
             complete = tel.mission_complete;
