@@ -236,12 +236,13 @@ const HOLD_SEEDS: std::ops::RangeInclusive<u64> = 1..=8;
 
 /// Issue #13's hold targets on the shipped `hold.toml` (120 s at 0.25 BL/s) and `hold-fast.toml`
 /// (the same at 1 BL/s), every seed of [`HOLD_SEEDS`]. Met: fins engaged <= 10 % of the time at
-/// 0.25 BL/s (measured 0-2.6 %) and at 1 BL/s at most 3 engagements a minute (measured at most
-/// 1.5). Not met: heading RMS <= 1 deg at 0.25 BL/s — measured 0.56-2.19 deg (mean 1.62): a
-/// standing error under the 3 deg engage threshold, left by the warm-up's last release and
-/// never corrected, because the smallest correction the fin makes, one power stroke, turns the
-/// body ~4 deg at 0.25 BL/s (README "Missions, steps and the manoeuvring map"). The test holds
-/// the RMS at 2.5 deg (0.25 BL/s) and 2 deg (1 BL/s: measured 0.20-1.66, the release threshold).
+/// 0.25 BL/s (measured 0-2.7 %) and at 1 BL/s at most 3 engagements a minute (measured 0,
+/// heading RMS 0.13-0.51 deg). Not in every run: heading RMS <= 1 deg at 0.25 BL/s — measured
+/// 0.59-1.81 deg, mean 0.90 (1.10 and 1.81 for seeds 7 and 8): a standing error under the 3 deg
+/// engage threshold, left by the warm-up's last release and never corrected, because the
+/// smallest correction the fin makes, one power stroke, turns the body ~4 deg at 0.25 BL/s
+/// (README "Missions, steps and the manoeuvring map"). The test holds the RMS at 2.5 deg
+/// (0.25 BL/s) and 1 deg (1 BL/s).
 #[test]
 fn the_heading_hold_leaves_the_fins_parked_and_does_not_chatter_at_speed() {
     let setup = common::setup();
@@ -267,7 +268,7 @@ fn the_heading_hold_leaves_the_fins_parked_and_does_not_chatter_at_speed() {
             bad.push(format!("hold.toml seed {seed}: {r:?}"));
         }
         let (r, per_minute) = run("hold-fast.toml", seed);
-        if per_minute > 3.0 || r.heading_rmse_deg > 2.0 {
+        if per_minute > 3.0 || r.heading_rmse_deg > 1.0 {
             bad.push(format!("hold-fast.toml seed {seed}: {r:?}"));
         }
     }

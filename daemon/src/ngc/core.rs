@@ -617,12 +617,7 @@ impl Core {
                     dt,
                 ) {
                     Some(hz) => FinCommand::Run { hz_signed: hz },
-                    None => {
-                        // The angle one power stroke at the parking frequency turns the body.
-                        let f = cfg.fin_drive.park_max_hz;
-                        let stroke = turn_rate(&cfg.heading_control.manoeuvring_map, f, speed) / f;
-                        self.fin.park(&cfg.fin_drive, crank, err, stroke)
-                    }
+                    None => self.fin.park(&cfg.fin_drive, crank),
                 }
             }
             Mode::Manual if self.manual_fin_hz != 0.0 => FinCommand::Run {
@@ -630,7 +625,7 @@ impl Core {
             },
             _ => {
                 self.fin.force_release();
-                self.fin.park(&cfg.fin_drive, crank, 0.0, 0.0)
+                self.fin.park(&cfg.fin_drive, crank)
             }
         }
     }
