@@ -70,8 +70,8 @@ pub const PARAMS: &[Param<LoopConfig>] = &[Param {
               `<prefix>/imu` (at most one tick per half control period; without a sample, a \
               deadline 1.5 periods after the last sample tick, then one period apart), `grid` = \
               absolute deadlines 1/control_hz apart. Chosen by measurement (README, \
-              \"Waking the tick on the IMU sample\"): the daemon's sample → tick p50 0.17 ms \
-              woken, 4.7 ms on the grid",
+              \"Waking the tick on the IMU sample\"): the daemon's sample → tick p50 / p99 \
+              0.15 / 0.92 ms woken, 4.8 / 9.9 ms on the grid",
     get: Get::Other,
 }];
 

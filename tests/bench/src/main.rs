@@ -54,13 +54,13 @@ enum Part {
     Loop,
     /// Bus latency (rows 6–9).
     Bus,
-    /// Sensor to actuator, line traffic, IMU wake-up (rows 10–14).
+    /// Sensor to actuator in both wake-up modes, line traffic, IMU wake-up (rows 10–16).
     Pipeline,
-    /// Plant speed and the sweep (rows 15–17).
+    /// Plant speed and the sweep (rows 17–19).
     Plant,
-    /// scomberd's CPU share and memory (rows 18–19).
+    /// scomberd's CPU share (both wake-up modes) and memory (rows 20–22).
     Footprint,
-    /// The Zenoh gateway (rows 20–24).
+    /// The Zenoh gateway (rows 23–27).
     Zenoh,
 }
 
