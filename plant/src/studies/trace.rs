@@ -18,6 +18,10 @@ pub struct TraceSample {
     /// The core's yaw-rate estimate, rad/s.
     pub yaw_rate_estimate_rad_s: f64,
     pub fin_engaged: bool,
+    /// The core's parked flag: drive released and the crank at the feathered angle.
+    pub fin_parked: bool,
+    /// True fin crank angle (the plant's), rad in [0, 2 pi) (0 = start of the power stroke).
+    pub fin_crank_rad: f64,
     /// Measured fin crank frequency, signed, Hz.
     pub fin_hz: f64,
     /// Measured tail-beat frequency, Hz.
@@ -26,12 +30,41 @@ pub struct TraceSample {
     pub true_tail_hz: f64,
 }
 
+impl TraceSample {
+    /// The sample of one control period `time_s` into the run: the plant's truth and the
+    /// core's telemetry.
+    pub fn record(
+        time_s: f64,
+        plant: &crate::physics::vehicle::PlantState,
+        tel: &scomber_daemon::ngc::Telemetry,
+    ) -> TraceSample {
+        TraceSample {
+            time_s,
+            x_m: plant.com_x_m,
+            y_m: plant.com_y_m,
+            heading_rad: plant.heading_rad,
+            heading_setpoint_rad: tel.heading_setpoint_rad,
+            heading_estimate_rad: tel.heading_est_rad,
+            yaw_rate_rad_s: plant.yaw_rate_rad_s,
+            yaw_rate_estimate_rad_s: tel.yaw_rate_est_rad_s,
+            fin_engaged: tel.fin_engaged,
+            fin_parked: tel.fin_parked,
+            fin_crank_rad: plant.fin_crank_rad.rem_euclid(std::f64::consts::TAU),
+            fin_hz: tel.fin_hz_measured,
+            tail_hz: tel.tail_hz_measured,
+            true_tail_hz: plant.tail_crank_rate_rad_s / std::f64::consts::TAU,
+        }
+    }
+}
+
 /// The recorded run.
 #[derive(Debug, Clone, Default)]
 pub struct Trace {
     pub samples: Vec<TraceSample>,
     /// Waypoints of the mission, if any (for the plot).
     pub waypoints: Vec<(f64, f64)>,
+    /// The fin crank's park (feathered) angle, rad (`[ngc.fin_drive] park_crank_rad`).
+    pub park_crank_rad: f64,
     /// Every write of the link to the driver (when the set-up asked to record it).
     pub wire: Vec<crate::lockstep::WireWrite>,
 }
