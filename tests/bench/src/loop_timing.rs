@@ -10,7 +10,9 @@
 //! `mlockall`, applied to the plain thread by the daemon's own
 //! [`RealtimeConfig::apply_to_current_thread`], timer slack 1 ns on both). Pinning is left out
 //! of the pair: onboard.toml pins to CPU 1, and the two threads pinned to one CPU would delay
-//! each other.
+//! each other. The daemon runs with `loop.wake = "grid"` here, the same absolute-deadline wait as
+//! the plain thread: in the default `imu_event` mode a tick starts on an IMU sample and its
+//! lateness is measured from the sample (the pipeline rows); this bench's daemons have no IMU.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -105,6 +107,7 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
     let mut rows = Vec::new();
     for rt in [None, Some(ONBOARD_RT)] {
         let mut daemon = DaemonRun::start(scomberd, "loop", |t| {
+            set(t, &["loop"], "wake", toml::Value::String("grid".into()));
             if let Some(rt) = rt {
                 let int = |v: i32| toml::Value::Integer(i64::from(v));
                 set(t, &["realtime"], "fifo_priority", int(rt.fifo_priority));
@@ -136,7 +139,9 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
                 ),
             };
             rows.push(Row {
-                figure: format!("scomberd 100 Hz loop wake lateness, {settings}, {label}"),
+                figure: format!(
+                    "scomberd 100 Hz loop wake lateness (loop.wake = grid), {settings}, {label}"
+                ),
                 value: d,
                 baseline_name: baseline_name.into(),
                 baseline: b,
