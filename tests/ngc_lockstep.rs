@@ -266,11 +266,13 @@ fn heading_hold_under_a_steady_disturbance_rarely_engages() {
     hold_rarely_engages(&[0.25, 1.0]);
 }
 
-/// The toy plant's third speed. On this plant the fin drive, once engaged against the steady
-/// disturbance at 0.125 BL/s, stays engaged (92 % of the run, 3 engagements): a finding for
-/// the heading controller, not met today (`cargo test --test ngc_lockstep -- --ignored`).
+/// The toy plant's third speed. On this plant the fin drive, held against the steady
+/// disturbance at 0.125 BL/s, is engaged 34 % of the run (7 engagements, RMS 1.37°; 92 % before
+/// the heading filter ran at the tail's mean beat frequency): not met today (`cargo test --test
+/// ngc_lockstep -- --ignored`): the drive trims the steady drift at the low end of its range,
+/// where a beat turns the slow body least per second engaged.
 #[test]
-#[ignore = "not met by today's controller on the physics plant: fin stays engaged at 0.125 BL/s"]
+#[ignore = "not met by today's controller on the physics plant: fin engaged 34 % at 0.125 BL/s"]
 fn heading_hold_under_a_steady_disturbance_rarely_engages_at_an_eighth_bl_s() {
     hold_rarely_engages(&[0.125]);
 }

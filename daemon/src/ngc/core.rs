@@ -617,7 +617,12 @@ impl Core {
                     dt,
                 ) {
                     Some(hz) => FinCommand::Run { hz_signed: hz },
-                    None => self.fin.park(&cfg.fin_drive, crank),
+                    None => {
+                        // The angle one power stroke at the parking frequency turns the body.
+                        let f = cfg.fin_drive.park_max_hz;
+                        let stroke = turn_rate(&cfg.heading_control.manoeuvring_map, f, speed) / f;
+                        self.fin.park(&cfg.fin_drive, crank, err, stroke)
+                    }
                 }
             }
             Mode::Manual if self.manual_fin_hz != 0.0 => FinCommand::Run {
@@ -625,7 +630,7 @@ impl Core {
             },
             _ => {
                 self.fin.force_release();
-                self.fin.park(&cfg.fin_drive, crank)
+                self.fin.park(&cfg.fin_drive, crank, 0.0, 0.0)
             }
         }
     }

@@ -11,13 +11,21 @@
 //! - Engaged: the motor runs at the demand's sign (direction) and magnitude clamped to
 //!   `[min_hz, max_hz]`, the mechanism's design range; a demand below `min_hz / 2` idles the
 //!   motor (0 Hz, still engaged) rather than beating.
-//! - Released: drive the crank to `park_crank_rad` by the shortest way, at a frequency
-//!   proportional to the angle error and at most `park_max_hz` (slow approach), then duty 0.
-//!   Parked is latched until the crank drifts beyond 3x the tolerance.
+//! - Released: drive the crank to `park_crank_rad` at a frequency proportional to the angle
+//!   left and at most `park_max_hz` (slow approach), then duty 0. Parked is latched until the
+//!   crank drifts beyond 3x the tolerance. The way round never sweeps the power stroke when it
+//!   can avoid it: the moment acts on the power stroke only (paper §3.2: `C_n` is zero in the
+//!   recovery phases 2-4), at any crank speed (Eq. 14's `v²` holds the swimming speed as well
+//!   as the blade's, so a slow parking sweep at speed turns the body as much as a beat: 5° at
+//!   1 BL/s, re-engaging the drive). With four equal phases and the park angle in the middle
+//!   of phase 3, the power stroke is the quarter revolution opposite it. A crank inside it
+//!   leaves by the end whose part of the stroke (its fraction of a whole stroke's angle, the
+//!   manoeuvring map's `r(f, V) / f` at the parking frequency) leaves the smaller error.
 
 use super::config::{FinDriveConfig, HeadingControlConfig};
 use super::table::wrap_pi;
 use crate::vocabulary::FinDirection;
+use std::f64::consts::TAU;
 
 /// What the fin motor should do this step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -148,8 +156,18 @@ impl FinScheduler {
         Some(sign * f.clamp(fd.min_hz, fd.max_hz))
     }
 
-    /// Parking command from the crank angle (rad), or `Hold` when the crank is unknown.
-    pub fn park(&mut self, fd: &FinDriveConfig, crank_rad: Option<f64>) -> FinCommand {
+    /// Parking command from the crank angle (rad), or `Hold` when the crank is unknown. Out
+    /// of the power stroke by the end that leaves the smaller heading error, `err_rad`
+    /// (setpoint minus heading), with a whole stroke turning the body `stroke_rad` towards
+    /// port when run forwards (see the module docs; a zero or non-finite error or stroke:
+    /// the shorter way).
+    pub fn park(
+        &mut self,
+        fd: &FinDriveConfig,
+        crank_rad: Option<f64>,
+        err_rad: f64,
+        stroke_rad: f64,
+    ) -> FinCommand {
         let Some(crank) = crank_rad else {
             self.parked = false;
             return FinCommand::Hold;
@@ -163,8 +181,25 @@ impl FinScheduler {
             return FinCommand::Hold;
         }
         self.parked = false;
+        // Crank angle ahead of the park angle, [0, 2 pi); the power stroke is [3 pi/4, 5 pi/4].
+        let ahead = (crank - fd.park_crank_rad).rem_euclid(TAU);
+        let (stroke_start, stroke_end) = (0.375 * TAU, 0.625 * TAU);
+        let forward = if ahead > stroke_end {
+            true
+        } else if ahead < stroke_start {
+            false
+        } else if err_rad != 0.0 && err_rad.is_finite() && stroke_rad.is_finite() {
+            // Forward through the power stroke = positive yaw moment (Port).
+            let quarter = 0.25 * TAU;
+            let turn_forward = stroke_rad * (stroke_end - ahead) / quarter;
+            let turn_backward = -stroke_rad * (ahead - stroke_start) / quarter;
+            (err_rad - turn_forward).abs() < (err_rad - turn_backward).abs()
+        } else {
+            ahead > 0.5 * TAU
+        };
+        let left_rad = if forward { TAU - ahead } else { -ahead };
         FinCommand::Run {
-            hz_signed: (fd.park_gain_hz_per_rad * err).clamp(-fd.park_max_hz, fd.park_max_hz),
+            hz_signed: (fd.park_gain_hz_per_rad * left_rad).clamp(-fd.park_max_hz, fd.park_max_hz),
         }
     }
 }
@@ -290,32 +325,55 @@ mod tests {
         assert_eq!(s.engagements(), 1);
     }
 
+    fn park_hz(s: &mut FinScheduler, crank: f64, err_rad: f64) -> f64 {
+        // A whole stroke turns the body 0.06 rad.
+        match s.park(&fd(), Some(crank), err_rad, 0.06) {
+            FinCommand::Run { hz_signed } => hz_signed,
+            c => panic!("{c:?}"),
+        }
+    }
+
     #[test]
-    fn parks_shortest_way_slowly_then_holds() {
+    fn parks_slowly_then_holds() {
         let f = fd();
         let mut s = FinScheduler::new();
-        match s.park(&f, Some(3.0)) {
-            FinCommand::Run { hz_signed } => assert!((hz_signed - 0.5).abs() < 1e-12),
-            c => panic!("{c:?}"),
-        }
-        match s.park(&f, Some(3.8)) {
-            FinCommand::Run { hz_signed } => assert!((hz_signed - 0.1).abs() < 1e-9),
-            c => panic!("{c:?}"),
-        }
+        assert!((park_hz(&mut s, 3.0, 0.0) - 0.5).abs() < 1e-12);
+        assert!((park_hz(&mut s, 3.8, 0.0) - 0.1).abs() < 1e-9);
         // From just past the park angle, go backwards.
-        match s.park(&f, Some(4.3)) {
-            FinCommand::Run { hz_signed } => assert!(hz_signed < 0.0),
-            c => panic!("{c:?}"),
-        }
-        assert_eq!(s.park(&f, Some(3.92)), FinCommand::Hold);
+        assert!(park_hz(&mut s, 4.3, 0.0) < 0.0);
+        assert_eq!(s.park(&f, Some(3.92), 0.0, 0.06), FinCommand::Hold);
         assert!(s.parked());
         // Small drift inside 3x tolerance stays parked; more re-parks.
-        assert_eq!(s.park(&f, Some(3.9 + 0.12)), FinCommand::Hold);
+        assert_eq!(s.park(&f, Some(3.9 + 0.12), 0.0, 0.06), FinCommand::Hold);
         assert!(matches!(
-            s.park(&f, Some(3.9 + 0.2)),
+            s.park(&f, Some(3.9 + 0.2), 0.0, 0.06),
             FinCommand::Run { .. }
         ));
-        assert_eq!(s.park(&f, None), FinCommand::Hold);
+        assert_eq!(s.park(&f, None, 0.0, 0.06), FinCommand::Hold);
         assert!(!s.parked());
+    }
+
+    #[test]
+    fn parking_does_not_sweep_the_power_stroke_and_leaves_it_towards_the_setpoint() {
+        let mut s = FinScheduler::new();
+        // Park at 3.9 rad: the power stroke spans 3.9 + [3 pi/4, 5 pi/4] rad, i.e. about
+        // [-0.03, 1.54] rad. Before it (5.5 rad: 1.6 rad past the park angle going forwards,
+        // the shorter way round going on): backwards, whatever the error.
+        assert!(park_hz(&mut s, 5.5, 0.0) < 0.0);
+        assert!(park_hz(&mut s, 5.5, 0.1) < 0.0);
+        // Past it (2.0 rad): forwards, whatever the error.
+        assert!(park_hz(&mut s, 2.0, 0.0) > 0.0);
+        assert!(park_hz(&mut s, 2.0, -0.1) > 0.0);
+        // Inside it (the start 0.0, the end 1.57 rad), by the end that leaves less error:
+        // from 0.5 rad, forwards turns +0.040 rad, backwards -0.020 rad.
+        assert!(park_hz(&mut s, 0.5, 0.04) > 0.0);
+        assert!(park_hz(&mut s, 0.5, -0.01) < 0.0);
+        // A small error towards port: backwards (-0.020 leaves 0.025 off), not the 0.040 rad
+        // forwards that would overshoot to -0.035.
+        assert!(park_hz(&mut s, 0.5, 0.005) < 0.0);
+        assert!(park_hz(&mut s, 1.2, -0.05) < 0.0);
+        // No error: the shorter way out (0.5 rad is nearer the start, 1.2 the end).
+        assert!(park_hz(&mut s, 0.5, 0.0) < 0.0);
+        assert!(park_hz(&mut s, 1.2, 0.0) > 0.0);
     }
 }

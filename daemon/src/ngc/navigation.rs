@@ -16,6 +16,15 @@
 //!   Exact for constant angular acceleration, but less robust to the fin's pulsed moment at
 //!   slow tail beats (long windows).
 //!
+//! Both run at the tail's **mean** beat frequency: the crank of the undulating tail speeds up
+//! and slows down within each beat under its varying load (±17 % at 0.25 BL/s on the
+//! simulated plant), but the body's yaw ripple, the response of the body to the tail's moment,
+//! is a steady sinusoid at the mean frequency. Tuned to the crank's instantaneous frequency the
+//! Kalman filter's notch slips in phase within every beat and lets ~10 % of the ripple into the
+//! yaw rate (in a 0.25 BL/s hold 1.0°/s RMS against 0.6°/s at the mean frequency, example
+//! `hold_trace`); the measured frequency is therefore averaged over `BEAT_AVERAGE_PERIODS`
+//! beats (first order) before it tunes a filter.
+//!
 //! Samples live in a ring buffer sized once at construction (no allocation when stepping).
 //!
 //! **Speed.** There is no speed sensor: the speed estimate is the cruise map evaluated at the
@@ -88,6 +97,11 @@ struct Sample {
 /// Weight of a gyro sample against a heading sample in the fit, s (rad/s -> rad).
 const GYRO_WEIGHT_S: f64 = 1.0;
 
+/// Time constant of the tail's mean beat frequency, in beats: long enough to smooth the
+/// crank's within-beat speed changes (a first-order average over 2 beats leaves ~8 % of
+/// them), short enough to follow a speed change in a few seconds.
+const BEAT_AVERAGE_PERIODS: f64 = 2.0;
+
 /// Tail-beat-synchronous moving-average heading filter (see module docs).
 #[derive(Debug, Clone)]
 pub struct HeadingFilter {
@@ -101,6 +115,8 @@ pub struct HeadingFilter {
     yaw_rate_rad_s: f64,
     initialised: bool,
     kf: Option<HeadingKf>,
+    /// The tail's mean beat frequency, Hz (None until the first finite sample).
+    beat_hz: Option<f64>,
 }
 
 impl HeadingFilter {
@@ -132,6 +148,7 @@ impl HeadingFilter {
             yaw_rate_rad_s: 0.0,
             initialised: false,
             kf: None,
+            beat_hz: None,
         }
     }
 
@@ -140,6 +157,7 @@ impl HeadingFilter {
         self.len = 0;
         self.initialised = false;
         self.last_stamp_s = f64::NEG_INFINITY;
+        self.beat_hz = None;
         if let Some(kf) = self.kf.as_mut() {
             kf.reset();
         }
@@ -202,9 +220,28 @@ impl HeadingFilter {
         Some((self.unwrapped_rad + x[0], x[1] / scale))
     }
 
+    /// The tail's mean beat frequency, Hz: `tail_hz` averaged over `BEAT_AVERAGE_PERIODS`
+    /// beats (first order), advanced by `dt_s`. A non-finite `tail_hz` passes through.
+    fn mean_beat_hz(&mut self, tail_hz: f64, dt_s: f64) -> f64 {
+        if !tail_hz.is_finite() {
+            return tail_hz;
+        }
+        let mean = match self.beat_hz {
+            // Within a beat the crank speed varies far less than 2:1; a measurement that far
+            // from the mean is a tail starting, stopping or changing speed: start over there.
+            Some(m) if (tail_hz - m).abs() <= 0.5 * m.abs().max(tail_hz.abs()) => {
+                let tau_s = BEAT_AVERAGE_PERIODS / m.abs().max(0.05);
+                m + (dt_s / tau_s).clamp(0.0, 1.0) * (tail_hz - m)
+            }
+            _ => tail_hz,
+        };
+        self.beat_hz = Some(mean);
+        mean
+    }
+
     /// Add a sample if it is newer than the last one, then re-fit over `window_s` with the
-    /// ripple at `ripple_hz` (the tail-beat frequency). The caller passes only checked
-    /// (fresh, valid) samples.
+    /// ripple at the mean of `ripple_hz` (the measured tail-beat frequency, see the module
+    /// docs). The caller passes only checked (fresh, valid) samples.
     pub fn push(&mut self, m: &ImuMeasurement, window_s: f64, ripple_hz: f64) {
         if m.stamp_s <= self.last_stamp_s {
             return; // repeated sample
@@ -214,6 +251,7 @@ impl HeadingFilter {
         } else {
             0.0
         };
+        let ripple_hz = self.mean_beat_hz(ripple_hz, dt);
         if let Some(kf) = self.kf.as_mut() {
             kf.update(m.heading_rad, m.yaw_rate_rad_s, ripple_hz, dt);
         }
@@ -377,6 +415,7 @@ pub fn turn_speed_factor(map: &ManoeuvringMap, fin_hz: f64, speed_m_s: f64) -> f
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ngc::heading_kf::{HeadingKf, KfTuning};
     use std::f64::consts::{PI, TAU};
 
     fn sample(t: f64, h: f64, r: f64) -> ImuMeasurement {
@@ -429,6 +468,47 @@ mod tests {
             "turn {}",
             worst_turn.to_degrees()
         );
+    }
+
+    /// The tail crank speeds up and slows down within each beat (here ±17 %, as on the
+    /// simulated plant at 0.25 BL/s); the body's ripple is a sinusoid at the mean frequency.
+    /// Tuned to the beat mean, the Kalman filter keeps it out of the yaw rate.
+    #[test]
+    fn the_ripple_filter_runs_at_the_tail_s_mean_beat_frequency() {
+        let mut filt = HeadingFilter::new(2.5, 100.0);
+        filt.kf = Some(HeadingKf::new(KfTuning {
+            heading_noise_rad: 0.5_f64.to_radians(),
+            gyro_noise_rad_s: 0.5_f64.to_radians(),
+            accel_psd: 0.1,
+            ripple_psd: 1e-3,
+        }));
+        let (f0, amp) = (0.65, 3.0_f64.to_radians());
+        let w = TAU * f0;
+        let (mut sq, mut n) = (0.0, 0);
+        for k in 0..6000 {
+            let t = f64::from(k) * 0.01;
+            let tail_hz = f0 * (1.0 + 0.17 * (w * t + 1.0).sin());
+            let m = sample(t, amp * (w * t).sin(), amp * w * (w * t).cos());
+            // Stopped at first: the mean starts over when the tail starts.
+            let measured = if t < 1.0 { 0.0 } else { tail_hz };
+            filt.push(&m, 1.0 / f0, measured);
+            if t > 10.0 {
+                sq += filt.yaw_rate_rad_s().powi(2);
+                n += 1;
+            }
+        }
+        let rms_deg_s = (sq / f64::from(n)).sqrt().to_degrees();
+        assert!(
+            rms_deg_s < 0.2,
+            "ripple left in the rate: {rms_deg_s} deg/s"
+        );
+        assert!(
+            (filt.beat_hz.unwrap() - f0).abs() < 0.02 * f0,
+            "{:?}",
+            filt.beat_hz
+        );
+        filt.reset();
+        assert_eq!(filt.beat_hz, None);
     }
 
     #[test]
