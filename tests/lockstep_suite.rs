@@ -234,9 +234,9 @@ const HOLD_SEEDS: std::ops::RangeInclusive<u64> = 1..=8;
 
 /// Issue #13's hold targets on the shipped `hold.toml` (120 s at 0.25 BL/s) and `hold-fast.toml`
 /// (the same at 1 BL/s), every seed of [`HOLD_SEEDS`]. Met: fins engaged <= 10 % of the time at
-/// 0.25 BL/s (measured 0-2.7 %) and at 1 BL/s at most 3 engagements a minute (measured 0,
-/// heading RMS 0.13-0.51 deg). Not in every run: heading RMS <= 1 deg at 0.25 BL/s — measured
-/// 0.59-1.81 deg, mean 0.90 (1.10 and 1.81 for seeds 7 and 8): a standing error under the 3 deg
+/// 0.25 BL/s (measured 0-2 %) and at 1 BL/s at most 3 engagements a minute (measured 0,
+/// heading RMS 0.08-0.31 deg). Not in every run: heading RMS <= 1 deg at 0.25 BL/s — measured
+/// 0.42-2.21 deg, mean 0.77 (2.21 for seed 2, the others <= 0.90): a standing error under the 3 deg
 /// engage threshold, left by the warm-up's last release and never corrected, because the
 /// smallest correction the fin makes, one power stroke, turns the body ~4 deg at 0.25 BL/s
 /// (README "Missions, steps and the manoeuvring map"). The test holds the RMS at 2.5 deg
