@@ -403,6 +403,17 @@ mod tests {
     use crate::physics::params::VehicleParams;
     use crate::physics::vehicle::Vehicle;
 
+    /// The shipped vehicle's tail wave (configs/vehicle.toml).
+    fn shipped_wave(p: &VehicleParams) -> TailWave {
+        TailWave::from_wave(
+            p.body.tail_link_lengths_m,
+            p.tail.tip_amplitude_m,
+            p.tail.wavelength_m,
+            p.tail.envelope_exponent,
+        )
+        .expect("wave")
+    }
+
     /// The shipped vehicle's chain (configs/vehicle.toml: geometry, masses, added masses) with
     /// the damping removed and the given added-mass coupling (Munk factor 1 for Kirchhoff: the
     /// ideal fluid).
@@ -416,14 +427,7 @@ mod tests {
             c.coupling = coupling;
             c.munk_moment_factor = 1.0;
         }
-        let wave = TailWave::from_wave(
-            p.body.tail_link_lengths_m,
-            p.tail.tip_amplitude_m,
-            p.tail.wavelength_m,
-            p.tail.envelope_exponent,
-        )
-        .expect("wave");
-        (chain, wave)
+        (chain, shipped_wave(&p))
     }
 
     fn undamped_chain() -> Chain {
@@ -535,13 +539,7 @@ mod tests {
         // the solve keeps).
         let p = VehicleParams::default_vehicle().expect("shipped vehicle");
         let v = Vehicle::new(&p).expect("vehicle");
-        let wave = TailWave::from_wave(
-            p.body.tail_link_lengths_m,
-            p.tail.tip_amplitude_m,
-            p.tail.wavelength_m,
-            p.tail.envelope_exponent,
-        )
-        .expect("wave");
+        let wave = shipped_wave(&p);
         let mut rng = crate::rng::SplitMix64::new(11);
         let mut u = || rng.uniform() * 2.0 - 1.0;
         for coupling in [Coupling::Printed, Coupling::Kirchhoff] {
