@@ -1,18 +1,12 @@
 //! Encoder counts from the Linux generic counter interface
 //! (`/sys/bus/counter/devices/counterN/countM/count`: one decimal integer).
 //!
-//! The file is kept open and read at offset 0 on every control tick, after a `stat` of the path
-//! (two syscalls, no allocation): when the path names another file than the open one (a driver
-//! reload, or the simulated plant's atomic rename) it is reopened, so a replaced file is never
-//! read stale, which would look like a frozen encoder. On the vehicle a sysfs attribute is never
-//! replaced: two syscalls a tick where opening, checking, reading and closing took four (~14 % of
-//! scomberd's CPU). The simulated plant replaces its files by rename at `counter_write_hz`, so
-//! there most reads reopen (one syscall more than before: the vehicle's case is the one that
-//! counts). A missing path, a
-//! read or a parse failure is returned as an error; the caller turns it into an encoder read
-//! fault. The file is opened non-blocking and must be a regular file (sysfs attributes are): a
-//! FIFO or a device at the path is a read fault at once, never a control thread blocked in
-//! `open` or `read`.
+//! The file is opened, read and closed on every control tick (three syscalls, no allocation):
+//! a kept-open handle would go on reading a replaced file forever (a driver reload, or the
+//! simulated plant's atomic rename), which would look like a frozen encoder. A read or parse
+//! failure is returned as an error; the caller turns it into an encoder read fault. The file
+//! is opened non-blocking and must be a regular file (sysfs attributes are): a FIFO or a device
+//! at the path is a read fault at once, never a control thread blocked in `open` or `read`.
 
 use std::io;
 use std::os::unix::fs::FileExt;
@@ -34,8 +28,6 @@ pub enum EncoderFileError {
 pub struct EncoderFile {
     path: PathBuf,
     buffer: [u8; 32],
-    /// The open file and the (device, inode) its path had when it was opened.
-    open: Option<(std::fs::File, (u64, u64))>,
 }
 
 impl EncoderFile {
@@ -45,7 +37,6 @@ impl EncoderFile {
         EncoderFile {
             path: path.as_ref().to_path_buf(),
             buffer: [0; 32],
-            open: None,
         }
     }
 
@@ -55,35 +46,6 @@ impl EncoderFile {
 
     /// Reads the current count.
     pub fn read_count(&mut self) -> Result<i64, EncoderFileError> {
-        use std::os::unix::fs::MetadataExt;
-        let named = std::fs::metadata(&self.path).map_err(|source| {
-            self.open = None;
-            EncoderFileError::Open {
-                path: self.path.clone(),
-                source,
-            }
-        })?;
-        let id = (named.dev(), named.ino());
-        let file = match self.open.take() {
-            Some((file, open_id)) if open_id == id => file,
-            _ => self.reopen()?,
-        };
-        // On an error the file is dropped here: the next read reopens it.
-        let n = file
-            .read_at(&mut self.buffer, 0)
-            .map_err(|source| EncoderFileError::Read {
-                path: self.path.clone(),
-                source,
-            })?;
-        self.open = Some((file, id));
-        parse_count(&self.buffer[..n]).ok_or_else(|| EncoderFileError::Parse {
-            path: self.path.clone(),
-            text: String::from_utf8_lossy(&self.buffer[..n]).into_owned(),
-        })
-    }
-
-    /// Opens the path non-blocking and checks that it is a regular file.
-    fn reopen(&self) -> Result<std::fs::File, EncoderFileError> {
         use std::os::unix::fs::OpenOptionsExt;
         let file = std::fs::OpenOptions::new()
             .read(true)
@@ -93,15 +55,25 @@ impl EncoderFile {
                 path: self.path.clone(),
                 source,
             })?;
-        match file.metadata() {
-            Ok(m) if m.is_file() => Ok(file),
-            other => Err(EncoderFileError::Read {
+        let regular = file.metadata().map(|m| m.is_file());
+        if !matches!(regular, Ok(true)) {
+            return Err(EncoderFileError::Read {
                 path: self.path.clone(),
-                source: other.err().unwrap_or_else(|| {
+                source: regular.err().unwrap_or_else(|| {
                     io::Error::new(io::ErrorKind::InvalidInput, "not a regular file")
                 }),
-            }),
+            });
         }
+        let n = file
+            .read_at(&mut self.buffer, 0)
+            .map_err(|source| EncoderFileError::Read {
+                path: self.path.clone(),
+                source,
+            })?;
+        parse_count(&self.buffer[..n]).ok_or_else(|| EncoderFileError::Parse {
+            path: self.path.clone(),
+            text: String::from_utf8_lossy(&self.buffer[..n]).into_owned(),
+        })
     }
 }
 
