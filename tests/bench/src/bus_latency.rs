@@ -27,7 +27,6 @@ use scomber_daemon::service::rt_alloc;
 use scomber_daemon::time::sleep_until_ns;
 
 use super::monitor_child::Transport;
-use super::stats::summarize;
 use super::table::{Row, Value};
 use scomber_rig::procs::{ChildGuard, unique};
 
@@ -225,7 +224,7 @@ pub fn run(_scomberd: &Path, messages: usize) -> Result<Vec<Row>, String> {
             "VehicleState publish → receive, daemon's state path (DaemonOutputs::publish_state on the publishing thread), {n} monitor {}",
             plural("process", "processes")
         );
-        let value = summarize(&daemon).map_or(Value::Missing, Value::Dist);
+        let value = Value::dist(&daemon);
         let received = format!(
             "{messages} msgs at 500 Hz; received per monitor ≥ {daemon_min} (daemon), ≥ {raw_min} (raw), ≥ {udp_min} (udp); receivers spin with sched_yield"
         );
@@ -237,7 +236,7 @@ pub fn run(_scomberd: &Path, messages: usize) -> Result<Vec<Row>, String> {
                 std::mem::size_of::<VehicleState>(),
                 plural("receiver", "receivers")
             ),
-            baseline: summarize(&udp).map_or(Value::Missing, Value::Dist),
+            baseline: Value::dist(&udp),
             unit: "µs",
             note: received.clone(),
         });
@@ -246,7 +245,7 @@ pub fn run(_scomberd: &Path, messages: usize) -> Result<Vec<Row>, String> {
             value,
             baseline_name:
                 "raw iceoryx2 send_copy, same service and payload, no event-history update".into(),
-            baseline: summarize(&raw).map_or(Value::Missing, Value::Dist),
+            baseline: Value::dist(&raw),
             unit: "µs",
             note: received,
         });

@@ -21,16 +21,21 @@ pub struct Footprint {
     ticker_cpu0: Option<f64>,
 }
 
+/// Starts the baseline process (this binary's `--ticker-child`: waking at 100 Hz, nothing else).
+pub fn spawn_ticker() -> Result<ChildGuard, String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let child = Command::new(exe)
+        .arg("--ticker-child")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .spawn()
+        .map_err(|e| format!("ticker child: {e}"))?;
+    Ok(ChildGuard::new(child, "ticker"))
+}
+
 impl Footprint {
     pub fn start(daemon_pid: u32) -> Result<Footprint, String> {
-        let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-        let child = Command::new(exe)
-            .arg("--ticker-child")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .spawn()
-            .map_err(|e| format!("ticker child: {e}"))?;
-        let ticker = ChildGuard::new(child, "ticker");
+        let ticker = spawn_ticker()?;
         std::thread::sleep(std::time::Duration::from_millis(200));
         Ok(Footprint {
             daemon_pid,

@@ -21,7 +21,6 @@ use scomber_daemon::service::realtime::RealtimeConfig;
 use scomber_daemon::time::{monotonic_ns, sleep_until_ns};
 use scomber_rig::procs::unique;
 
-use super::stats::summarize;
 use super::table::{Row, Value};
 
 /// The AHRS's period, ns (see [`super::sensor_actuator`]).
@@ -137,12 +136,11 @@ pub fn run(seconds: f64) -> Result<Vec<Row>, String> {
     let join = |h: Waiter| h.join().map_err(|_| "a wake thread panicked".to_string())?;
     let (on_grid, on_event) = (join(grid_thread), join(event_thread));
     let (published, on_grid, on_event) = (published?, on_grid?, on_event?);
-    let dist = |v: &[f64]| summarize(v).map_or(Value::Missing, Value::Dist);
     Ok(vec![Row {
         figure: "IMU sample published → received by a bare thread woken by the sample's iceoryx2 event (ImuPublisherBus notifies, listener waits; no daemon)".into(),
-        value: dist(&on_event),
+        value: Value::dist(&on_event),
         baseline_name: "the same samples received by a bare thread on the fixed 100 Hz grid".into(),
-        baseline: dist(&on_grid),
+        baseline: Value::dist(&on_grid),
         unit: "µs",
         note: format!(
             "{published} samples at a 10.037 ms period, {} wake-ups failed; seen first by the event thread {}, by the grid {}; both threads normal scheduler, 1 ns slack",

@@ -26,7 +26,7 @@ use super::Sizes;
 use scomber_daemon::service::realtime::RealtimeConfig;
 
 use super::daemon::{DaemonRun, set};
-use super::stats::{Summary, summarize};
+use super::stats::Summary;
 use super::table::{Row, Value};
 use scomber_rig::procs::LoadGuard;
 
@@ -90,7 +90,7 @@ fn phase(
         p99: state.loop_lateness_p99_ns as f64 * 1e-3,
         max: state.loop_lateness_max_ns as f64 * 1e-3,
     };
-    let b = summarize(&samples).map_or(Value::Missing, Value::Dist);
+    let b = Value::dist(&samples);
     Ok((Value::Dist(d), b))
 }
 

@@ -644,7 +644,6 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
     let baseline_name = "one control period + one 9-byte frame at 115200 8N1".to_string();
     let cmd = command_latencies(&frames, &driven.steps);
     let pipe = pipeline_latencies(&frames, &driven.ticks);
-    let dist = |v: &[f64]| summarize(v).map_or(Value::Missing, Value::Dist);
     let (event, grid) = match wake {
         Wake::ImuEvent => (&pipe, &pipe_other),
         Wake::Grid => (&pipe_other, &pipe),
@@ -675,7 +674,7 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
         ),
         Row {
             figure: format!("IMU sample published → the tick that first used it → last byte of that tick's fin frame (loop.wake = {}, the default)", wake.name()),
-            value: dist(&pipe.latencies_us),
+            value: Value::dist(&pipe.latencies_us),
             baseline_name: baseline_name.clone(),
             baseline,
             unit: "µs",
@@ -683,15 +682,15 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
         },
         Row {
             figure: format!("the same pipeline, loop.wake = {}", other_wake.name()),
-            value: dist(&pipe_other.latencies_us),
+            value: Value::dist(&pipe_other.latencies_us),
             baseline_name: format!("loop.wake = {} (the row above)", wake.name()),
-            baseline: dist(&pipe.latencies_us),
+            baseline: Value::dist(&pipe.latencies_us),
             unit: "µs",
             note: pipeline_note(other_wake, &pipe_other),
         },
         Row {
             figure: "heading setpoint step by command (±0.5 rad, IMU steady) → last byte of the first fin frame with the new sign".into(),
-            value: summarize(&cmd.latencies_us).map_or(Value::Missing, Value::Dist),
+            value: Value::dist(&cmd.latencies_us),
             baseline_name,
             baseline,
             unit: "µs",
@@ -705,9 +704,9 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
         },
         Row {
             figure: "IMU sample published → the scomberd tick that first used it (its state's stamp), loop.wake = imu_event".into(),
-            value: dist(&event.wait_us),
+            value: Value::dist(&event.wait_us),
             baseline_name: "the same daemon and AHRS, loop.wake = grid (fixed 100 Hz grid)".into(),
-            baseline: dist(&grid.wait_us),
+            baseline: Value::dist(&grid.wait_us),
             unit: "µs",
             note: format!(
                 "the pipeline rows' sample → tick part; ticks that first used a sample with a frame: {} (event), {} (grid); ticks reusing the previous tick's sample: {} (event), {} (grid); both daemons sim.toml's [realtime] (normal scheduler, 1 ns slack)",

@@ -12,6 +12,11 @@ pub enum Value {
 }
 
 impl Value {
+    /// The distribution of `samples`, or [`Value::Missing`] when there are none.
+    pub fn dist(samples: &[f64]) -> Value {
+        super::stats::summarize(samples).map_or(Value::Missing, Value::Dist)
+    }
+
     fn p50(&self) -> Option<f64> {
         match self {
             Value::Dist(s) => Some(s.p50),

@@ -24,7 +24,7 @@ use zenoh::Wait;
 
 use super::Sizes;
 use super::daemon::DaemonRun;
-use super::stats::{Summary, summarize};
+use super::stats::Summary;
 use super::table::{Row, Value};
 use scomber_rig::procs::{ChildGuard, cpu_seconds, rss_mib};
 
@@ -148,17 +148,6 @@ fn shore(
     Ok((session, subscriber))
 }
 
-fn ticker() -> Result<ChildGuard, String> {
-    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    let child = Command::new(exe)
-        .arg("--ticker-child")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .spawn()
-        .map_err(|e| format!("ticker child: {e}"))?;
-    Ok(ChildGuard::new(child, "ticker"))
-}
-
 /// The rows (see the module doc).
 pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
     let gateway_exe = gateway_path()?;
@@ -200,7 +189,7 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    let ticker = ticker()?;
+    let ticker = super::footprint::spawn_ticker()?;
     let (gw_pid, tk_pid) = (gateway.pid(), ticker.pid());
     if let Ok(mut a) = zenoh_ages.lock() {
         a.clear();
@@ -224,14 +213,13 @@ pub fn run(scomberd: &Path, sizes: &Sizes) -> Result<Vec<Row>, String> {
     daemon.stop();
 
     let scalar = |v: Option<f64>| v.map_or(Value::Missing, Value::Scalar);
-    let dist = |v: &[f64]| summarize(v).map_or(Value::Missing, Value::Dist);
     let overruns = |s: &VehicleState| s.loop_overruns;
     Ok(vec![
         Row {
             figure: "VehicleState age at shore: scomberd → iceoryx2 → scomber-gateway → Zenoh TCP loopback".into(),
-            value: dist(&zenoh_ages),
+            value: Value::dist(&zenoh_ages),
             baseline_name: "the same states' age at an iceoryx2 monitor, same phase".into(),
-            baseline: dist(&iox_ages),
+            baseline: Value::dist(&iox_ages),
             unit: "µs",
             note: format!(
                 "50 Hz states over {phase_s:.1} s; the gateway polls the bus every 5 ms; {} at shore, {} at the monitor",
