@@ -10,7 +10,6 @@
 #![cfg(test)]
 
 use std::f64::consts::FRAC_PI_2;
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use scomber_daemon::ahrs::line::sentence;
@@ -24,54 +23,25 @@ use scomber_daemon::ngc::table::wrap_pi;
 use scomber_daemon::time::monotonic_ns;
 use scomber_daemon::vocabulary::{Fault, Mode};
 use scomber_plant::hil::pty::EmulatedPort;
-use scomber_rig::{Proc, Rig, angle_diff, bin_dir, configs_dir, fresh_dir};
+use scomber_rig::{Proc, Rig, SensorSetup, angle_diff, bin_dir, configs_dir};
 
-struct Setup {
-    dir: PathBuf,
-    config: PathBuf,
-    device: PathBuf,
-    prefix: String,
+/// A driver test's directory: `scomber-ahrs` reading its device with a 400 ms stale timeout.
+fn setup(tag: &str) -> SensorSetup {
+    SensorSetup::new("ahrs", tag, "ttyAHRS", |device| {
+        format!(
+            "[ahrs]\ndevice_path = {:?}\nstale_timeout_ms = 400\nreconnect_ms = 50\n",
+            device.display().to_string()
+        )
+    })
 }
 
-impl Setup {
-    fn new(tag: &str) -> Setup {
-        let unique = format!("{}-{tag}", std::process::id());
-        let dir = fresh_dir(&format!("scomber-ahrs-{unique}"));
-        let device = dir.join("ttyAHRS");
-        let prefix = format!("ahrstest-{unique}");
-        let config = dir.join("onboard.toml");
-        std::fs::write(
-            &config,
-            format!(
-                "include = [{:?}]\n[bus]\nprefix = {prefix:?}\n[ahrs]\ndevice_path = {:?}\n\
-                 stale_timeout_ms = 400\nreconnect_ms = 50\n",
-                configs_dir().join("onboard.toml").display().to_string(),
-                device.display().to_string()
-            ),
-        )
-        .unwrap();
-        Setup {
-            dir,
-            config,
-            device,
-            prefix,
-        }
-    }
-
-    fn start(&self) -> Proc {
-        Proc::spawn(
-            "scomber-ahrs",
-            &bin_dir().join("scomber-ahrs"),
-            &["--config", &self.config.display().to_string()],
-            self.dir.join("ahrs.log"),
-        )
-    }
-}
-
-impl Drop for Setup {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.dir);
-    }
+fn start_ahrs(setup: &SensorSetup) -> Proc {
+    Proc::spawn(
+        "scomber-ahrs",
+        &bin_dir().join("scomber-ahrs"),
+        &["--config", &setup.config.display().to_string()],
+        setup.dir.join("ahrs.log"),
+    )
 }
 
 /// Writes `lines` every 20 ms until a sample satisfying `want` arrives (or 5 s pass).
@@ -112,9 +82,9 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 
 #[test]
 fn sentences_on_the_serial_line_become_imu_samples_on_the_bus() {
-    let setup = Setup::new("chain");
+    let setup = setup("chain");
     let mut port = EmulatedPort::create(&setup.device).unwrap();
-    let mut ahrs = setup.start();
+    let mut ahrs = start_ahrs(&setup);
     let node = create_node::<Ipc>("ahrs-test-monitor").unwrap();
     let names = ServiceNames::new(&setup.prefix).unwrap();
     let mut imu = TopicSubscriber::<Ipc, ImuSample>::open(&node, &names.imu, &IMU_QOS).unwrap();
@@ -180,7 +150,7 @@ fn sentences_on_the_serial_line_become_imu_samples_on_the_bus() {
 
 #[test]
 fn a_missing_ahrs_table_or_a_bad_value_is_refused_before_anything_opens() {
-    let setup = Setup::new("config");
+    let setup = setup("config");
     let run = |text: String| {
         std::fs::write(&setup.config, text).unwrap();
         std::process::Command::new(bin_dir().join("scomber-ahrs"))

@@ -5,7 +5,6 @@
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
 
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use scomber_daemon::ahrs::line::sentence;
@@ -16,50 +15,22 @@ use scomber_daemon::gnss::LocalFrame;
 use scomber_daemon::gnss::nmea_fix::encode_gga;
 use scomber_daemon::time::monotonic_ns;
 use scomber_plant::hil::pty::EmulatedPort;
-use scomber_rig::{Proc, Rig, bin_dir, configs_dir, fresh_dir};
+use scomber_rig::{Proc, Rig, SensorSetup, bin_dir};
 
 const ORIGIN: (f64, f64) = (54.3233, 10.1394);
 const UERE_M: f64 = 0.7;
 
-struct Setup {
-    dir: PathBuf,
-    config: PathBuf,
-    device: PathBuf,
-    prefix: String,
-}
-
-impl Setup {
-    fn new(tag: &str) -> Setup {
-        let unique = format!("{}-{tag}", std::process::id());
-        let dir = fresh_dir(&format!("scomber-gnss-{unique}"));
-        let device = dir.join("ttyGNSS");
-        let prefix = format!("gnsstest-{unique}");
-        let config = dir.join("onboard.toml");
-        std::fs::write(
-            &config,
-            format!(
-                "include = [{:?}]\n[bus]\nprefix = {prefix:?}\n[gnss]\ndevice_path = {:?}\n\
-                 origin_lat_deg = {}\norigin_lon_deg = {}\nuere_m = {UERE_M}\nreconnect_ms = 50\n",
-                configs_dir().join("onboard.toml").display().to_string(),
-                device.display().to_string(),
-                ORIGIN.0,
-                ORIGIN.1
-            ),
+/// A driver test's directory: `scomber-gnss` reading its device, origin [`ORIGIN`].
+fn setup(tag: &str) -> SensorSetup {
+    SensorSetup::new("gnss", tag, "ttyGNSS", |device| {
+        format!(
+            "[gnss]\ndevice_path = {:?}\norigin_lat_deg = {}\norigin_lon_deg = {}\n\
+             uere_m = {UERE_M}\nreconnect_ms = 50\n",
+            device.display().to_string(),
+            ORIGIN.0,
+            ORIGIN.1
         )
-        .unwrap();
-        Setup {
-            dir,
-            config,
-            device,
-            prefix,
-        }
-    }
-}
-
-impl Drop for Setup {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.dir);
-    }
+    })
 }
 
 /// Writes `lines` every 50 ms for `for_time`, collecting the fixes published meanwhile.
@@ -87,7 +58,7 @@ fn feed(
 
 #[test]
 fn scomber_gnss_publishes_gga_fixes_in_the_world_frame_and_nothing_without_a_fix() {
-    let setup = Setup::new("chain");
+    let setup = setup("chain");
     let mut port = EmulatedPort::create(&setup.device).unwrap();
     let mut gnss = Proc::spawn(
         "scomber-gnss",
@@ -155,7 +126,7 @@ fn scomber_gnss_publishes_gga_fixes_in_the_world_frame_and_nothing_without_a_fix
 
 #[test]
 fn a_missing_gnss_table_or_a_bad_origin_is_refused_by_check() {
-    let setup = Setup::new("config");
+    let setup = setup("config");
     let check = || {
         std::process::Command::new(bin_dir().join("scomber-gnss"))
             .args(["--check", "--config"])

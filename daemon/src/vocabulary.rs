@@ -1,7 +1,7 @@
 //! Shared vocabulary of the control core and the vehicle bus: operating modes, fault flags,
 //! command-rejection reasons, fin-drive direction and link state.
 //!
-//! These are plain `#[repr(u32)]` enums (declared with [`wire_enum!`](crate::wire_enum)) so that
+//! These are plain `#[repr(u32)]` enums (declared with the crate's `wire_enum!` macro) so that
 //! bus messages can carry them as `u32` and every process (daemon, plant, scomberctl, third-party
 //! tools) decodes them the same way.
 

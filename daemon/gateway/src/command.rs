@@ -15,7 +15,7 @@
 //!
 //! The reply is `{"accepted": bool, "by": "daemon"|"gateway", "reason": name|null,
 //! "message": text}`: the daemon's own reply when the gateway passed the command on
-//! (`by: daemon`, its [`RejectReason`] name), or the gateway's refusal (`by: gateway`,
+//! (`by: daemon`, its [`RejectReason`](scomber_daemon::vocabulary::RejectReason) name), or the gateway's refusal (`by: gateway`,
 //! [`Refusal::name`]) when commands are off, the kind is not allowed, the JSON is malformed or
 //! the daemon did not answer. Plain functions: the gateway's shell sends what [`Gate::check`]
 //! lets through on the bus and answers the query.

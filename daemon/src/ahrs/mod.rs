@@ -8,7 +8,7 @@
 //! stops; systemd restarts it on its own; it needs only the sensor's tty. The cost, one bus hop,
 //! is microseconds (README, benchmark row 4) against a 10 ms sample period.
 //!
-//! - [`line`]: incremental, resynchronising framing of `$...*HH` sentences, checksum counted.
+//! - [`line`](mod@line): incremental, resynchronising framing of `$...*HH` sentences, checksum counted.
 //! - [`vectornav`]: VectorNav VN-100 `$VNYMR` (register 27).
 //! - [`nmea0183`]: NMEA 0183 `HDT` (via the `nmea` crate), `ROT`, `HDG`.
 //! - [`frames`]: the one conversion from the sensors' frames to the bus's.

@@ -56,7 +56,7 @@ pub enum CtlCommand {
         #[arg(allow_negative_numbers = true, value_parser = finite)]
         bl_s: f64,
     },
-    /// Upload a mission file (TOML: [[waypoint]] x_m = .. y_m = ..).
+    /// Upload a mission file (TOML: `[[waypoint]]` x_m = .. y_m = ..).
     Mission { file: PathBuf },
     /// Switch mode.
     Mode { mode: ModeArg },

@@ -1,5 +1,5 @@
 //! scomberctl, the operator tool: command line, mission files, the views of bus messages and
-//! what each command does. The binary (`src/bin/scomberctl.rs`) is a thin shell around [`run`].
+//! what each command does. The binary (`src/bin/scomberctl.rs`) is a thin shell around [`run`](fn@run).
 
 pub mod cli;
 pub mod plot;

@@ -351,10 +351,10 @@ impl Core {
     /// with its configured reaction, the speed loops restart from the measured speeds, and
     /// everything else integrates `rates.max_step_s`.
     ///
-    /// The stages run in this order, each a function of its own: [`Self::read_encoders`],
-    /// [`Self::navigate`], [`Self::monitor_faults`], [`Self::guide`],
-    /// [`Self::schedule_fin_drive`], [`Self::tail_target_hz`], [`Self::run_speed_loops`],
-    /// [`Self::telemetry`].
+    /// The stages run in this order, each a function of its own: `read_encoders`,
+    /// `navigate`, `monitor_faults`, `guide`,
+    /// `schedule_fin_drive`, `tail_target_hz`, `run_speed_loops`,
+    /// `telemetry`.
     pub fn step(&mut self, input: &CoreInput, dt_s: f64) -> CoreOutput {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return self.out;

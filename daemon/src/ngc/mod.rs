@@ -9,7 +9,7 @@
 //!   [`imu_plausibility`]: yaw-rate limit from the map, heading against the gyro, the feed;
 //!   [`position_fix`]: the position filter, dead reckoning corrected by position fixes.
 //! - [`guidance`]: line-of-sight waypoint following, turning onto the next leg early;
-//!   [`mission`]: waypoint lists; [`reference`]: the shaped heading reference a mission's
+//!   [`mission`]: waypoint lists; [`reference`](mod@reference): the shaped heading reference a mission's
 //!   setpoint follows.
 //! - [`heading_control`]: heading error and yaw rate -> signed fin frequency (map
 //!   feed-forward, rate feedback, braking curve).

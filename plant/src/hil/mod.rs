@@ -2,7 +2,7 @@
 //! daemon uses on the vehicle (serial port, counter files, IMU samples on the bus), plus the
 //! plant's ground truth on `<prefix>/plant/truth`.
 //!
-//! - [`config`]: `[plant]` of sim.toml and the daemon's sections the plant reads.
+//! - [`crate::sim_config`]: `[plant]` of sim.toml and the daemon's sections the plant reads.
 //! - [`core`]: the one [emulated hardware](crate::emulator) stepped with the plant clock
 //!   (sans-IO), and what is due when.
 //! - [`truth`]: the ground-truth payload and its publisher/subscriber.

@@ -12,7 +12,7 @@
 //!   coupling with a Munk moment scaled by `[body] munk_moment_factor`.
 //!
 //! Where the print is ambiguous, each reading is a named key (optional: absent = the profile's
-//! default). [`ModelOptions::alternatives`] lists, for each key, the readings other than the
+//! default). [`ModelParams::alternatives`] lists, for each key, the readings other than the
 //! one in force, so the sweep can report what each does to the calibration cell.
 
 use serde::Deserialize;

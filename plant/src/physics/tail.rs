@@ -1,7 +1,7 @@
 //! Tail kinematics driven by the tail motor's cam shaft, and the caudal-fin loads of Eq. 13.
 //!
 //! # Kinematics (prescribed internal motion)
-//! The cam shaft of [5] turns the tail motor's crank angle φ (rad; one crank revolution = one
+//! The cam shaft of \[5\] turns the tail motor's crank angle φ (rad; one crank revolution = one
 //! tail beat, so the crank frequency is the tail-beat frequency) into the three tail-joint
 //! angles. We model the cams as producing a carangiform travelling wave on the last 300 mm of
 //! the body (s = arc length from the forebody/tail joint, m):

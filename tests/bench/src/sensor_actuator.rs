@@ -110,7 +110,7 @@ fn fin_value(frame: &Frame) -> Option<i16> {
 pub struct CommandOutcome {
     /// Command sent → last byte of the first fin frame with the new sign, µs.
     pub latencies_us: Vec<f64>,
-    /// Steps with no frame of the new sign within [`TIMEOUT_NS`].
+    /// Steps with no frame of the new sign within `TIMEOUT_NS`.
     pub timeouts: usize,
     /// Steps taken while the fin still ran the new direction (not counted).
     pub unsettled: usize,
@@ -181,7 +181,7 @@ pub struct PipelineOutcome {
     /// sends a channel only when it changes: no frame to time).
     pub unchanged: usize,
     /// Ticks whose frame never came: the next frame carried another value (a later tick's
-    /// duty replaced it before the link wrote it) or none came within [`TIMEOUT_NS`].
+    /// duty replaced it before the link wrote it) or none came within `TIMEOUT_NS`.
     pub missing: usize,
     /// Ticks whose previous tick's state was not received (not known to be a first use).
     pub gaps: usize,

@@ -6,7 +6,8 @@
 //! - [`hardware`]: the ideal-motor player (emulated driver behind a pty, counter files, IMU) for
 //!   a real `scomberd` without the physics;
 //! - [`procs`]: process guards, busy-loop load, temp dirs, `/proc` readings;
-//! - [`alloc`]: the counting allocator.
+//! - [`alloc`]: the counting allocator;
+//! - [`sensor_setup`]: the directory and config a sensor driver's test runs on.
 //!
 //! Binaries: the root package cannot use `CARGO_BIN_EXE_*` for other packages' binaries, so
 //! the first test runs `cargo build -p scomber-daemon -p scomber-plant --bins` once (same
@@ -20,6 +21,9 @@
 pub mod alloc;
 pub mod hardware;
 pub mod procs;
+pub mod sensor_setup;
+
+pub use sensor_setup::SensorSetup;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
@@ -87,7 +91,6 @@ pub fn bin_dir() -> &'static Path {
     })
 }
 
-/// The workspace's configs/ directory (absolute).
 /// A fresh, empty directory `name` for a test's files (its config, ptys, counter files, logs):
 /// on tmpfs when there is one (counter-file renames on a disk can block: ext4 + discard), else
 /// in the system temp dir. Whatever a previous run left there is removed first.
@@ -103,6 +106,7 @@ pub fn fresh_dir(name: &str) -> PathBuf {
     dir
 }
 
+/// The workspace's configs/ directory (absolute).
 pub fn configs_dir() -> PathBuf {
     repo().join("configs")
 }

@@ -106,7 +106,7 @@ enum ShoreCommand {
         #[arg(long, allow_negative_numbers = true)]
         tail_hz: f64,
     },
-    /// Upload a mission file (TOML: [[waypoint]] x_m = .. y_m = ..).
+    /// Upload a mission file (TOML: `[[waypoint]]` x_m = .. y_m = ..).
     Mission {
         #[arg(long)]
         vehicle: String,

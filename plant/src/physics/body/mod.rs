@@ -5,7 +5,7 @@
 //! Plane motion. Body 0 is the forebody (length 500 mm: the robot is 800 mm long and its tail
 //! spans the last 300 mm, §2), bodies 1..=3 the tail links; the caudal fin at the end of link 3 is
 //! massless and carries the Eq. 13 loads ([`crate::physics::tail`]). The link angles β_i(φ) are prescribed
-//! by the tail crank angle φ (the cam shaft of [5]), so the free coordinates are the forebody's
+//! by the tail crank angle φ (the cam shaft of \[5\]), so the free coordinates are the forebody's
 //! planar pose and the crank angle. Generalised velocities: ξ = (u, v, r), the forebody's
 //! body-frame surge, sway and yaw rate at its centre, and φ̇.
 //!

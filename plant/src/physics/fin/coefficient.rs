@@ -1,5 +1,5 @@
 //! Normal-force coefficient Cn(α) of a fin blade element (paper §2.1, §3.1, after Blake's
-//! angelfish measurements, ref. [6]).
+//! angelfish measurements, ref. \[6\]).
 //!
 //! Cn = 1.1 for incidence between 40° and 140°. Below 40° the paper says Cn "progressively
 //! decreases to zero following a nonlinear function" and cites an equation that our copy of the
