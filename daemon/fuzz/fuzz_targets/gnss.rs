@@ -10,7 +10,7 @@ use scomber_daemon::gnss::{GnssDecoded, GnssDecoder, LocalFrame};
 
 fn decoder() -> GnssDecoder {
     let frame = LocalFrame::new(48.1173, 11.5167).expect("a valid origin");
-    GnssDecoder::new(frame, 4.0, 5.0)
+    GnssDecoder::new(frame, 4.0, 5.0, 5000.0)
 }
 
 fuzz_target!(|data: &[u8]| {

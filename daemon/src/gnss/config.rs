@@ -29,6 +29,8 @@ pub struct GnssConfig {
     pub uere_m: f64,
     /// Fixes with a larger HDOP are not published (counted).
     pub max_hdop: f64,
+    /// Fixes farther than this from the origin are not published (counted and warned), m.
+    pub max_range_m: f64,
     /// ms without a published fix after which the driver warns and reopens the port.
     pub stale_timeout_ms: u32,
     /// ms between attempts to open the port.
@@ -87,6 +89,13 @@ pub const PARAMS: &[Param<GnssConfig>] = &[
         get: Get::Num(|c| c.max_hdop),
     },
     Param {
+        key: "max_range_m",
+        unit: "m",
+        allowed: &[Allowed::Closed(Bound::Num(100.0), Bound::Num(50_000.0))],
+        meaning: "fixes farther from the origin are not published (counted, warned): a wrong origin, or beyond the local plane's accuracy",
+        get: Get::Num(|c| c.max_range_m),
+    },
+    Param {
         key: "stale_timeout_ms",
         unit: "ms",
         allowed: &[Allowed::Int(Bound::Num(100.0), Bound::Num(600_000.0))],
@@ -132,7 +141,7 @@ mod tests {
     pub(crate) fn cfg() -> GnssConfig {
         toml::from_str(
             "device_path = \"/dev/ttyUSB1\"\nbaud = 9600\nnode_name = \"scomber-gnss\"\n\
-             origin_lat_deg = 48.1173\norigin_lon_deg = 11.5167\nuere_m = 0.7\nmax_hdop = 5.0\n\
+             origin_lat_deg = 48.1173\norigin_lon_deg = 11.5167\nuere_m = 0.7\nmax_hdop = 5.0\nmax_range_m = 5000.0\n\
              stale_timeout_ms = 5000\nreconnect_ms = 500\n",
         )
         .unwrap()
@@ -149,6 +158,7 @@ mod tests {
             ),
             (|c| c.origin_lon_deg = f64::NAN, "gnss.origin_lon_deg"),
             (|c| c.uere_m = 0.0, "gnss.uere_m"),
+            (|c| c.max_range_m = f64::INFINITY, "gnss.max_range_m"),
             (|c| c.baud = 1234, "gnss.baud"),
             (|c| c.node_name = "bad name".into(), "gnss.node_name"),
             (|c| c.device_path = PathBuf::new(), "gnss.device_path"),
@@ -163,7 +173,7 @@ mod tests {
     #[test]
     fn unknown_keys_are_refused() {
         let text = "device_path = \"/dev/x\"\nbaud = 9600\nnode_name = \"a\"\norigin_lat_deg = 0.0\n\
-                    origin_lon_deg = 0.0\nuere_m = 1.0\nmax_hdop = 5.0\nstale_timeout_ms = 1000\n\
+                    origin_lon_deg = 0.0\nuere_m = 1.0\nmax_hdop = 5.0\nmax_range_m = 5000.0\nstale_timeout_ms = 1000\n\
                     reconnect_ms = 10\nhdop = 1\n";
         assert!(
             toml::from_str::<GnssConfig>(text)

@@ -4,7 +4,9 @@
 //! A `GGA` position becomes a fix at [`LocalFrame::to_local`], with σ per axis
 //! `uere_m × HDOP / √2` (HDOP scales the range error to the horizontal 2-D RMS error,
 //! `σ_h = HDOP × UERE`, shared equally by the two axes). Not published, each counted: a `GGA`
-//! without a fix, an HDOP above `max_hdop`, any position while the newest `RMC` says void.
+//! without a fix, an HDOP above `max_hdop`, any position while the newest `RMC` says void, a
+//! position farther than `max_range_m` from the origin (a wrong origin — the shipped one is a
+//! placeholder — or beyond where the local plane holds, [`LocalFrame`]'s module doc).
 
 use super::config::GnssConfig;
 use super::local_frame::LocalFrame;
@@ -31,6 +33,10 @@ pub enum GnssDecoded {
     HdopTooHigh(f64),
     /// A `GGA` position withheld: the newest `RMC` says void.
     Void,
+    /// A `GGA` position this far from the origin (m), beyond `max_range_m`.
+    OutOfRange {
+        distance_m: f64,
+    },
     /// `RMC` status, valid or not.
     Status {
         valid: bool,
@@ -50,6 +56,8 @@ pub struct GnssStats {
     pub no_fix: u64,
     pub hdop_too_high: u64,
     pub void: u64,
+    /// Positions beyond `max_range_m` from the origin.
+    pub out_of_range: u64,
     /// `RMC` statuses read (valid or void).
     pub status: u64,
     pub bad_fields: u64,
@@ -62,18 +70,20 @@ pub struct GnssDecoder {
     frame: LocalFrame,
     uere_m: f64,
     max_hdop: f64,
+    max_range_m: f64,
     /// The newest `RMC` said valid (or none was seen).
     receiver_valid: bool,
     stats: GnssStats,
 }
 
 impl GnssDecoder {
-    pub fn new(frame: LocalFrame, uere_m: f64, max_hdop: f64) -> GnssDecoder {
+    pub fn new(frame: LocalFrame, uere_m: f64, max_hdop: f64, max_range_m: f64) -> GnssDecoder {
         GnssDecoder {
             framer: LineFramer::new(),
             frame,
             uere_m,
             max_hdop,
+            max_range_m,
             receiver_valid: true,
             stats: GnssStats::default(),
         }
@@ -81,7 +91,12 @@ impl GnssDecoder {
 
     /// The decoder `[gnss]` describes (`None` if its origin makes no frame: validate first).
     pub fn from_config(cfg: &GnssConfig) -> Option<GnssDecoder> {
-        Some(GnssDecoder::new(cfg.frame()?, cfg.uere_m, cfg.max_hdop))
+        Some(GnssDecoder::new(
+            cfg.frame()?,
+            cfg.uere_m,
+            cfg.max_hdop,
+            cfg.max_range_m,
+        ))
     }
 
     /// Feeds received bytes; `out` gets what each sentence came to, in order.
@@ -131,8 +146,13 @@ impl GnssDecoder {
                 lon_deg,
                 hdop,
             } => {
-                self.stats.fixes += 1;
                 let (x_m, y_m) = self.frame.to_local(lat_deg, lon_deg);
+                let distance_m = x_m.hypot(y_m);
+                if distance_m.is_nan() || distance_m > self.max_range_m {
+                    self.stats.out_of_range += 1;
+                    return GnssDecoded::OutOfRange { distance_m };
+                }
+                self.stats.fixes += 1;
                 GnssDecoded::Fix(LocalFix {
                     x_m,
                     y_m,
@@ -168,7 +188,7 @@ mod tests {
     use crate::gnss::nmea_fix::encode_gga;
 
     fn decoder() -> GnssDecoder {
-        GnssDecoder::new(LocalFrame::new(48.1173, 11.5167).unwrap(), 0.7, 5.0)
+        GnssDecoder::new(LocalFrame::new(48.1173, 11.5167).unwrap(), 0.7, 5.0, 5000.0)
     }
 
     fn decode_all(d: &mut GnssDecoder, bytes: &[u8]) -> Vec<GnssDecoded> {
@@ -248,6 +268,37 @@ mod tests {
             (d.stats().void, d.stats().fixes, d.stats().status),
             (1, 1, 2)
         );
+    }
+
+    #[test]
+    fn positions_beyond_the_range_are_withheld_and_counted() {
+        let mut d = decoder();
+        let frame = LocalFrame::new(48.1173, 11.5167).unwrap();
+        let (lat_in, lon_in) = frame.to_geodetic(3000.0, 3900.0); // 4.92 km
+        let (lat_out, lon_out) = frame.to_geodetic(3000.0, 4100.0); // 5.08 km
+        let text = format!(
+            "{}{}",
+            encode_gga(0.0, lat_in, lon_in, 1.0),
+            encode_gga(1.0, lat_out, lon_out, 1.0)
+        );
+        let out = decode_all(&mut d, text.as_bytes());
+        assert!(matches!(out[0], GnssDecoded::Fix(_)), "{out:?}");
+        let GnssDecoded::OutOfRange { distance_m } = out[1] else {
+            panic!("{out:?}")
+        };
+        assert!((distance_m - 5080.4).abs() < 1.0, "{distance_m}");
+        assert_eq!((d.stats().fixes, d.stats().out_of_range), (1, 1));
+
+        // The shipped placeholder origin (0, 0) against a fix in Kiel: every position refused.
+        let mut wrong = GnssDecoder::new(LocalFrame::new(0.0, 0.0).unwrap(), 0.7, 5.0, 5000.0);
+        let out = decode_all(
+            &mut wrong,
+            encode_gga(0.0, 54.3233, 10.1394, 1.0).as_bytes(),
+        );
+        let GnssDecoded::OutOfRange { distance_m } = out[0] else {
+            panic!("{out:?}")
+        };
+        assert!(distance_m > 5.0e6, "{distance_m}");
     }
 
     #[test]

@@ -9,7 +9,8 @@
 //! - A read error: warned, the port reopened. No sentence at all for `stale_timeout_ms`:
 //!   warned, the port reopened (no *fix* is normal under water and is not stale).
 //! - Sentences that give no fix (no fix, HDOP too high, receiver void): counted, and logged at
-//!   most once per second ([`NO_FIX_LOG_PERIOD`]) while they last.
+//!   most once per second ([`NO_FIX_LOG_PERIOD`]) while they last. A position beyond
+//!   `max_range_m` from the origin: counted and warned as often, naming the origin.
 //! - SIGTERM, SIGINT: exit 0 at the next read timeout.
 
 use std::io::Read;
@@ -51,6 +52,7 @@ pub fn run(prefix: &str, cfg: &GnssConfig) -> Result<GnssReport, GnssError> {
     let mut report = GnssReport::default();
     let mut decoder = decoder;
     let mut no_fix_logged: Option<Instant> = None;
+    let mut far_logged: Option<Instant> = None;
     let path = cfg.device_path.to_string_lossy().into_owned();
     let mut open_warned = false;
     'ports: while !stop_requested() {
@@ -116,6 +118,19 @@ pub fn run(prefix: &str, cfg: &GnssConfig) -> Result<GnssReport, GnssError> {
                     }
                     no_fix_logged = None;
                 }
+                GnssDecoded::OutOfRange { distance_m } => {
+                    if far_logged.is_none_or(|t| t.elapsed() >= NO_FIX_LOG_PERIOD) {
+                        tracing::warn!(
+                            "GNSS: a fix {:.1} km from the origin ({}, {}) is beyond \
+                             gnss.max_range_m = {} m and not published: is the origin right?",
+                            distance_m / 1000.0,
+                            cfg.origin_lat_deg,
+                            cfg.origin_lon_deg,
+                            cfg.max_range_m
+                        );
+                        far_logged = Some(Instant::now());
+                    }
+                }
                 GnssDecoded::NoFix | GnssDecoded::HdopTooHigh(_) | GnssDecoded::Void => {
                     if no_fix_logged.is_none_or(|t| t.elapsed() >= NO_FIX_LOG_PERIOD) {
                         tracing::info!("GNSS: no fix published ({d:?})");
@@ -149,12 +164,13 @@ pub fn run(prefix: &str, cfg: &GnssConfig) -> Result<GnssReport, GnssError> {
 /// The counters in one line.
 pub fn describe(s: &GnssStats) -> String {
     format!(
-        "{} fixes, {} without a fix, {} HDOP too high, {} void, {} checksum errors, {} malformed, \
-         {} unsupported, {} bad fields",
+        "{} fixes, {} without a fix, {} HDOP too high, {} void, {} beyond the range, \
+         {} checksum errors, {} malformed, {} unsupported, {} bad fields",
         s.fixes,
         s.no_fix,
         s.hdop_too_high,
         s.void,
+        s.out_of_range,
         s.line.checksum_errors,
         s.line.malformed,
         s.unsupported,
