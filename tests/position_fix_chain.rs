@@ -8,6 +8,7 @@
 use std::time::{Duration, Instant};
 
 use scomber_daemon::ahrs::line::sentence;
+use scomber_daemon::bus::CommandRequest;
 use scomber_daemon::bus::node::create_node;
 use scomber_daemon::bus::services::POSITION_FIX_QOS;
 use scomber_daemon::bus::{FixSource, Ipc, PositionFix, ServiceNames, TopicSubscriber};
@@ -173,6 +174,53 @@ fn the_plants_fixes_on_the_bus_are_fused_by_scomberd() {
     // with a σ well below what the dead reckoning alone would grow to.
     assert!(
         state.position_sigma_x_m < 0.3 && state.position_sigma_y_m < 0.3,
+        "{state:?}"
+    );
+    let truth = rig.last_truth.expect("truth seen");
+    assert!(
+        (state.x_m - truth.x_m).hypot(state.y_m - truth.y_m) < 1.0,
+        "estimate ({}, {}), truth ({}, {})",
+        state.x_m,
+        state.y_m,
+        truth.x_m,
+        truth.y_m
+    );
+}
+
+/// The vehicle's whole fix chain as processes: `scomber-plant hil`'s emulated receiver writes
+/// `GGA` on a pty → `scomber-gnss` → `<prefix>/position_fix` → `scomberd`. The fish swims, so a
+/// fix in the wrong place (a swapped axis, a sign, the wrong frame) would be gated out against
+/// the dead reckoning: none is, and the fused σ shows the fixes were used.
+#[test]
+fn the_plants_nmea_receiver_through_scomber_gnss_is_fused_by_scomberd() {
+    let mut rig = Rig::with_config(
+        "nmea-fixes",
+        "bus",
+        "fix_output = \"nmea\"\n[plant.position_fix]\nenabled = true\nperiod_s = 1.0\n\
+         sigma_m = 0.5\nlatency_s = 0.1\n",
+    );
+    rig.start_plant();
+    rig.start_gnss();
+    rig.start_daemon();
+    rig.command(CommandRequest::set_speed(0.5), Duration::from_secs(5));
+    rig.command(CommandRequest::set_heading(0.0), Duration::from_secs(5));
+    let commanded_ns = monotonic_ns();
+    rig.wait_truth(
+        Duration::from_secs(40),
+        "the fish 3 m from the start",
+        |t| t.stamp_ns > commanded_ns && t.x_m.hypot(t.y_m) > 3.0,
+    );
+    let moved_ns = monotonic_ns();
+    let state = rig.wait_state(
+        Duration::from_secs(10),
+        "two fixes accepted after the fish moved",
+        |s| s.stamp_ns > moved_ns + 2_000_000_000,
+    );
+    eprintln!("[nmea fixes] {state:?}");
+    assert!(state.position_fixes_accepted >= 5, "{state:?}");
+    assert_eq!(state.position_fixes_rejected, 0, "{state:?}");
+    assert!(
+        state.position_sigma_x_m < 0.5 && state.position_sigma_y_m < 0.5,
         "{state:?}"
     );
     let truth = rig.last_truth.expect("truth seen");

@@ -51,6 +51,18 @@ pub struct PlantTable {
     pub position_fix: FixModel,
     /// Where the IMU readings go: the bus, or an emulated serial AHRS on a pty.
     pub imu_output: ImuOutput,
+    /// Where the position fixes go: the bus, or an emulated NMEA GNSS receiver on a pty.
+    pub fix_output: FixOutput,
+}
+
+/// Where `hil` sends its position fixes (`plant.fix_output`; [`crate::hil::fix_out`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FixOutput {
+    /// `PositionFix`es on `<prefix>/position_fix`, published by the plant.
+    Bus,
+    /// `GGA` sentences on a pty at `gnss.device_path`, for scomber-gnss.
+    Nmea,
 }
 
 fn default_truth_rate_hz() -> f64 {
@@ -128,6 +140,9 @@ impl SimConfig {
                 }
                 Some(_) => {}
             }
+        }
+        if plant.fix_output == FixOutput::Nmea {
+            check_nmea_fix_output(&daemon, &plant).map_err(plant_error)?;
         }
         let anchor = defining_file(path, &["plant", "vehicle"], 0)
             .map_err(plant_error)?
@@ -298,7 +313,57 @@ pub const PARAMS: &[Param<PlantTable>] = &[
         meaning: "hil: `bus` publishes `ImuSample`s itself; `vectornav` (`$VNYMR`) or `nmea` (`ROT` + `HDT`) sends them as a serial AHRS on a pty at `ahrs.device_path`, for scomber-ahrs",
         get: Get::Other,
     },
+    Param {
+        key: "fix_output",
+        unit: "",
+        allowed: &[Allowed::Rule("`bus` or `nmea`")],
+        meaning: "hil: `bus` publishes the `[plant.position_fix]` fixes itself; `nmea` sends them as `GGA` from an emulated GNSS receiver on a pty at `gnss.device_path`, for scomber-gnss",
+        get: Get::Other,
+    },
 ];
+
+/// `plant.fix_output = "nmea"` needs a `[gnss]` table (the pty's path, the frame's origin, the
+/// receiver's range error) on a path of its own, and fixes whose σ is an HDOP scomber-gnss
+/// publishes (0.5 to `gnss.max_hdop`: a receiver's HDOP is rarely below 0.5).
+fn check_nmea_fix_output(daemon: &DaemonConfig, plant: &PlantTable) -> Result<(), String> {
+    let Some(gnss) = &daemon.gnss else {
+        return Err(
+            "plant.fix_output = \"nmea\" needs a [gnss] table: the emulated receiver's \
+                    pty goes to gnss.device_path, its positions are in gnss's frame"
+                .into(),
+        );
+    };
+    let taken = [
+        ("link.device_path", Some(&daemon.link.device_path)),
+        (
+            "ahrs.device_path",
+            daemon.ahrs.as_ref().map(|a| &a.device_path),
+        ),
+    ];
+    for (key, path) in taken {
+        if path == Some(&gnss.device_path) {
+            return Err(format!(
+                "gnss.device_path = {:?} is not allowed with plant.fix_output = \"nmea\": it is \
+                 {key}",
+                gnss.device_path
+            ));
+        }
+    }
+    let hdop = crate::hil::fix_out::hdop_for(plant.position_fix.sigma_m, gnss.uere_m);
+    if !(0.5..=gnss.max_hdop).contains(&hdop) {
+        return Err(format!(
+            "plant.position_fix.sigma_m = {} is out of range with plant.fix_output = \"nmea\": \
+             its HDOP at gnss.uere_m = {} would be {hdop:.2}, allowed 0.5 to gnss.max_hdop = {} \
+             (sigma_m {:.3} to {:.3} m)",
+            plant.position_fix.sigma_m,
+            gnss.uere_m,
+            gnss.max_hdop,
+            0.5 * gnss.uere_m / std::f64::consts::SQRT_2,
+            gnss.max_hdop * gnss.uere_m / std::f64::consts::SQRT_2
+        ));
+    }
+    Ok(())
+}
 
 impl PlantTable {
     /// Checks every value against [`PARAMS`]; the message names `plant.<key>`, the value and

@@ -128,6 +128,16 @@ fn bad_plant_values_name_key_value_and_range() {
             "imu_output = \"nmea\"\n[ahrs]\ndevice_path = \"/tmp/scomber-sim/ttySABER\"",
             "ahrs.device_path = \"/tmp/scomber-sim/ttySABER\" is not allowed with plant.imu_output = \"nmea\"",
         ),
+        ("fix_output = \"serial\"", "unknown variant `serial`"),
+        (
+            "fix_output = \"nmea\"\n[gnss]\ndevice_path = \"/tmp/scomber-sim/ttyAHRS\"",
+            "gnss.device_path = \"/tmp/scomber-sim/ttyAHRS\" is not allowed with plant.fix_output = \"nmea\": it is ahrs.device_path",
+        ),
+        (
+            // sigma 0.1 m at uere 0.7 m: HDOP 0.20, which no receiver reports.
+            "fix_output = \"nmea\"\n[plant.position_fix]\nsigma_m = 0.1",
+            "plant.position_fix.sigma_m = 0.1 is out of range with plant.fix_output = \"nmea\": its HDOP at gnss.uere_m = 0.7 would be 0.20",
+        ),
     ];
     for (line, needle) in cases {
         std::fs::write(

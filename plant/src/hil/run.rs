@@ -135,12 +135,14 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
     let step_ns = (cfg.plant.step_s * 1e9).round() as u64;
     let start_ns = monotonic_ns();
     let mut fix_out = if cfg.plant.position_fix.enabled {
+        let out = FixOut::open(&cfg, start_ns)?;
         tracing::info!(
-            "position fixes every {} s at {} m 1 sigma on {prefix}/position_fix",
+            "position fixes every {} s at {} m 1 sigma on {}",
             cfg.plant.position_fix.period_s,
-            cfg.plant.position_fix.sigma_m
+            cfg.plant.position_fix.sigma_m,
+            out.describe(prefix)
         );
-        Some(FixOut::open(prefix, start_ns)?)
+        Some(out)
     } else {
         None
     };
@@ -208,7 +210,7 @@ pub fn run_hil(config_path: &Path) -> Result<(), HilError> {
             && let Err(e) = sink.send(&f)
         {
             if health.publish_errors == 0 {
-                tracing::warn!("position fix publish failed: {e}");
+                tracing::warn!("position fix output failed: {e}");
             }
             health.publish_errors += 1;
         }

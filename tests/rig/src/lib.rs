@@ -190,6 +190,7 @@ pub struct Rig {
     // Processes before the bus handles: dropped (killed) first.
     pub daemon: Option<Proc>,
     pub ahrs: Option<Proc>,
+    pub gnss: Option<Proc>,
     pub plant: Option<Proc>,
     starts: u32,
     monitor: Option<MonitorBus<Ipc>>,
@@ -233,12 +234,13 @@ impl Rig {
         let text = format!(
             "include = [{sim:?}]\n\n[bus]\nprefix = {prefix:?}\n{bus_extra}\n\n[link]\ndevice_path = {device:?}\n\n\
              [encoder_files]\nfin_count_path = {fin:?}\ntail_count_path = {tail:?}\n\n\
-             [ahrs]\ndevice_path = {ahrs:?}\n\n[plant]\nimu_output = {imu_output:?}\n{extra}",
+             [ahrs]\ndevice_path = {ahrs:?}\n\n[gnss]\ndevice_path = {gnss:?}\n\n[plant]\nimu_output = {imu_output:?}\n{extra}",
             sim = configs_dir().join("sim.toml").display().to_string(),
             device = device.display().to_string(),
             fin = fin_count.display().to_string(),
             tail = tail_count.display().to_string(),
             ahrs = dir.join("ttyAHRS").display().to_string(),
+            gnss = dir.join("ttyGNSS").display().to_string(),
         );
         std::fs::write(&config, text).expect("write test config");
         // The timeouts the bounds below derive from, read back as the processes will.
@@ -256,6 +258,7 @@ impl Rig {
             tail_count,
             daemon: None,
             ahrs: None,
+            gnss: None,
             plant: None,
             starts: 0,
             monitor: None,
@@ -319,6 +322,14 @@ impl Rig {
         assert!(self.ahrs.is_none(), "scomber-ahrs already running");
         let a = self.spawn("scomber-ahrs", "scomber-ahrs", &[]);
         self.ahrs = Some(a);
+    }
+
+    /// Starts `scomber-gnss` (reading the plant's emulated receiver when `plant.fix_output` is
+    /// `nmea`).
+    pub fn start_gnss(&mut self) {
+        assert!(self.gnss.is_none(), "scomber-gnss already running");
+        let g = self.spawn("scomber-gnss", "scomber-gnss", &[]);
+        self.gnss = Some(g);
     }
 
     /// Starts `scomberd` and waits until it publishes a state with the link up.
@@ -466,6 +477,7 @@ impl Rig {
         for p in [
             self.plant.as_mut(),
             self.ahrs.as_mut(),
+            self.gnss.as_mut(),
             self.daemon.as_mut(),
         ]
         .into_iter()
@@ -484,6 +496,7 @@ impl Drop for Rig {
         // Children first (Proc::drop kills and reaps), then our bus ports, then the files.
         self.daemon.take();
         self.ahrs.take();
+        self.gnss.take();
         self.plant.take();
         self.monitor.take();
         self.truth.take();
