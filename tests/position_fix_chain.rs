@@ -11,7 +11,9 @@ use scomber_daemon::ahrs::line::sentence;
 use scomber_daemon::bus::CommandRequest;
 use scomber_daemon::bus::node::create_node;
 use scomber_daemon::bus::services::POSITION_FIX_QOS;
-use scomber_daemon::bus::{FixSource, Ipc, PositionFix, ServiceNames, TopicSubscriber};
+use scomber_daemon::bus::{
+    FixSource, Ipc, PositionFix, ServiceNames, TopicSubscriber, VehicleState,
+};
 use scomber_daemon::gnss::LocalFrame;
 use scomber_daemon::gnss::nmea_fix::encode_gga;
 use scomber_daemon::time::monotonic_ns;
@@ -169,11 +171,17 @@ fn the_plants_fixes_on_the_bus_are_fused_by_scomberd() {
         |s| s.position_fixes_accepted >= 3,
     );
     eprintln!("[fixes] {state:?}");
-    assert_eq!(state.position_fixes_rejected, 0, "{state:?}");
     // At rest at the start pose: fixes every second at 0.3 m pin the estimate near the truth,
     // with a σ well below what the dead reckoning alone would grow to.
+    assert_fused(&state, &rig, 0.3);
+}
+
+/// No fix gated out, the fused σ per axis below `fix_sigma_m` (the fixes were used), and the
+/// estimate within 1 m of the newest truth.
+fn assert_fused(state: &VehicleState, rig: &Rig, fix_sigma_m: f64) {
+    assert_eq!(state.position_fixes_rejected, 0, "{state:?}");
     assert!(
-        state.position_sigma_x_m < 0.3 && state.position_sigma_y_m < 0.3,
+        state.position_sigma_x_m < fix_sigma_m && state.position_sigma_y_m < fix_sigma_m,
         "{state:?}"
     );
     let truth = rig.last_truth.expect("truth seen");
@@ -218,18 +226,5 @@ fn the_plants_nmea_receiver_through_scomber_gnss_is_fused_by_scomberd() {
     );
     eprintln!("[nmea fixes] {state:?}");
     assert!(state.position_fixes_accepted >= 5, "{state:?}");
-    assert_eq!(state.position_fixes_rejected, 0, "{state:?}");
-    assert!(
-        state.position_sigma_x_m < 0.5 && state.position_sigma_y_m < 0.5,
-        "{state:?}"
-    );
-    let truth = rig.last_truth.expect("truth seen");
-    assert!(
-        (state.x_m - truth.x_m).hypot(state.y_m - truth.y_m) < 1.0,
-        "estimate ({}, {}), truth ({}, {})",
-        state.x_m,
-        state.y_m,
-        truth.x_m,
-        truth.y_m
-    );
+    assert_fused(&state, &rig, 0.5);
 }
