@@ -437,6 +437,53 @@ async fn stale_commands_are_not_sent() {
 }
 
 #[tokio::test]
+async fn steady_duties_handed_over_without_wake_ups_never_go_stale() {
+    for protocol in [Protocol::Packet, Protocol::Legacy] {
+        let pty = PtyDriver::start();
+        let path = link_path();
+        point(&path, &pty.slave_name);
+        let mut cfg = config(&path, protocol);
+        // The link thread's own timers longer than the staleness: only the staleness deadline
+        // itself wakes it to take the refreshed timestamp (the sender does not: unchanged).
+        cfg.keepalive_interval_ms = 200;
+        cfg.telemetry_interval_ms = 1000;
+        cfg.command_staleness_ms = 100;
+        let link = match LinkHandle::spawn(cfg) {
+            Ok(l) => l,
+            Err(e) => panic!("{protocol:?}: {e}"),
+        };
+        let cmd = Commander::start(
+            &link,
+            MotorDuties {
+                channel_1: 0.5,
+                channel_2: 0.5,
+            },
+        );
+        wait_until("driver follows the duties", || {
+            close(pty.duty(Channel::One), 0.5)
+        });
+        let running = pty.frames().len();
+        // Ten staleness periods of the same duties: never a stop.
+        std::thread::sleep(Duration::from_millis(1000));
+        let frames = pty.frames();
+        assert!(
+            last_motor_values(&frames[running..])
+                .iter()
+                .all(|v| v.is_none_or(|v| v != 0.0)),
+            "{protocol:?}: a stop went out while the duties were handed over"
+        );
+        assert!(close(pty.duty(Channel::One), 0.5), "{protocol:?}");
+        // The sender falls silent: the command goes stale and the link sends stop.
+        cmd.stop();
+        wait_until("stop after the sender fell silent", || {
+            last_motor_values(&pty.frames()) == [Some(0.0), Some(0.0)]
+        });
+        assert!(link.shutdown().await.is_ok());
+        let _ = std::fs::remove_file(&path);
+    }
+}
+
+#[tokio::test]
 async fn shutdown_with_no_device_reports_that_stop_was_not_written() {
     let path = link_path();
     let link = match LinkHandle::spawn(config(&path, Protocol::Packet)) {

@@ -1,16 +1,39 @@
 //! Encoder counts from the Linux generic counter interface
 //! (`/sys/bus/counter/devices/counterN/countM/count`: one decimal integer).
 //!
-//! The file is opened, read and closed on every control tick (three syscalls, no allocation):
-//! a kept-open handle would go on reading a replaced file forever (a driver reload, or the
-//! simulated plant's atomic rename), which would look like a frozen encoder. A read or parse
-//! failure is returned as an error; the caller turns it into an encoder read fault. The file
-//! is opened non-blocking and must be a regular file (sysfs attributes are): a FIFO or a device
-//! at the path is a read fault at once, never a control thread blocked in `open` or `read`.
+//! The reader keeps the file open and reads it from offset 0 each control tick (`pread`: one
+//! system call, no allocation), as sysfs attributes are meant to be read (each read at offset 0
+//! asks the driver again). Every [`CHECK_EVERY`]th read it also `stat`s the path: if the path
+//! now names another file (a driver reload, a writer that replaces the file by rename) or none,
+//! the old handle is closed and the path opened again (or the read fails: a missing file is a
+//! read fault). Any read or parse failure also closes the handle, so the next read opens the
+//! path afresh. The file is opened non-blocking and must be a regular file (sysfs attributes
+//! are): a FIFO or a device at the path is a read fault at once, never a control thread
+//! blocked in `open` or `read`. The caller turns an error into an encoder read fault.
+//!
+//! A count that differs from the previous one is read again and taken only when two reads in a
+//! row agree ([`agreed_count`]): a file written in place (the emulated counters,
+//! [`CountFile`]) can be read half-way through a write, which would mix the digits of two
+//! counts; a sysfs read never is, and a second read there costs one system call per changed
+//! count.
+//!
+//! The emulators write the count in place ([`CountFile`]: a fixed-width record, same inode)
+//! rather than by rename: a kept-open reader of a renamed-over file would hold the last
+//! reference to the replaced inode, and its close (on the control thread) would pay the inode's
+//! eviction.
 
-use std::io;
-use std::os::unix::fs::FileExt;
+use std::fs::File;
+use std::io::{self, Write};
+use std::os::unix::fs::{FileExt, MetadataExt};
 use std::path::{Path, PathBuf};
+
+/// How often (in reads, i.e. control ticks) the reader checks that the path still names the
+/// file it holds open: 10, i.e. every 100 ms at 100 Hz. A replaced or removed file is noticed
+/// within this many reads.
+pub const CHECK_EVERY: u32 = 10;
+
+/// Most reads [`agreed_count`] makes of a changing count before it gives up.
+pub const MAX_READS: usize = 4;
 
 /// Why a count could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -23,11 +46,30 @@ pub enum EncoderFileError {
     Parse { path: PathBuf, text: String },
 }
 
+/// The open file and which file it is.
+#[derive(Debug)]
+struct Held {
+    file: File,
+    dev: u64,
+    ino: u64,
+}
+
 /// One counter channel's `count` file.
 #[derive(Debug)]
 pub struct EncoderFile {
     path: PathBuf,
     buffer: [u8; 32],
+    held: Option<Held>,
+    /// Reads since the path was last checked.
+    reads_since_check: u32,
+    /// The last count read, if the last read succeeded.
+    last: Option<i64>,
+}
+
+/// What one read of the file gave: its bytes, parsed or not.
+enum Reading {
+    Count(i64),
+    Junk,
 }
 
 impl EncoderFile {
@@ -37,6 +79,9 @@ impl EncoderFile {
         EncoderFile {
             path: path.as_ref().to_path_buf(),
             buffer: [0; 32],
+            held: None,
+            reads_since_check: 0,
+            last: None,
         }
     }
 
@@ -46,6 +91,62 @@ impl EncoderFile {
 
     /// Reads the current count.
     pub fn read_count(&mut self) -> Result<i64, EncoderFileError> {
+        let result = self.read_held();
+        match result {
+            Ok(count) => self.last = Some(count),
+            Err(_) => {
+                self.held = None;
+                self.last = None;
+            }
+        }
+        result
+    }
+
+    fn read_held(&mut self) -> Result<i64, EncoderFileError> {
+        if self.held.is_some() && self.reads_since_check >= CHECK_EVERY {
+            self.reads_since_check = 0;
+            let same = std::fs::metadata(&self.path).is_ok_and(|m| {
+                self.held
+                    .as_ref()
+                    .is_some_and(|h| (m.dev(), m.ino()) == (h.dev, h.ino))
+            });
+            if !same {
+                self.held = None;
+            }
+        }
+        let held = match self.held.as_ref() {
+            Some(held) => held,
+            None => {
+                let held = self.open()?;
+                self.reads_since_check = 0;
+                self.held.insert(held)
+            }
+        };
+        self.reads_since_check += 1;
+        let buffer = &mut self.buffer;
+        let mut n = 0;
+        let agreed = agreed_count(self.last, || {
+            n = held.file.read_at(buffer, 0)?;
+            Ok(parse_count(&buffer[..n]).map_or(Reading::Junk, Reading::Count))
+        });
+        match agreed {
+            Ok(Some(count)) => Ok(count),
+            Ok(None) => Err(EncoderFileError::Parse {
+                path: self.path.clone(),
+                text: String::from_utf8_lossy(&self.buffer[..n]).into_owned(),
+            }),
+            Err(source) => Err(self.read_error(source)),
+        }
+    }
+
+    fn read_error(&self, source: io::Error) -> EncoderFileError {
+        EncoderFileError::Read {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    fn open(&self) -> Result<Held, EncoderFileError> {
         use std::os::unix::fs::OpenOptionsExt;
         let file = std::fs::OpenOptions::new()
             .read(true)
@@ -55,30 +156,49 @@ impl EncoderFile {
                 path: self.path.clone(),
                 source,
             })?;
-        let regular = file.metadata().map(|m| m.is_file());
-        if !matches!(regular, Ok(true)) {
-            return Err(EncoderFileError::Read {
-                path: self.path.clone(),
-                source: regular.err().unwrap_or_else(|| {
-                    io::Error::new(io::ErrorKind::InvalidInput, "not a regular file")
-                }),
-            });
+        match file.metadata() {
+            Ok(m) if m.is_file() => Ok(Held {
+                dev: m.dev(),
+                ino: m.ino(),
+                file,
+            }),
+            Ok(_) => Err(self.read_error(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "not a regular file",
+            ))),
+            Err(e) => Err(self.read_error(e)),
         }
-        let n = file
-            .read_at(&mut self.buffer, 0)
-            .map_err(|source| EncoderFileError::Read {
-                path: self.path.clone(),
-                source,
-            })?;
-        parse_count(&self.buffer[..n]).ok_or_else(|| EncoderFileError::Parse {
-            path: self.path.clone(),
-            text: String::from_utf8_lossy(&self.buffer[..n]).into_owned(),
-        })
     }
 }
 
-/// Parses the counter interface's text: optional sign, decimal digits, optional trailing
-/// newline/whitespace. Anything else (empty, overflow, junk) is `None`.
+/// The count from reads of a file that may be written while it is read: the first read if it
+/// repeats `last` (the count before), else the first count two reads in a row agree on.
+/// `Ok(None)`: two reads in a row were not a count (junk in the file). An error of `read` is
+/// returned at once; [`MAX_READS`] reads without agreement are an error too.
+fn agreed_count(
+    last: Option<i64>,
+    mut read: impl FnMut() -> io::Result<Reading>,
+) -> io::Result<Option<i64>> {
+    let mut previous: Option<Option<i64>> = None;
+    for _ in 0..MAX_READS {
+        let now = match read()? {
+            Reading::Count(c) if Some(c) == last => return Ok(Some(c)),
+            Reading::Count(c) => Some(c),
+            Reading::Junk => None,
+        };
+        if previous == Some(now) {
+            return Ok(now);
+        }
+        previous = Some(now);
+    }
+    Err(io::Error::other(format!(
+        "the count changed between each of {MAX_READS} reads"
+    )))
+}
+
+/// Parses the counter interface's text: optional sign, decimal digits, optional leading and
+/// trailing whitespace (the emulators' fixed-width record pads with spaces). Anything else
+/// (empty, overflow, junk) is `None`.
 pub fn parse_count(bytes: &[u8]) -> Option<i64> {
     let text = std::str::from_utf8(bytes).ok()?.trim();
     if text.is_empty() {
@@ -87,13 +207,44 @@ pub fn parse_count(bytes: &[u8]) -> Option<i64> {
     text.parse::<i64>().ok()
 }
 
-/// Writes a count the way the kernel presents it (used by the simulated plant's emulated
-/// counters). Writes to a temporary file in the same directory and renames it over the target,
-/// so a concurrent reader never sees a half-written number.
-pub fn write_count_atomically(path: &Path, count: i64) -> io::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, format!("{count}\n"))?;
-    std::fs::rename(&tmp, path)
+/// Bytes of the emulators' count record: an `i64` right-aligned in 20 characters and a newline.
+pub const RECORD_LEN: usize = 21;
+
+/// The writing side of an emulated counter file (the simulated plant's, the bench's, the test
+/// rig's): the count written in place, as a fixed-width record at offset 0 (one `pwrite`), so
+/// the file keeps its inode like a sysfs attribute and a kept-open reader sees every count.
+#[derive(Debug)]
+pub struct CountFile {
+    file: File,
+}
+
+impl CountFile {
+    /// Opens (creating) the file at `path` for writing, without truncating it: a reader never
+    /// sees it empty. A longer file (not a record) is cut to a record's length.
+    pub fn open(path: &Path) -> io::Result<CountFile> {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path)?;
+        if file.metadata()?.len() > RECORD_LEN as u64 {
+            file.set_len(RECORD_LEN as u64)?;
+        }
+        Ok(CountFile { file })
+    }
+
+    /// Writes `count` over the record (one `pwrite`).
+    pub fn write(&self, count: i64) -> io::Result<()> {
+        let mut record = [b' '; RECORD_LEN];
+        writeln!(&mut record[..], "{count:>20}")?;
+        self.file.write_all_at(&record, 0)
+    }
+}
+
+/// Writes `count` in place at `path` (opening, creating if missing, and closing it):
+/// [`CountFile`] for one write.
+pub fn write_count(path: &Path, count: i64) -> io::Result<()> {
+    CountFile::open(path)?.write(count)
 }
 
 #[cfg(test)]
@@ -105,6 +256,7 @@ mod tests {
         assert_eq!(parse_count(b"12345\n"), Some(12345));
         assert_eq!(parse_count(b"-7\n"), Some(-7));
         assert_eq!(parse_count(b"0"), Some(0));
+        assert_eq!(parse_count(b"                 -42\n"), Some(-42));
         assert_eq!(parse_count(b""), None);
         assert_eq!(parse_count(b"\n"), None);
         assert_eq!(parse_count(b"12a\n"), None);
@@ -134,7 +286,7 @@ mod tests {
     }
 
     #[test]
-    fn reads_rewritten_counts_and_survives_the_file_vanishing() {
+    fn reads_counts_written_in_place_and_follows_a_replaced_or_removed_file() {
         let dir = std::env::temp_dir().join(format!("scomber-enc-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("count");
@@ -143,23 +295,93 @@ mod tests {
             enc.read_count(),
             Err(EncoderFileError::Open { .. })
         ));
-        write_count_atomically(&path, 42).unwrap();
+        write_count(&path, 42).unwrap();
         assert_eq!(enc.read_count().unwrap(), 42);
-        // The rename replaces the inode; the reader must see the new file's count.
-        write_count_atomically(&path, -1000).unwrap();
+        // In place: the held file shows the new count at the next read.
+        write_count(&path, -1000).unwrap();
         assert_eq!(enc.read_count().unwrap(), -1000);
         std::fs::write(&path, "garbage\n").unwrap();
         assert!(matches!(
             enc.read_count(),
             Err(EncoderFileError::Parse { .. })
         ));
-        std::fs::write(&path, "78\n").unwrap();
+        write_count(&path, 78).unwrap();
         assert_eq!(enc.read_count().unwrap(), 78);
+        // Replaced by rename: the held file is read until the path check, then the new one.
+        let tmp = dir.join("count.tmp");
+        std::fs::write(&tmp, "5\n").unwrap();
+        std::fs::rename(&tmp, &path).unwrap();
+        assert_eq!(enc.read_count().unwrap(), 78, "the file is kept open");
+        let reads: Vec<i64> = (0..CHECK_EVERY)
+            .map(|_| enc.read_count().unwrap())
+            .collect();
+        assert_eq!(reads.last(), Some(&5), "{reads:?}");
+        // Removed: a read fault within CHECK_EVERY reads, and it stays one.
         std::fs::remove_file(&path).unwrap();
+        let failed = (0..=CHECK_EVERY).position(|_| enc.read_count().is_err());
+        assert!(failed.is_some(), "a removed file must become a read fault");
         assert!(matches!(
             enc.read_count(),
             Err(EncoderFileError::Open { .. })
         ));
+        write_count(&path, 9).unwrap();
+        assert_eq!(enc.read_count().unwrap(), 9);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_written_record_is_fixed_width_in_place_and_cuts_a_longer_file() {
+        let dir = std::env::temp_dir().join(format!("scomber-rec-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("count");
+        std::fs::write(&path, "x".repeat(100)).unwrap();
+        let ino = std::fs::metadata(&path).unwrap().ino();
+        let file = CountFile::open(&path).unwrap();
+        for count in [0, -5, i64::MIN, i64::MAX, 123] {
+            file.write(count).unwrap();
+            let bytes = std::fs::read(&path).unwrap();
+            assert_eq!(bytes.len(), RECORD_LEN, "{count}");
+            assert_eq!(parse_count(&bytes), Some(count));
+        }
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            format!("{:>20}\n", 123)
+        );
+        assert_eq!(std::fs::metadata(&path).unwrap().ino(), ino, "same inode");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Reads scripted for [`agreed_count`]: `Some(c)` a count, `None` junk; how many were made.
+    fn agree(last: Option<i64>, script: &[Option<i64>]) -> (io::Result<Option<i64>>, usize) {
+        let mut made = 0;
+        let result = agreed_count(last, || {
+            let r = script[made];
+            made += 1;
+            Ok(r.map_or(Reading::Junk, Reading::Count))
+        });
+        (result, made)
+    }
+
+    #[test]
+    fn a_changed_count_is_taken_only_when_two_reads_agree() {
+        // Unchanged: one read.
+        assert_eq!(agree(Some(7), &[Some(7)]).0.unwrap(), Some(7));
+        assert_eq!(agree(Some(7), &[Some(7)]).1, 1);
+        // Changed: read again; a read mixing two counts' digits is not taken.
+        let (r, made) = agree(Some(1999), &[Some(2999), Some(2000), Some(2000)]);
+        assert_eq!((r.unwrap(), made), (Some(2000), 3));
+        let (r, made) = agree(None, &[None, Some(12), Some(12)]);
+        assert_eq!((r.unwrap(), made), (Some(12), 3));
+        // The count before, read back after a junk read: taken at once.
+        assert_eq!(agree(Some(3), &[None, Some(3)]).0.unwrap(), Some(3));
+        // Junk twice: junk (a parse error for the caller).
+        assert_eq!(agree(Some(3), &[None, None]).0.unwrap(), None);
+        // Never agreeing: an error after MAX_READS reads.
+        let (r, made) = agree(None, &[Some(1), Some(2), Some(3), Some(4)]);
+        assert!(r.is_err());
+        assert_eq!(made, MAX_READS);
+        // A failed read fails at once.
+        let r = agreed_count(None, || Err(io::Error::other("gone")));
+        assert!(r.is_err());
     }
 }

@@ -3,8 +3,10 @@
 //! (`"imu_event"`; a tick without a sample: its deadline), as
 //! [`crate::service::wake::EventSchedule`] says. The control thread logs which at start.
 //!
-//! A fixed ring of the last [`WINDOW`] lateness samples; percentiles are computed on a stack copy
-//! with a selection (no allocation), so the statistics can be taken inside the real-time loop.
+//! A fixed ring of the last [`WINDOW`] lateness samples and the same samples kept sorted: each
+//! tick moves the oldest sample out of the sorted copy and the new one in (two binary searches
+//! and two shifts of at most the window, no allocation), so a summary — taken with every
+//! published state — is three look-ups instead of two selections over a copy of the window.
 
 /// Number of ticks the percentiles are taken over (10.24 s at 100 Hz).
 pub const WINDOW: usize = 1024;
@@ -13,6 +15,8 @@ pub const WINDOW: usize = 1024;
 #[derive(Debug, Clone)]
 pub struct LoopStats {
     lateness_ns: [u32; WINDOW],
+    /// `lateness_ns[..filled]`'s values, ascending.
+    sorted_ns: [u32; WINDOW],
     next: usize,
     filled: usize,
     /// Ticks run since start.
@@ -35,6 +39,7 @@ impl Default for LoopStats {
     fn default() -> Self {
         LoopStats {
             lateness_ns: [0; WINDOW],
+            sorted_ns: [0; WINDOW],
             next: 0,
             filled: 0,
             ticks: 0,
@@ -48,9 +53,22 @@ impl LoopStats {
     /// Records one tick that started `lateness_ns` after its reference, for a loop of
     /// `period_ns`.
     pub fn record(&mut self, lateness_ns: u64, period_ns: u64) {
-        self.lateness_ns[self.next] = lateness_ns.min(u32::MAX as u64) as u32;
+        let sample = lateness_ns.min(u32::MAX as u64) as u32;
+        if self.filled == WINDOW {
+            // The oldest sample leaves the sorted copy (any of its equal values will do).
+            let oldest = self.lateness_ns[self.next];
+            let sorted = &mut self.sorted_ns[..self.filled];
+            let at = sorted.partition_point(|&v| v < oldest);
+            sorted.copy_within(at + 1.., at);
+            self.filled -= 1;
+        }
+        let sorted = &mut self.sorted_ns[..=self.filled];
+        let at = sorted[..self.filled].partition_point(|&v| v <= sample);
+        sorted.copy_within(at..self.filled, at + 1);
+        sorted[at] = sample;
+        self.filled += 1;
+        self.lateness_ns[self.next] = sample;
         self.next = (self.next + 1) % WINDOW;
-        self.filled = (self.filled + 1).min(WINDOW);
         self.ticks += 1;
         if lateness_ns > period_ns {
             self.overruns += 1;
@@ -63,18 +81,12 @@ impl LoopStats {
         if self.filled == 0 {
             return LatenessSummary::default();
         }
-        let mut copy = self.lateness_ns;
-        let samples = &mut copy[..self.filled];
-        let rank = |q: f64| ((samples.len() - 1) as f64 * q).round() as usize;
-        let p50_index = rank(0.5);
-        let p99_index = rank(0.99);
-        let p50 = *samples.select_nth_unstable(p50_index).1;
-        let p99 = *samples.select_nth_unstable(p99_index).1;
-        let max = samples.iter().copied().max().unwrap_or(0);
+        let sorted = &self.sorted_ns[..self.filled];
+        let rank = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
         LatenessSummary {
-            p50_ns: p50,
-            p99_ns: p99,
-            window_max_ns: max,
+            p50_ns: rank(0.5),
+            p99_ns: rank(0.99),
+            window_max_ns: sorted[sorted.len() - 1],
         }
     }
 }
@@ -98,6 +110,44 @@ mod tests {
         s.record(20_000_000, 10_000_000);
         assert_eq!(s.overruns, 1);
         assert_eq!(s.max_lateness_ns, 20_000_000);
+    }
+
+    /// The summary by selection over the window's samples (nearest rank).
+    fn selected(samples: &[u32]) -> LatenessSummary {
+        let mut copy = samples.to_vec();
+        copy.sort_unstable();
+        let rank = |q: f64| copy[((copy.len() - 1) as f64 * q).round() as usize];
+        LatenessSummary {
+            p50_ns: rank(0.5),
+            p99_ns: rank(0.99),
+            window_max_ns: copy[copy.len() - 1],
+        }
+    }
+
+    #[test]
+    fn the_sorted_window_gives_the_percentiles_of_the_last_window_of_samples() {
+        let mut s = LoopStats::default();
+        let mut all = Vec::new();
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        for i in 0..3 * WINDOW + 17 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            // Many repeats (a coarse clock) and a long tail, beyond u32 now and then.
+            let v = match x % 10 {
+                0 => x % 20_000_000,
+                9 if i % 97 == 0 => u64::MAX,
+                _ => (x % 50) * 1000,
+            };
+            s.record(v, 10_000_000);
+            all.push(v.min(u64::from(u32::MAX)) as u32);
+            if i % 61 == 0 || i + 1 == WINDOW {
+                let window = &all[all.len().saturating_sub(WINDOW)..];
+                assert_eq!(s.summary(), selected(window), "after {} samples", i + 1);
+            }
+        }
+        let window = &all[all.len() - WINDOW..];
+        assert_eq!(s.summary(), selected(window));
     }
 
     #[test]

@@ -1,18 +1,20 @@
 //! The emulated encoder counters: one `count` file per channel, laid out like the Linux generic
-//! counter interface (`.../counter0/count0/count`, one decimal integer and a newline), rewritten
-//! atomically (write + rename, [`write_count_atomically`]) so the daemon never reads half a
-//! number. Dropping [`CounterFiles`] removes the files and any directories it created, so to
-//! the daemon the encoders vanish with the plant.
+//! counter interface (`.../counter0/count0/count`, one decimal integer and a newline), each kept
+//! open and rewritten in place like a sysfs attribute ([`CountFile`]: a fixed-width record, one
+//! `pwrite`, the same inode), so the daemon can keep its handle open; it reads a changed count
+//! twice, so a read half-way through a write is never taken
+//! ([`scomber_daemon::service::encoder_file`]). Dropping [`CounterFiles`] removes the files and
+//! any directories it created, so to the daemon the encoders vanish with the plant.
 //!
-//! The plant replaces and removes only what it owns: a path (or its `<stem>.tmp` sibling) that
-//! already exists is taken over only if it is a regular file holding nothing but a count (what
-//! a plant writes, e.g. left by a crashed run); anything else is a start-up error, never
-//! overwritten. On exit a file is removed only if it still holds a count.
+//! The plant writes and removes only what it owns: a path that already exists is taken over
+//! only if it is a regular file holding nothing but a count (what a plant writes, e.g. left by
+//! a crashed run); anything else is a start-up error, never overwritten. On exit a file is
+//! removed only if it still holds a count.
 //!
 //! [`CounterWriter`] does the writing on its own thread at `plant.counter_write_hz`, from the
 //! latest counts the real-time loop stores in atomics: file I/O can block (on ext4 mounted with
-//! `discard`, replacing a file's inode waits for the discard, ~100 ms measured) and must never
-//! stall the physics.
+//! `discard`, replacing a file's inode waited for the discard, ~100 ms measured, when the files
+//! were replaced by rename) and must never stall the physics.
 
 use std::io;
 use std::path::{Path, PathBuf};
@@ -22,13 +24,15 @@ use std::thread::JoinHandle;
 
 use scomber_daemon::time::{monotonic_ns, sleep_until_ns};
 
-use scomber_daemon::service::encoder_file::write_count_atomically;
+use scomber_daemon::service::encoder_file::CountFile;
 
 /// The two emulated `count` files.
 #[derive(Debug)]
 pub struct CounterFiles {
     fin: PathBuf,
     tail: PathBuf,
+    /// The two files, held open (`None` until created).
+    handles: Option<[CountFile; 2]>,
     /// Directories this process created, deepest first.
     created_dirs: Vec<PathBuf>,
 }
@@ -45,23 +49,22 @@ impl CounterFiles {
                 ),
             ));
         }
-        for path in [fin, tail] {
-            for p in [path.to_path_buf(), path.with_extension("tmp")] {
-                if !may_replace(&p)? {
-                    return Err(io::Error::new(
-                        io::ErrorKind::AlreadyExists,
-                        format!(
-                            "{} exists and is not a counter file a plant wrote; refusing to \
-                             replace it (point encoder_files.* elsewhere)",
-                            p.display()
-                        ),
-                    ));
-                }
+        for p in [fin, tail] {
+            if !may_replace(p)? {
+                return Err(io::Error::new(
+                    io::ErrorKind::AlreadyExists,
+                    format!(
+                        "{} exists and is not a counter file a plant wrote; refusing to \
+                         replace it (point encoder_files.* elsewhere)",
+                        p.display()
+                    ),
+                ));
             }
         }
         let mut files = CounterFiles {
             fin: fin.to_path_buf(),
             tail: tail.to_path_buf(),
+            handles: None,
             created_dirs: Vec::new(),
         };
         for path in [fin, tail] {
@@ -69,6 +72,7 @@ impl CounterFiles {
                 files.create_dirs(parent)?;
             }
         }
+        files.handles = Some([CountFile::open(fin)?, CountFile::open(tail)?]);
         files.write(0, 0)?;
         Ok(files)
     }
@@ -95,10 +99,13 @@ impl CounterFiles {
         Ok(())
     }
 
-    /// Rewrites both counts.
+    /// Rewrites both counts (one `pwrite` each).
     pub fn write(&self, fin_count: i64, tail_count: i64) -> io::Result<()> {
-        write_count_atomically(&self.fin, fin_count)?;
-        write_count_atomically(&self.tail, tail_count)
+        let Some([fin, tail]) = &self.handles else {
+            return Err(io::Error::other("counter files not created"));
+        };
+        fin.write(fin_count)?;
+        tail.write(tail_count)
     }
 
     pub fn fin_path(&self) -> &Path {
@@ -125,11 +132,10 @@ fn may_replace(path: &Path) -> io::Result<bool> {
 
 impl Drop for CounterFiles {
     fn drop(&mut self) {
-        for path in [&self.fin, &self.tail] {
-            for p in [path.to_path_buf(), path.with_extension("tmp")] {
-                if std::fs::symlink_metadata(&p).is_ok() && may_replace(&p).unwrap_or(false) {
-                    let _ = std::fs::remove_file(&p);
-                }
+        self.handles = None;
+        for p in [&self.fin, &self.tail] {
+            if std::fs::symlink_metadata(p).is_ok() && may_replace(p).unwrap_or(false) {
+                let _ = std::fs::remove_file(p);
             }
         }
         for dir in &self.created_dirs {
@@ -241,6 +247,12 @@ impl Drop for CounterWriter {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use scomber_daemon::service::encoder_file::parse_count;
+
+    /// The count a file holds (`None`: missing or not a count).
+    fn count_in(path: &Path) -> Option<i64> {
+        std::fs::read(path).ok().and_then(|b| parse_count(&b))
+    }
 
     #[test]
     fn files_are_created_rewritten_and_removed_with_their_directories() {
@@ -248,10 +260,13 @@ mod tests {
         let fin = root.join("counter0/count0/count");
         let tail = root.join("counter0/count1/count");
         let files = CounterFiles::create(&fin, &tail).unwrap();
-        assert_eq!(std::fs::read_to_string(&fin).unwrap(), "0\n");
+        assert_eq!(count_in(&fin), Some(0));
+        let ino = |p: &Path| std::os::unix::fs::MetadataExt::ino(&std::fs::metadata(p).unwrap());
+        let (fin_ino, tail_ino) = (ino(&fin), ino(&tail));
         files.write(1234, -5).unwrap();
-        assert_eq!(std::fs::read_to_string(&fin).unwrap(), "1234\n");
-        assert_eq!(std::fs::read_to_string(&tail).unwrap(), "-5\n");
+        assert_eq!((count_in(&fin), count_in(&tail)), (Some(1234), Some(-5)));
+        // Written in place, like a sysfs attribute: a reader's open handle stays valid.
+        assert_eq!((ino(&fin), ino(&tail)), (fin_ino, tail_ino));
         drop(files);
         assert!(!fin.exists() && !tail.exists());
         assert!(!root.exists(), "created directories are removed");
@@ -265,20 +280,15 @@ mod tests {
         let fin = root.join("fin");
         let tail = root.join("tail");
         let precious = "do not lose this\n";
-        for victim in [fin.clone(), fin.with_extension("tmp")] {
-            let _ = std::fs::remove_file(&fin);
-            let _ = std::fs::remove_file(fin.with_extension("tmp"));
-            std::fs::write(&victim, precious).unwrap();
-            let err = CounterFiles::create(&fin, &tail).unwrap_err();
-            assert_eq!(err.kind(), io::ErrorKind::AlreadyExists, "{err}");
-            assert_eq!(std::fs::read_to_string(&victim).unwrap(), precious);
-            assert!(!tail.exists(), "nothing created after the refusal");
-        }
+        std::fs::write(&fin, precious).unwrap();
+        let err = CounterFiles::create(&fin, &tail).unwrap_err();
+        assert_eq!(err.kind(), io::ErrorKind::AlreadyExists, "{err}");
+        assert_eq!(std::fs::read_to_string(&fin).unwrap(), precious);
+        assert!(!tail.exists(), "nothing created after the refusal");
         // A count left by a crashed plant is taken over and cleaned up.
-        let _ = std::fs::remove_file(fin.with_extension("tmp"));
         std::fs::write(&fin, "42\n").unwrap();
         let files = CounterFiles::create(&fin, &tail).unwrap();
-        assert_eq!(std::fs::read_to_string(&fin).unwrap(), "0\n");
+        assert_eq!(count_in(&fin), Some(0));
         // Replaced behind the plant's back by someone's file: left alone on exit.
         std::fs::write(&tail, precious).unwrap();
         drop(files);
@@ -294,20 +304,17 @@ mod tests {
         let tail = root.join("count1/count");
         let writer = CounterWriter::start(&fin, &tail, 200.0).unwrap();
         writer.update(77, -3);
-        let mut seen = (String::new(), String::new());
+        let mut seen = (None, None);
         for _ in 0..500 {
             // The two files are written one after the other, and the write is counted after
             // both: wait for the files and the count.
-            seen = (
-                std::fs::read_to_string(&fin).unwrap_or_default(),
-                std::fs::read_to_string(&tail).unwrap_or_default(),
-            );
-            if seen.0 == "77\n" && seen.1 == "-3\n" && writer.stats().0 >= 1 {
+            seen = (count_in(&fin), count_in(&tail));
+            if seen == (Some(77), Some(-3)) && writer.stats().0 >= 1 {
                 break;
             }
             std::thread::sleep(std::time::Duration::from_millis(2));
         }
-        assert_eq!(seen, ("77\n".to_string(), "-3\n".to_string()));
+        assert_eq!(seen, (Some(77), Some(-3)));
         assert!(writer.stats().0 >= 1);
         drop(writer);
         assert!(!fin.exists() && !root.exists());

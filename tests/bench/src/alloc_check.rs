@@ -21,7 +21,7 @@ use scomber_daemon::sabertooth::MotorDuties;
 use scomber_daemon::service::bus_world::BusWorld;
 use scomber_daemon::service::config::DaemonConfig;
 use scomber_daemon::service::control_thread::ControlLoop;
-use scomber_daemon::service::encoder_file::{EncoderFile, write_count_atomically};
+use scomber_daemon::service::encoder_file::{EncoderFile, write_count};
 use scomber_daemon::service::rt_alloc;
 use scomber_daemon::vocabulary::Mode;
 
@@ -66,9 +66,8 @@ pub fn measure(ticks: usize) -> Result<(u64, u64), String> {
         // The plant's part, outside the counted window.
         fin += duties.0 * m.fin_hz_per_duty * m.fin_counts_per_rev * 0.01;
         tail += duties.1 * m.tail_hz_per_duty * m.tail_counts_per_rev * 0.01;
-        write_count_atomically(&paths.fin_count, fin.round() as i64).map_err(|e| e.to_string())?;
-        write_count_atomically(&paths.tail_count, tail.round() as i64)
-            .map_err(|e| e.to_string())?;
+        write_count(&paths.fin_count, fin.round() as i64).map_err(|e| e.to_string())?;
+        write_count(&paths.tail_count, tail.round() as i64).map_err(|e| e.to_string())?;
         // A weave the IMU checks accept; the fin reverses every half period (3 s).
         let (heading, rate) = super::weave::at(k as f64 * TICK_NS as f64 * 1e-9);
         imu.publish(&ImuSample::new(now, heading, rate, true))
@@ -130,7 +129,7 @@ pub fn breakdown(calls: usize) -> Result<String, String> {
     let dir = TempDir::new("alloc-parts").map_err(|e| e.to_string())?;
     let paths = super::daemon::write_config(dir.path(), "parts", |_| {})?;
     let cfg = DaemonConfig::load(&paths.config).map_err(|e| e.to_string())?;
-    write_count_atomically(&paths.fin_count, 42).map_err(|e| e.to_string())?;
+    write_count(&paths.fin_count, 42).map_err(|e| e.to_string())?;
     let mut bus =
         DaemonBus::<Ipc>::open(&paths.prefix, "parts-daemon").map_err(|e| e.to_string())?;
     let mut imu =

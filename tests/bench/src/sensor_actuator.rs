@@ -46,7 +46,7 @@ use scomber_daemon::sabertooth::packet::{SetCommand, SetKind};
 use scomber_daemon::sabertooth::scaling::duty_to_motor_value;
 use scomber_daemon::sabertooth::types::{Channel, Target};
 use scomber_daemon::sabertooth::{DriverConfig, Frame};
-use scomber_daemon::service::encoder_file::write_count_atomically;
+use scomber_daemon::service::encoder_file::write_count;
 use scomber_daemon::time::sleep_until_ns;
 use scomber_daemon::vocabulary::{Fault, LinkState, Mode};
 
@@ -304,8 +304,8 @@ fn play(
         if now >= next_counts {
             next_counts = now + 2_000_000;
             let [fin_count, tail_count] = hw.counts();
-            write_count_atomically(&paths.fin_count, fin_count)
-                .and_then(|()| write_count_atomically(&paths.tail_count, tail_count))
+            write_count(&paths.fin_count, fin_count)
+                .and_then(|()| write_count(&paths.tail_count, tail_count))
                 .map_err(|e| format!("counter files: {e}"))?;
         }
         if now >= next_imu {

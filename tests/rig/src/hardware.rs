@@ -21,7 +21,7 @@ use scomber_daemon::sabertooth::DriverConfig;
 use scomber_daemon::sabertooth::frame::Frame;
 use scomber_daemon::sabertooth::packet::{SetCommand, SetKind};
 use scomber_daemon::sabertooth::types::{Channel, Target};
-use scomber_daemon::service::encoder_file::write_count_atomically;
+use scomber_daemon::service::encoder_file::write_count;
 use scomber_daemon::time::monotonic_ns;
 use scomber_plant::hil::pty::EmulatedPort;
 use scomber_plant::ideal_hardware::{IdealHardware, IdealMotors};
@@ -212,7 +212,7 @@ fn motor_value(frame: &Frame) -> Option<(u8, i16)> {
 
 fn write_file(path: &std::path::Path, what: CounterFile, count: i64) -> Result<(), String> {
     let r = match what {
-        CounterFile::Count => write_count_atomically(path, count),
+        CounterFile::Count => write_count(path, count),
         CounterFile::Missing => match std::fs::remove_file(path) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
             _ => Ok(()),

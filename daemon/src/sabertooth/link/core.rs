@@ -79,6 +79,25 @@ pub fn sanitize(duties: MotorDuties) -> (MotorDuties, Option<DutyError>) {
     (clamped, err)
 }
 
+/// The motor values the frames for `duties` carry under `protocol`, per channel (packet: the
+/// ±2047 value; legacy: the speed, negative and offset by one backwards, so forward 0 and
+/// backward 0 differ as their frames do); `None` if [`sanitize`] would change or refuse the
+/// duties. Equal values mean equal motor frames: the shell hands duties to the link thread at
+/// once only when these change ([`super::shell::DutySender`]).
+pub fn motor_values(protocol: Protocol, duties: MotorDuties) -> Option<[i16; 2]> {
+    if sanitize(duties).1.is_some() {
+        return None;
+    }
+    let value = |duty: f64| match protocol.framing() {
+        Some(_) => scaling::duty_to_motor_value(duty),
+        None => match scaling::duty_to_legacy(duty) {
+            (true, speed) => i16::from(speed),
+            (false, speed) => -1 - i16::from(speed),
+        },
+    };
+    Some([value(duties.channel_1), value(duties.channel_2)])
+}
+
 /// The core's timers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Timer {

@@ -523,3 +523,65 @@ fn packet_ramp_is_sent_on_the_packet_scale() {
         assert_eq!(ramps, vec![value]);
     }
 }
+
+#[test]
+fn equal_motor_values_mean_equal_motor_frames() {
+    use super::core::motor_values as values_of;
+    // Duties either side of the quantisation steps of both scales, and of zero.
+    let duties = [
+        0.0, -0.0, 1e-6, -1e-6, 0.00024, 0.00025, -0.00025, 0.0039, 0.004, 0.5, 0.50001, -0.5,
+        0.9998, 1.0, -1.0,
+    ];
+    for protocol in [Protocol::Packet, Protocol::PacketCrc, Protocol::Legacy] {
+        // The frames a fresh, connected core queues for channel 1 = `d` (channel 2 at 0).
+        let frames_for = |d: f64| {
+            let t0 = Mono::from_ns(1_000_000_000);
+            let mut core = LinkCore::new(&cfg(protocol));
+            core.on_connect(t0);
+            drain(&mut core);
+            let duties = MotorDuties {
+                channel_1: d,
+                channel_2: 0.0,
+            };
+            assert!(core.set_duties(duties, t0, t0).is_ok());
+            // Forced out whatever was sent on connect: the frame of this duty.
+            core.on_connect(t0);
+            drain(&mut core)
+                .into_iter()
+                .filter(|(k, _)| *k == TxKind::Motor)
+                .map(|(_, f)| f)
+                .collect::<Vec<_>>()
+        };
+        for &a in &duties {
+            for &b in &duties {
+                let key = |d: f64| {
+                    values_of(
+                        protocol,
+                        MotorDuties {
+                            channel_1: d,
+                            channel_2: 0.0,
+                        },
+                    )
+                };
+                assert!(key(a).is_some() && key(b).is_some());
+                assert_eq!(
+                    key(a) == key(b),
+                    frames_for(a) == frames_for(b),
+                    "{protocol:?}: {a} against {b}"
+                );
+            }
+        }
+    }
+    // Duties the link would change or refuse have no values: they are always handed over.
+    let bad = |c1: f64| {
+        values_of(
+            Protocol::Packet,
+            MotorDuties {
+                channel_1: c1,
+                channel_2: 0.0,
+            },
+        )
+    };
+    assert_eq!(bad(f64::NAN), None);
+    assert_eq!(bad(1.5), None);
+}

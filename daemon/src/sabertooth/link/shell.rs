@@ -6,8 +6,20 @@
 //! `tcdrain`, so "stop written and flushed" at shutdown means the bytes left the UART, and
 //! blocking in it cannot stall the daemon's runtime; the link's timing does not depend on how
 //! busy the runtime is; `set_duties` from the control loop's own std thread is a mutex slot
-//! plus a channel wake-up, no runtime needed; and it adds no crates (tokio-serial pulls in
-//! mio-serial). The cost: two OS threads per link (the core thread, which writes, and a
+//! plus, when needed, a channel wake-up, no runtime needed; and it adds no crates
+//! (tokio-serial pulls in mio-serial).
+//!
+//! The hand-over ([`DutySender::set_duties`]) always stores the duties and their timestamp in
+//! the slot, but wakes the link thread only when the motor frames they encode differ from the
+//! ones it was last woken for ([`motor_values`]; duties the link would clamp or refuse always
+//! wake it): a control loop handing the same duties over every period costs no wake-up of the
+//! link thread per tick. The link thread takes the slot whenever it wakes for any other reason
+//! — its own timers: the keep-alive (`keepalive_interval_ms`, 100 ms), the telemetry poll, the
+//! command's staleness deadline — so the timestamp it holds is at most one keep-alive interval
+//! old while the control thread hands duties over, and the staleness check
+//! (`command_staleness_ms`) still sees a silent control thread: nothing refreshes the slot,
+//! the command goes stale, stop is sent (and the driver's serial timeout stops the motors if
+//! even the link thread is silent). The cost: two OS threads per link (the core thread, which writes, and a
 //! reader thread that blocks in `read` with a timeout (`READ_POLL`) and forwards bytes).
 //!
 //! Loss of the line is detected three ways: the reader's `read` fails (port vanished: the
@@ -27,7 +39,8 @@ use std::time::Duration;
 use serialport::SerialPort;
 use tokio::sync::{oneshot, watch};
 
-use super::core::{LinkCore, LinkEvent, MotorDuties};
+use super::config::Protocol;
+use super::core::{LinkCore, LinkEvent, MotorDuties, motor_values};
 use super::pacing::LineClock;
 use super::supervisor::{HEALTHY_PERIOD, Supervisor};
 use super::{LinkConfig, LinkError, LinkStatus};
@@ -60,9 +73,46 @@ enum Msg {
     Shutdown(Option<ShutdownReply>),
 }
 
+/// What the senders and the link thread share of the duties.
+#[derive(Default)]
+struct Handover {
+    /// The newest duties and when they were handed over; the link thread takes them.
+    latest: Option<(MotorDuties, Mono)>,
+    /// The motor values of the duties the link thread was last woken for (`None`: duties it
+    /// would change or refuse, or none yet).
+    woken_for: Option<[i16; 2]>,
+    /// A wake-up was sent and the link thread has not taken the slot since.
+    wake_pending: bool,
+}
+
+impl Handover {
+    /// Stores `duties` handed over `at`; whether the link thread must be woken for them.
+    fn store(&mut self, protocol: Protocol, duties: MotorDuties, at: Mono) -> bool {
+        self.latest = Some((duties, at));
+        let values = motor_values(protocol, duties);
+        let changed = values.is_none() || values != self.woken_for;
+        self.woken_for = values;
+        let wake = changed && !self.wake_pending;
+        self.wake_pending |= wake;
+        wake
+    }
+
+    /// The link thread's side: the newest duties, if any came since the last take.
+    fn take(&mut self) -> Option<(MotorDuties, Mono)> {
+        self.wake_pending = false;
+        self.latest.take()
+    }
+}
+
 #[derive(Default)]
 struct Slot {
-    latest: Mutex<Option<(MotorDuties, Mono)>>,
+    handover: Mutex<Handover>,
+}
+
+impl Slot {
+    fn lock(&self) -> std::sync::MutexGuard<'_, Handover> {
+        self.handover.lock().unwrap_or_else(|p| p.into_inner())
+    }
 }
 
 /// Hands motor duties to the link from any thread (clone it into the control loop).
@@ -70,17 +120,15 @@ struct Slot {
 pub struct DutySender {
     slot: Arc<Slot>,
     tx: mpsc::SyncSender<Msg>,
+    protocol: Protocol,
 }
 
 impl DutySender {
-    /// Non-blocking; the latest duties win; timestamped here.
+    /// Non-blocking; the latest duties win; timestamped here. Wakes the link thread only if
+    /// the motor frames would change (see the module).
     pub fn set_duties(&self, duties: MotorDuties) {
         let at = Mono::now();
-        let previous = {
-            let mut latest = self.slot.latest.lock().unwrap_or_else(|p| p.into_inner());
-            latest.replace((duties, at))
-        };
-        if previous.is_none() {
+        if self.slot.lock().store(self.protocol, duties, at) {
             // A full channel already holds a wake-up, and the link thread takes the slot after
             // every message anyway; a gone thread means the link is shut down. Nothing to do.
             let _ = self.tx.try_send(Msg::Duties);
@@ -110,6 +158,7 @@ impl LinkHandle {
         let duties = DutySender {
             slot: slot.clone(),
             tx: tx.clone(),
+            protocol: cfg.protocol,
         };
         let thread = std::thread::Builder::new()
             .name("sabertooth-link".into())
@@ -295,12 +344,7 @@ impl Runner {
     }
 
     fn take_duties(&mut self, now: Mono) {
-        let latest = self
-            .slot
-            .latest
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .take();
+        let latest = self.slot.lock().take();
         if let Some((duties, at)) = latest
             && let Err(e) = self.core.set_duties(duties, at, now)
         {
@@ -552,5 +596,53 @@ impl Runner {
         drop(port);
         self.core.on_disconnect();
         end
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn duties(channel_1: f64, channel_2: f64) -> MotorDuties {
+        MotorDuties {
+            channel_1,
+            channel_2,
+        }
+    }
+
+    #[test]
+    fn the_link_thread_is_woken_only_when_the_frames_would_change() {
+        let mut h = Handover::default();
+        let p = Protocol::Packet;
+        let t = |ms: u64| Mono::from_ns(ms * 1_000_000);
+        assert!(
+            h.store(p, duties(0.5, 0.0), t(0)),
+            "the first duties wake it"
+        );
+        // Not taken yet: a change rides on the pending wake-up.
+        assert!(!h.store(p, duties(0.6, 0.0), t(10)));
+        assert_eq!(h.take(), Some((duties(0.6, 0.0), t(10))));
+        // The same duties, or ones encoding the same motor values: stored, no wake-up.
+        assert!(!h.store(p, duties(0.6, 0.0), t(20)));
+        assert!(!h.store(p, duties(0.60001, 0.0), t(30)));
+        // ... and taken with their timestamp when the link thread wakes on its own timers.
+        assert_eq!(h.take(), Some((duties(0.60001, 0.0), t(30))));
+        assert_eq!(
+            h.take(),
+            None,
+            "nothing new: a silent sender refreshes nothing"
+        );
+        // A changed channel wakes it.
+        assert!(h.store(p, duties(0.6, -0.1), t(40)));
+        h.take();
+        // Duties the link clamps or refuses wake it every time (each is reported).
+        assert!(h.store(p, duties(f64::NAN, 0.0), t(50)));
+        h.take();
+        assert!(h.store(p, duties(f64::NAN, 0.0), t(60)));
+        h.take();
+        assert!(h.store(p, duties(2.0, 0.0), t(70)));
+        h.take();
+        // Back to valid duties, even the earlier ones: a wake-up.
+        assert!(h.store(p, duties(0.6, -0.1), t(80)));
     }
 }
