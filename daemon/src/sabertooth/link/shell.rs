@@ -6,7 +6,7 @@
 //! `tcdrain`, so "stop written and flushed" at shutdown means the bytes left the UART, and
 //! blocking in it cannot stall the daemon's runtime; the link's timing does not depend on how
 //! busy the runtime is; `set_duties` from the control loop's own std thread is a mutex slot
-//! plus, when needed, a channel wake-up, no runtime needed; and it adds no crates
+//! plus, when needed, an unpark of the link thread, no runtime needed; and it adds no crates
 //! (tokio-serial pulls in mio-serial).
 //!
 //! The hand-over ([`DutySender::set_duties`]) always stores the duties and their timestamp in
@@ -31,9 +31,9 @@
 //! first reply ([`super::supervisor`]).
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::mpsc::{self, RecvTimeoutError, TryRecvError};
 use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
+use std::thread::{JoinHandle, Thread};
 use std::time::Duration;
 
 use serialport::SerialPort;
@@ -63,14 +63,37 @@ const STOP_DRAIN_LIMIT: Duration = Duration::from_millis(200);
 
 type ShutdownReply = oneshot::Sender<Result<(), LinkError>>;
 
-/// Messages the link thread may have queued (duty wake-ups, reads, shutdown).
+/// Messages the link thread may have queued (reads, shutdown).
 const CHANNEL_CAPACITY: usize = 64;
 
 enum Msg {
-    Duties,
     Bytes { session: u64, bytes: Vec<u8> },
     ReadFailed { session: u64, error: String },
     Shutdown(Option<ShutdownReply>),
+}
+
+/// The link thread's mailbox, sender side: a message goes into the bounded channel, then the
+/// thread is unparked. The link thread waits with `park_timeout` and takes messages with
+/// `try_recv` ([`Runner::wait`]), never blocking in the channel's own `recv_timeout`: the
+/// channel wakes a blocked receiver while holding its waker's lock, so a woken link thread that
+/// preempted the control thread (both on one core) went to sleep again on that lock and was
+/// woken a second time when the control thread released it — two wake-ups and four context
+/// switches per hand-over instead of one and two (`perf record -e sched:sched_switch`).
+/// `Thread::unpark` takes no lock; its token is kept, so a wake-up before the wait is not lost.
+#[derive(Clone)]
+struct Post {
+    tx: mpsc::SyncSender<Msg>,
+    link: Thread,
+}
+
+impl Post {
+    /// Queues `msg` (blocking while the channel is full) and wakes the link thread; `Err` if
+    /// the link thread is gone.
+    fn send(&self, msg: Msg) -> Result<(), ()> {
+        self.tx.send(msg).map_err(|_| ())?;
+        self.link.unpark();
+        Ok(())
+    }
 }
 
 /// What the senders and the link thread share of the duties.
@@ -119,7 +142,7 @@ impl Slot {
 #[derive(Clone)]
 pub struct DutySender {
     slot: Arc<Slot>,
-    tx: mpsc::SyncSender<Msg>,
+    post: Post,
     protocol: Protocol,
 }
 
@@ -129,9 +152,9 @@ impl DutySender {
     pub fn set_duties(&self, duties: MotorDuties) {
         let at = Mono::now();
         if self.slot.lock().store(self.protocol, duties, at) {
-            // A full channel already holds a wake-up, and the link thread takes the slot after
-            // every message anyway; a gone thread means the link is shut down. Nothing to do.
-            let _ = self.tx.try_send(Msg::Duties);
+            // The link thread takes the slot whenever it wakes; a gone thread means the link
+            // is shut down. No lock, no allocation.
+            self.post.link.unpark();
         }
     }
 }
@@ -150,16 +173,14 @@ impl LinkHandle {
     /// runtime (only [`LinkHandle::shutdown`] is async).
     pub fn spawn(cfg: LinkConfig) -> Result<LinkHandle, LinkError> {
         cfg.validate()?;
-        // Bounded (array-backed): a send never allocates, so handing duties over from the
-        // control thread stays allocation-free.
+        // Bounded: a reader that outruns the link thread waits instead of queueing without
+        // limit. The control thread never sends here (duties go through the slot).
         let (tx, rx) = mpsc::sync_channel(CHANNEL_CAPACITY);
         let slot = Arc::new(Slot::default());
         let (status_tx, status_rx) = watch::channel(LinkStatus::default());
-        let duties = DutySender {
-            slot: slot.clone(),
-            tx: tx.clone(),
-            protocol: cfg.protocol,
-        };
+        let protocol = cfg.protocol;
+        let runner_slot = slot.clone();
+        let runner_tx = tx.clone();
         let thread = std::thread::Builder::new()
             .name("sabertooth-link".into())
             .spawn(move || {
@@ -176,8 +197,11 @@ impl LinkHandle {
                     line: LineClock::new(cfg.baud),
                     cfg,
                     rx,
-                    tx,
-                    slot,
+                    post: Post {
+                        tx: runner_tx,
+                        link: std::thread::current(),
+                    },
+                    slot: runner_slot,
                     status_tx,
                     status: LinkStatus::default(),
                     session: 0,
@@ -185,6 +209,14 @@ impl LinkHandle {
                 runner.run();
             })
             .map_err(LinkError::Thread)?;
+        let duties = DutySender {
+            slot,
+            post: Post {
+                tx,
+                link: thread.thread().clone(),
+            },
+            protocol,
+        };
         Ok(LinkHandle {
             duties,
             status: status_rx,
@@ -211,7 +243,12 @@ impl LinkHandle {
     pub async fn shutdown(mut self) -> Result<(), LinkError> {
         self.shut = true;
         let (reply_tx, reply_rx) = oneshot::channel();
-        if self.duties.tx.send(Msg::Shutdown(Some(reply_tx))).is_err() {
+        if self
+            .duties
+            .post
+            .send(Msg::Shutdown(Some(reply_tx)))
+            .is_err()
+        {
             return Err(LinkError::ThreadGone);
         }
         let result = reply_rx.await.unwrap_or(Err(LinkError::ThreadGone));
@@ -226,7 +263,7 @@ impl LinkHandle {
 impl Drop for LinkHandle {
     fn drop(&mut self) {
         if !self.shut {
-            let _ = self.duties.tx.send(Msg::Shutdown(None));
+            let _ = self.duties.post.send(Msg::Shutdown(None));
         }
     }
 }
@@ -247,7 +284,8 @@ struct Runner {
     /// What the line still has to send of what was written.
     line: LineClock,
     rx: mpsc::Receiver<Msg>,
-    tx: mpsc::SyncSender<Msg>,
+    /// The link thread's own sender side (for the reader threads).
+    post: Post,
     slot: Arc<Slot>,
     status_tx: watch::Sender<LinkStatus>,
     status: LinkStatus,
@@ -272,11 +310,7 @@ struct Reader {
 }
 
 impl Reader {
-    fn spawn(
-        mut port: Box<dyn SerialPort>,
-        session: u64,
-        tx: mpsc::SyncSender<Msg>,
-    ) -> Result<Reader, String> {
+    fn spawn(mut port: Box<dyn SerialPort>, session: u64, post: Post) -> Result<Reader, String> {
         port.set_timeout(READ_POLL)
             .map_err(|e| format!("set read timeout: {e}"))?;
         let stop = Arc::new(AtomicBool::new(false));
@@ -290,14 +324,14 @@ impl Reader {
                         Ok(0) => std::thread::sleep(READ_POLL),
                         Ok(n) => {
                             let bytes = buf[..n].to_vec();
-                            if tx.send(Msg::Bytes { session, bytes }).is_err() {
+                            if post.send(Msg::Bytes { session, bytes }).is_err() {
                                 break;
                             }
                         }
                         Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
                         Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
                         Err(e) => {
-                            let _ = tx.send(Msg::ReadFailed {
+                            let _ = post.send(Msg::ReadFailed {
                                 session,
                                 error: format!("read: {e}"),
                             });
@@ -322,6 +356,21 @@ impl Reader {
 }
 
 impl Runner {
+    /// The next message, waiting at most `timeout` for one (or for duties: an unpark without a
+    /// message returns `Timeout`, and the caller takes the slot whatever woke it).
+    fn wait(&self, timeout: Duration) -> Result<Msg, RecvTimeoutError> {
+        match self.rx.try_recv() {
+            Ok(msg) => return Ok(msg),
+            Err(TryRecvError::Disconnected) => return Err(RecvTimeoutError::Disconnected),
+            Err(TryRecvError::Empty) => {}
+        }
+        std::thread::park_timeout(timeout);
+        self.rx.try_recv().map_err(|e| match e {
+            TryRecvError::Empty => RecvTimeoutError::Timeout,
+            TryRecvError::Disconnected => RecvTimeoutError::Disconnected,
+        })
+    }
+
     fn publish(&mut self) {
         let t = self.core.telemetry();
         self.status.battery_v = t.battery_v;
@@ -437,11 +486,10 @@ impl Runner {
             if left.is_zero() {
                 return None;
             }
-            let msg = self.rx.recv_timeout(left);
+            let msg = self.wait(left);
             // Whatever woke us, take the latest duties (a dropped wake-up loses nothing).
             self.take_duties(Mono::now());
             match msg {
-                Ok(Msg::Duties) => {}
                 Ok(Msg::Shutdown(reply)) => return Some(reply),
                 Ok(Msg::Bytes { .. } | Msg::ReadFailed { .. }) => {}
                 Err(RecvTimeoutError::Timeout) => return None,
@@ -516,7 +564,7 @@ impl Runner {
         self.session += 1;
         let session = self.session;
         let reader = match port.try_clone() {
-            Ok(clone) => match Reader::spawn(clone, session, self.tx.clone()) {
+            Ok(clone) => match Reader::spawn(clone, session, self.post.clone()) {
                 Ok(r) => r,
                 Err(e) => return SessionEnd::Lost(e),
             },
@@ -560,11 +608,10 @@ impl Runner {
             if self.core.has_transmit() {
                 wait = wait.min(self.line.next_write(now).saturating_duration_since(now));
             }
-            let msg = self.rx.recv_timeout(wait);
+            let msg = self.wait(wait);
             // Whatever woke us, take the latest duties (a dropped wake-up loses nothing).
             self.take_duties(Mono::now());
             match msg {
-                Ok(Msg::Duties) => {}
                 Ok(Msg::Bytes { session: s, bytes }) if s == session => {
                     self.core.handle_input(&bytes, Mono::now())
                 }
