@@ -1,13 +1,14 @@
 //! Encoder counts from the Linux generic counter interface
 //! (`/sys/bus/counter/devices/counterN/countM/count`: one decimal integer).
 //!
-//! The reader keeps the file open and reads it from offset 0 each control tick (`pread`: one
-//! system call, no allocation), as sysfs attributes are meant to be read (each read at offset 0
-//! asks the driver again). Every [`CHECK_EVERY`]th read it also `stat`s the path: if the path
-//! now names another file (a driver reload, a writer that replaces the file by rename) or none,
-//! the old handle is closed and the path opened again (or the read fails: a missing file is a
-//! read fault). Any read or parse failure also closes the handle, so the next read opens the
-//! path afresh. The file is opened non-blocking and must be a regular file (sysfs attributes
+//! The reader keeps the file open and reads it from offset 0 each control tick (`pread`, no
+//! allocation), as sysfs attributes are meant to be read (each read at offset 0 asks the driver
+//! again). Before each read it `fstat`s the handle: a file with no name left (removed, or
+//! replaced by rename) is closed and the path opened again at once (or the read fails: a
+//! missing file is a read fault). Every [`CHECK_EVERY`]th read it also `stat`s the path, in case
+//! the path names another file while the held one keeps a name (a re-pointed symlink). Any read
+//! or parse failure also closes the handle, so the next read opens the path afresh. Two system
+//! calls per file and tick, where opening it each tick took five. The file is opened non-blocking and must be a regular file (sysfs attributes
 //! are): a FIFO or a device at the path is a read fault at once, never a control thread
 //! blocked in `open` or `read`. The caller turns an error into an encoder read fault.
 //!
@@ -28,8 +29,8 @@ use std::os::unix::fs::{FileExt, MetadataExt};
 use std::path::{Path, PathBuf};
 
 /// How often (in reads, i.e. control ticks) the reader checks that the path still names the
-/// file it holds open: 10, i.e. every 100 ms at 100 Hz. A replaced or removed file is noticed
-/// within this many reads.
+/// file it holds open: 10, i.e. every 100 ms at 100 Hz (a removed or renamed-over file is
+/// noticed at the next read, by its link count).
 pub const CHECK_EVERY: u32 = 10;
 
 /// Most reads [`agreed_count`] makes of a changing count before it gives up.
@@ -103,14 +104,15 @@ impl EncoderFile {
     }
 
     fn read_held(&mut self) -> Result<i64, EncoderFileError> {
-        if self.held.is_some() && self.reads_since_check >= CHECK_EVERY {
-            self.reads_since_check = 0;
-            let same = std::fs::metadata(&self.path).is_ok_and(|m| {
-                self.held
-                    .as_ref()
-                    .is_some_and(|h| (m.dev(), m.ino()) == (h.dev, h.ino))
-            });
-            if !same {
+        if let Some(held) = &self.held {
+            let still_named = if self.reads_since_check >= CHECK_EVERY {
+                self.reads_since_check = 0;
+                std::fs::metadata(&self.path)
+                    .is_ok_and(|m| (m.dev(), m.ino()) == (held.dev, held.ino))
+            } else {
+                held.file.metadata().is_ok_and(|m| m.nlink() > 0)
+            };
+            if !still_named {
                 self.held = None;
             }
         }
@@ -307,25 +309,34 @@ mod tests {
         ));
         write_count(&path, 78).unwrap();
         assert_eq!(enc.read_count().unwrap(), 78);
-        // Replaced by rename: the held file is read until the path check, then the new one.
+        // Replaced by rename, removed: noticed at the next read.
         let tmp = dir.join("count.tmp");
         std::fs::write(&tmp, "5\n").unwrap();
         std::fs::rename(&tmp, &path).unwrap();
-        assert_eq!(enc.read_count().unwrap(), 78, "the file is kept open");
-        let reads: Vec<i64> = (0..CHECK_EVERY)
-            .map(|_| enc.read_count().unwrap())
-            .collect();
-        assert_eq!(reads.last(), Some(&5), "{reads:?}");
-        // Removed: a read fault within CHECK_EVERY reads, and it stays one.
+        assert_eq!(enc.read_count().unwrap(), 5);
         std::fs::remove_file(&path).unwrap();
-        let failed = (0..=CHECK_EVERY).position(|_| enc.read_count().is_err());
-        assert!(failed.is_some(), "a removed file must become a read fault");
         assert!(matches!(
             enc.read_count(),
             Err(EncoderFileError::Open { .. })
         ));
         write_count(&path, 9).unwrap();
         assert_eq!(enc.read_count().unwrap(), 9);
+        // The path re-pointed (a symlink) while the held file keeps its name: the held file is
+        // read until the path check, at most CHECK_EVERY reads later.
+        let (a, b, link) = (dir.join("a"), dir.join("b"), dir.join("link"));
+        write_count(&a, 1).unwrap();
+        write_count(&b, 2).unwrap();
+        std::os::unix::fs::symlink(&a, &link).unwrap();
+        let mut enc = EncoderFile::new(&link);
+        assert_eq!(enc.read_count().unwrap(), 1);
+        let tmp = dir.join("link.tmp");
+        std::os::unix::fs::symlink(&b, &tmp).unwrap();
+        std::fs::rename(&tmp, &link).unwrap();
+        assert_eq!(enc.read_count().unwrap(), 1, "the file is kept open");
+        let reads: Vec<i64> = (0..CHECK_EVERY)
+            .map(|_| enc.read_count().unwrap())
+            .collect();
+        assert_eq!(reads.last(), Some(&2), "{reads:?}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

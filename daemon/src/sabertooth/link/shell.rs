@@ -7,20 +7,21 @@
 //! blocking in it cannot stall the daemon's runtime; the link's timing does not depend on how
 //! busy the runtime is; `set_duties` from the control loop's own std thread is a mutex slot
 //! plus, when needed, an unpark of the link thread, no runtime needed; and it adds no crates
-//! (tokio-serial pulls in mio-serial).
+//! (tokio-serial pulls in mio-serial). The cost: two OS threads per link (the core thread,
+//! which writes, and a reader thread that blocks in `read` with a timeout (`READ_POLL`) and
+//! forwards bytes).
 //!
 //! The hand-over ([`DutySender::set_duties`]) always stores the duties and their timestamp in
 //! the slot, but wakes the link thread only when the motor frames they encode differ from the
 //! ones it was last woken for ([`motor_values`]; duties the link would clamp or refuse always
 //! wake it): a control loop handing the same duties over every period costs no wake-up of the
 //! link thread per tick. The link thread takes the slot whenever it wakes for any other reason
-//! — its own timers: the keep-alive (`keepalive_interval_ms`, 100 ms), the telemetry poll, the
-//! command's staleness deadline — so the timestamp it holds is at most one keep-alive interval
-//! old while the control thread hands duties over, and the staleness check
-//! (`command_staleness_ms`) still sees a silent control thread: nothing refreshes the slot,
-//! the command goes stale, stop is sent (and the driver's serial timeout stops the motors if
-//! even the link thread is silent). The cost: two OS threads per link (the core thread, which writes, and a
-//! reader thread that blocks in `read` with a timeout (`READ_POLL`) and forwards bytes).
+//! — its own timers: the keep-alive (`keepalive_interval_ms`), the telemetry poll, the
+//! command's staleness deadline — so while the control thread hands duties over, the command
+//! the link holds is refreshed at the latest at its staleness deadline, and the staleness
+//! check (`command_staleness_ms`) still sees a silent control thread: nothing refreshes the
+//! slot, the command goes stale, stop is sent (and the driver's serial timeout stops the
+//! motors if even the link thread is silent).
 //!
 //! Loss of the line is detected three ways: the reader's `read` fails (port vanished: the
 //! kernel reports hang-up), a write fails, or the core reports a reply timeout (packet
@@ -152,8 +153,8 @@ impl DutySender {
     pub fn set_duties(&self, duties: MotorDuties) {
         let at = Mono::now();
         if self.slot.lock().store(self.protocol, duties, at) {
-            // The link thread takes the slot whenever it wakes; a gone thread means the link
-            // is shut down. No lock, no allocation.
+            // The link thread takes the slot whenever it wakes (`unpark` takes no lock and
+            // allocates nothing); a gone thread means the link is shut down.
             self.post.link.unpark();
         }
     }
