@@ -6,9 +6,22 @@
 //! `tcdrain`, so "stop written and flushed" at shutdown means the bytes left the UART, and
 //! blocking in it cannot stall the daemon's runtime; the link's timing does not depend on how
 //! busy the runtime is; `set_duties` from the control loop's own std thread is a mutex slot
-//! plus a channel wake-up, no runtime needed; and it adds no crates (tokio-serial pulls in
-//! mio-serial). The cost: two OS threads per link (the core thread, which writes, and a
-//! reader thread that blocks in `read` with a timeout (`READ_POLL`) and forwards bytes).
+//! plus, when needed, an unpark of the link thread, no runtime needed; and it adds no crates
+//! (tokio-serial pulls in mio-serial). The cost: two OS threads per link (the core thread,
+//! which writes, and a reader thread that blocks in `read` with a timeout (`READ_POLL`) and
+//! forwards bytes).
+//!
+//! The hand-over ([`DutySender::set_duties`]) always stores the duties and their timestamp in
+//! the slot, but wakes the link thread only when the motor frames they encode differ from the
+//! ones it was last woken for ([`motor_values`]; duties the link would clamp or refuse always
+//! wake it): a control loop handing the same duties over every period costs no wake-up of the
+//! link thread per tick. The link thread takes the slot whenever it wakes for any other reason
+//! — its own timers: the keep-alive (`keepalive_interval_ms`), the telemetry poll, the
+//! command's staleness deadline — so while the control thread hands duties over, the command
+//! the link holds is refreshed at the latest at its staleness deadline, and the staleness
+//! check (`command_staleness_ms`) still sees a silent control thread: nothing refreshes the
+//! slot, the command goes stale, stop is sent (and the driver's serial timeout stops the
+//! motors if even the link thread is silent).
 //!
 //! Loss of the line is detected three ways: the reader's `read` fails (port vanished: the
 //! kernel reports hang-up), a write fails, or the core reports a reply timeout (packet
@@ -19,15 +32,16 @@
 //! first reply ([`super::supervisor`]).
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::mpsc::{self, RecvTimeoutError, TryRecvError};
 use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
+use std::thread::{JoinHandle, Thread};
 use std::time::Duration;
 
 use serialport::SerialPort;
 use tokio::sync::{oneshot, watch};
 
-use super::core::{LinkCore, LinkEvent, MotorDuties};
+use super::config::Protocol;
+use super::core::{LinkCore, LinkEvent, MotorDuties, motor_values};
 use super::pacing::LineClock;
 use super::supervisor::{HEALTHY_PERIOD, Supervisor};
 use super::{LinkConfig, LinkError, LinkStatus};
@@ -50,40 +64,98 @@ const STOP_DRAIN_LIMIT: Duration = Duration::from_millis(200);
 
 type ShutdownReply = oneshot::Sender<Result<(), LinkError>>;
 
-/// Messages the link thread may have queued (duty wake-ups, reads, shutdown).
+/// Messages the link thread may have queued (reads, shutdown).
 const CHANNEL_CAPACITY: usize = 64;
 
 enum Msg {
-    Duties,
     Bytes { session: u64, bytes: Vec<u8> },
     ReadFailed { session: u64, error: String },
     Shutdown(Option<ShutdownReply>),
 }
 
+/// The link thread's mailbox, sender side: a message goes into the bounded channel, then the
+/// thread is unparked. The link thread waits with `park_timeout` and takes messages with
+/// `try_recv` ([`Runner::wait`]), never blocking in the channel's own `recv_timeout`: the
+/// channel wakes a blocked receiver while holding its waker's lock, so a woken link thread that
+/// preempted the control thread (both on one core) went to sleep again on that lock and was
+/// woken a second time when the control thread released it — two wake-ups and four context
+/// switches per hand-over instead of one and two (`perf record -e sched:sched_switch`).
+/// `Thread::unpark` takes no lock; its token is kept, so a wake-up before the wait is not lost.
+#[derive(Clone)]
+struct Post {
+    tx: mpsc::SyncSender<Msg>,
+    link: Thread,
+}
+
+impl Post {
+    /// Queues `msg` (blocking while the channel is full) and wakes the link thread; `Err` if
+    /// the link thread is gone.
+    fn send(&self, msg: Msg) -> Result<(), ()> {
+        self.tx.send(msg).map_err(|_| ())?;
+        self.link.unpark();
+        Ok(())
+    }
+}
+
+/// What the senders and the link thread share of the duties.
+#[derive(Default)]
+struct Handover {
+    /// The newest duties and when they were handed over; the link thread takes them.
+    latest: Option<(MotorDuties, Mono)>,
+    /// The motor values of the duties the link thread was last woken for (`None`: duties it
+    /// would change or refuse, or none yet).
+    woken_for: Option<[i16; 2]>,
+    /// A wake-up was sent and the link thread has not taken the slot since.
+    wake_pending: bool,
+}
+
+impl Handover {
+    /// Stores `duties` handed over `at`; whether the link thread must be woken for them.
+    fn store(&mut self, protocol: Protocol, duties: MotorDuties, at: Mono) -> bool {
+        self.latest = Some((duties, at));
+        let values = motor_values(protocol, duties);
+        let changed = values.is_none() || values != self.woken_for;
+        self.woken_for = values;
+        let wake = changed && !self.wake_pending;
+        self.wake_pending |= wake;
+        wake
+    }
+
+    /// The link thread's side: the newest duties, if any came since the last take.
+    fn take(&mut self) -> Option<(MotorDuties, Mono)> {
+        self.wake_pending = false;
+        self.latest.take()
+    }
+}
+
 #[derive(Default)]
 struct Slot {
-    latest: Mutex<Option<(MotorDuties, Mono)>>,
+    handover: Mutex<Handover>,
+}
+
+impl Slot {
+    fn lock(&self) -> std::sync::MutexGuard<'_, Handover> {
+        self.handover.lock().unwrap_or_else(|p| p.into_inner())
+    }
 }
 
 /// Hands motor duties to the link from any thread (clone it into the control loop).
 #[derive(Clone)]
 pub struct DutySender {
     slot: Arc<Slot>,
-    tx: mpsc::SyncSender<Msg>,
+    post: Post,
+    protocol: Protocol,
 }
 
 impl DutySender {
-    /// Non-blocking; the latest duties win; timestamped here.
+    /// Non-blocking; the latest duties win; timestamped here. Wakes the link thread only if
+    /// the motor frames would change (see the module).
     pub fn set_duties(&self, duties: MotorDuties) {
         let at = Mono::now();
-        let previous = {
-            let mut latest = self.slot.latest.lock().unwrap_or_else(|p| p.into_inner());
-            latest.replace((duties, at))
-        };
-        if previous.is_none() {
-            // A full channel already holds a wake-up, and the link thread takes the slot after
-            // every message anyway; a gone thread means the link is shut down. Nothing to do.
-            let _ = self.tx.try_send(Msg::Duties);
+        if self.slot.lock().store(self.protocol, duties, at) {
+            // The link thread takes the slot whenever it wakes (`unpark` takes no lock and
+            // allocates nothing); a gone thread means the link is shut down.
+            self.post.link.unpark();
         }
     }
 }
@@ -102,15 +174,14 @@ impl LinkHandle {
     /// runtime (only [`LinkHandle::shutdown`] is async).
     pub fn spawn(cfg: LinkConfig) -> Result<LinkHandle, LinkError> {
         cfg.validate()?;
-        // Bounded (array-backed): a send never allocates, so handing duties over from the
-        // control thread stays allocation-free.
+        // Bounded: a reader that outruns the link thread waits instead of queueing without
+        // limit. The control thread never sends here (duties go through the slot).
         let (tx, rx) = mpsc::sync_channel(CHANNEL_CAPACITY);
         let slot = Arc::new(Slot::default());
         let (status_tx, status_rx) = watch::channel(LinkStatus::default());
-        let duties = DutySender {
-            slot: slot.clone(),
-            tx: tx.clone(),
-        };
+        let protocol = cfg.protocol;
+        let runner_slot = slot.clone();
+        let runner_tx = tx.clone();
         let thread = std::thread::Builder::new()
             .name("sabertooth-link".into())
             .spawn(move || {
@@ -127,8 +198,11 @@ impl LinkHandle {
                     line: LineClock::new(cfg.baud),
                     cfg,
                     rx,
-                    tx,
-                    slot,
+                    post: Post {
+                        tx: runner_tx,
+                        link: std::thread::current(),
+                    },
+                    slot: runner_slot,
                     status_tx,
                     status: LinkStatus::default(),
                     session: 0,
@@ -136,6 +210,14 @@ impl LinkHandle {
                 runner.run();
             })
             .map_err(LinkError::Thread)?;
+        let duties = DutySender {
+            slot,
+            post: Post {
+                tx,
+                link: thread.thread().clone(),
+            },
+            protocol,
+        };
         Ok(LinkHandle {
             duties,
             status: status_rx,
@@ -162,7 +244,12 @@ impl LinkHandle {
     pub async fn shutdown(mut self) -> Result<(), LinkError> {
         self.shut = true;
         let (reply_tx, reply_rx) = oneshot::channel();
-        if self.duties.tx.send(Msg::Shutdown(Some(reply_tx))).is_err() {
+        if self
+            .duties
+            .post
+            .send(Msg::Shutdown(Some(reply_tx)))
+            .is_err()
+        {
             return Err(LinkError::ThreadGone);
         }
         let result = reply_rx.await.unwrap_or(Err(LinkError::ThreadGone));
@@ -177,7 +264,7 @@ impl LinkHandle {
 impl Drop for LinkHandle {
     fn drop(&mut self) {
         if !self.shut {
-            let _ = self.duties.tx.send(Msg::Shutdown(None));
+            let _ = self.duties.post.send(Msg::Shutdown(None));
         }
     }
 }
@@ -198,7 +285,8 @@ struct Runner {
     /// What the line still has to send of what was written.
     line: LineClock,
     rx: mpsc::Receiver<Msg>,
-    tx: mpsc::SyncSender<Msg>,
+    /// The link thread's own sender side (for the reader threads).
+    post: Post,
     slot: Arc<Slot>,
     status_tx: watch::Sender<LinkStatus>,
     status: LinkStatus,
@@ -223,11 +311,7 @@ struct Reader {
 }
 
 impl Reader {
-    fn spawn(
-        mut port: Box<dyn SerialPort>,
-        session: u64,
-        tx: mpsc::SyncSender<Msg>,
-    ) -> Result<Reader, String> {
+    fn spawn(mut port: Box<dyn SerialPort>, session: u64, post: Post) -> Result<Reader, String> {
         port.set_timeout(READ_POLL)
             .map_err(|e| format!("set read timeout: {e}"))?;
         let stop = Arc::new(AtomicBool::new(false));
@@ -241,14 +325,14 @@ impl Reader {
                         Ok(0) => std::thread::sleep(READ_POLL),
                         Ok(n) => {
                             let bytes = buf[..n].to_vec();
-                            if tx.send(Msg::Bytes { session, bytes }).is_err() {
+                            if post.send(Msg::Bytes { session, bytes }).is_err() {
                                 break;
                             }
                         }
                         Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
                         Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
                         Err(e) => {
-                            let _ = tx.send(Msg::ReadFailed {
+                            let _ = post.send(Msg::ReadFailed {
                                 session,
                                 error: format!("read: {e}"),
                             });
@@ -273,6 +357,21 @@ impl Reader {
 }
 
 impl Runner {
+    /// The next message, waiting at most `timeout` for one (or for duties: an unpark without a
+    /// message returns `Timeout`, and the caller takes the slot whatever woke it).
+    fn wait(&self, timeout: Duration) -> Result<Msg, RecvTimeoutError> {
+        match self.rx.try_recv() {
+            Ok(msg) => return Ok(msg),
+            Err(TryRecvError::Disconnected) => return Err(RecvTimeoutError::Disconnected),
+            Err(TryRecvError::Empty) => {}
+        }
+        std::thread::park_timeout(timeout);
+        self.rx.try_recv().map_err(|e| match e {
+            TryRecvError::Empty => RecvTimeoutError::Timeout,
+            TryRecvError::Disconnected => RecvTimeoutError::Disconnected,
+        })
+    }
+
     fn publish(&mut self) {
         let t = self.core.telemetry();
         self.status.battery_v = t.battery_v;
@@ -295,12 +394,7 @@ impl Runner {
     }
 
     fn take_duties(&mut self, now: Mono) {
-        let latest = self
-            .slot
-            .latest
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .take();
+        let latest = self.slot.lock().take();
         if let Some((duties, at)) = latest
             && let Err(e) = self.core.set_duties(duties, at, now)
         {
@@ -393,11 +487,10 @@ impl Runner {
             if left.is_zero() {
                 return None;
             }
-            let msg = self.rx.recv_timeout(left);
+            let msg = self.wait(left);
             // Whatever woke us, take the latest duties (a dropped wake-up loses nothing).
             self.take_duties(Mono::now());
             match msg {
-                Ok(Msg::Duties) => {}
                 Ok(Msg::Shutdown(reply)) => return Some(reply),
                 Ok(Msg::Bytes { .. } | Msg::ReadFailed { .. }) => {}
                 Err(RecvTimeoutError::Timeout) => return None,
@@ -472,7 +565,7 @@ impl Runner {
         self.session += 1;
         let session = self.session;
         let reader = match port.try_clone() {
-            Ok(clone) => match Reader::spawn(clone, session, self.tx.clone()) {
+            Ok(clone) => match Reader::spawn(clone, session, self.post.clone()) {
                 Ok(r) => r,
                 Err(e) => return SessionEnd::Lost(e),
             },
@@ -516,11 +609,10 @@ impl Runner {
             if self.core.has_transmit() {
                 wait = wait.min(self.line.next_write(now).saturating_duration_since(now));
             }
-            let msg = self.rx.recv_timeout(wait);
+            let msg = self.wait(wait);
             // Whatever woke us, take the latest duties (a dropped wake-up loses nothing).
             self.take_duties(Mono::now());
             match msg {
-                Ok(Msg::Duties) => {}
                 Ok(Msg::Bytes { session: s, bytes }) if s == session => {
                     self.core.handle_input(&bytes, Mono::now())
                 }
@@ -552,5 +644,53 @@ impl Runner {
         drop(port);
         self.core.on_disconnect();
         end
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn duties(channel_1: f64, channel_2: f64) -> MotorDuties {
+        MotorDuties {
+            channel_1,
+            channel_2,
+        }
+    }
+
+    #[test]
+    fn the_link_thread_is_woken_only_when_the_frames_would_change() {
+        let mut h = Handover::default();
+        let p = Protocol::Packet;
+        let t = |ms: u64| Mono::from_ns(ms * 1_000_000);
+        assert!(
+            h.store(p, duties(0.5, 0.0), t(0)),
+            "the first duties wake it"
+        );
+        // Not taken yet: a change rides on the pending wake-up.
+        assert!(!h.store(p, duties(0.6, 0.0), t(10)));
+        assert_eq!(h.take(), Some((duties(0.6, 0.0), t(10))));
+        // The same duties, or ones encoding the same motor values: stored, no wake-up.
+        assert!(!h.store(p, duties(0.6, 0.0), t(20)));
+        assert!(!h.store(p, duties(0.60001, 0.0), t(30)));
+        // ... and taken with their timestamp when the link thread wakes on its own timers.
+        assert_eq!(h.take(), Some((duties(0.60001, 0.0), t(30))));
+        assert_eq!(
+            h.take(),
+            None,
+            "nothing new: a silent sender refreshes nothing"
+        );
+        // A changed channel wakes it.
+        assert!(h.store(p, duties(0.6, -0.1), t(40)));
+        h.take();
+        // Duties the link clamps or refuses wake it every time (each is reported).
+        assert!(h.store(p, duties(f64::NAN, 0.0), t(50)));
+        h.take();
+        assert!(h.store(p, duties(f64::NAN, 0.0), t(60)));
+        h.take();
+        assert!(h.store(p, duties(2.0, 0.0), t(70)));
+        h.take();
+        // Back to valid duties, even the earlier ones: a wake-up.
+        assert!(h.store(p, duties(0.6, -0.1), t(80)));
     }
 }
