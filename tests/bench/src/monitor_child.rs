@@ -1,8 +1,12 @@
 //! The monitor process of the bus-latency scenario (`scomber-bench --monitor-child ...`): it
 //! attaches (iceoryx2 `MonitorBus` or a UDP socket on 127.0.0.1), prints `ready <udp port>`,
 //! receives until an end marker (stamp 0) or a deadline, spinning with `sched_yield` between
-//! empty polls (both transports alike), then prints one latency per line (ns,
-//! `CLOCK_MONOTONIC` receive time minus the publisher's stamp) and `end`.
+//! empty polls (both transports alike), then prints one line per message received and `end`.
+//! A line is `<sequence> <latency ns> <since empty poll ns>`: the publish's sequence number,
+//! the `CLOCK_MONOTONIC` receive time minus the publisher's stamp, and the receive time minus
+//! the start of this loop's last poll that found nothing. A latency no longer than the latter
+//! means no poll started after the publication came back empty: the message waited for the
+//! monitor (off its CPU, or still receiving earlier messages), not for the transport.
 
 use std::io::Write;
 use std::net::UdpSocket;
@@ -22,17 +26,21 @@ pub const CHILD_DEADLINE: Duration = Duration::from_secs(60);
 
 /// Runs the child; returns an error text for stderr.
 pub fn run(transport: Transport, prefix: &str, name: &str) -> Result<(), String> {
-    let mut latencies: Vec<u64> = Vec::with_capacity(8192);
+    let mut latencies: Vec<(u64, u64, u64)> = Vec::with_capacity(8192);
     let end = Instant::now() + CHILD_DEADLINE;
+    // Start of the last poll that found nothing, ns.
+    let mut last_empty = monotonic_ns();
     let out = std::io::stdout();
     match transport {
         Transport::Iox => {
             let mut bus = MonitorBus::<Ipc>::open(prefix, name).map_err(|e| e.to_string())?;
             writeln!(out.lock(), "ready 0").map_err(|e| e.to_string())?;
             'outer: while Instant::now() < end {
+                let start = monotonic_ns();
                 let states = bus.states().map_err(|e| e.to_string())?;
                 let now = monotonic_ns();
                 if states.is_empty() {
+                    last_empty = start;
                     std::thread::yield_now();
                     continue;
                 }
@@ -40,7 +48,8 @@ pub fn run(transport: Transport, prefix: &str, name: &str) -> Result<(), String>
                     if s.stamp_ns == 0 {
                         break 'outer;
                     }
-                    latencies.push(now.saturating_sub(s.stamp_ns));
+                    let since_empty = now.saturating_sub(last_empty);
+                    latencies.push((s.sequence, now.saturating_sub(s.stamp_ns), since_empty));
                 }
             }
         }
@@ -51,19 +60,26 @@ pub fn run(transport: Transport, prefix: &str, name: &str) -> Result<(), String>
             writeln!(out.lock(), "ready {port}").map_err(|e| e.to_string())?;
             let mut buf = [0u8; 2048];
             while Instant::now() < end {
-                match sock.recv(&mut buf) {
-                    Ok(n) if n >= 8 => {
-                        let now = monotonic_ns();
-                        let mut stamp = [0u8; 8];
-                        stamp.copy_from_slice(&buf[..8]);
-                        let stamp = u64::from_le_bytes(stamp);
+                let start = monotonic_ns();
+                let received = sock.recv(&mut buf);
+                let now = monotonic_ns();
+                match received {
+                    Ok(n) if n >= 16 => {
+                        let word = |k: usize| {
+                            let mut w = [0u8; 8];
+                            w.copy_from_slice(&buf[8 * k..8 * k + 8]);
+                            u64::from_le_bytes(w)
+                        };
+                        let stamp = word(0);
                         if stamp == 0 {
                             break;
                         }
-                        latencies.push(now.saturating_sub(stamp));
+                        let since_empty = now.saturating_sub(last_empty);
+                        latencies.push((word(1), now.saturating_sub(stamp), since_empty));
                     }
                     Ok(_) => {}
                     Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                        last_empty = start;
                         std::thread::yield_now()
                     }
                     Err(e) => return Err(e.to_string()),
@@ -72,8 +88,8 @@ pub fn run(transport: Transport, prefix: &str, name: &str) -> Result<(), String>
         }
     }
     let mut lock = out.lock();
-    for l in latencies {
-        writeln!(lock, "{l}").map_err(|e| e.to_string())?;
+    for (seq, l, since_empty) in latencies {
+        writeln!(lock, "{seq} {l} {since_empty}").map_err(|e| e.to_string())?;
     }
     writeln!(lock, "end").map_err(|e| e.to_string())?;
     Ok(())
