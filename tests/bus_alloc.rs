@@ -7,7 +7,8 @@
 //! control thread), that allocation comes from the pool: no system-allocator call at all.
 //! Anything beyond that is ours and fails this test.
 //! Waiting for the IMU wake-up (`loop.wake = "imu_event"`), timed out or woken, and collecting
-//! the wake-ups: nothing.
+//! the wake-ups: nothing. Waking the monitors that sleep on the state's wake-up: nothing either,
+//! once iceoryx2 has connected them.
 
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
@@ -165,4 +166,57 @@ fn waiting_for_the_imu_wake_up_does_not_allocate() {
         (0, 0),
         "allocations in 200 woken and 200 timed-out waits"
     );
+}
+
+#[test]
+fn waking_monitors_that_sleep_on_the_state_allocates_nothing_once_they_are_connected() {
+    let _counters = POOL_COUNTERS.lock().unwrap_or_else(|e| e.into_inner());
+    type S = iceoryx2::service::ipc::Service;
+    let prefix = format!("scomber-alloc-state-wake-{}", std::process::id());
+    let mut bus = DaemonBus::<S>::open(&prefix, "alloc-state-wake").unwrap();
+    let state = VehicleState::unknown();
+    let mut monitors: Vec<MonitorBus<S>> = (0..3)
+        .map(|k| MonitorBus::<S>::open(&prefix, &format!("state-wake-{k}")).unwrap())
+        .collect();
+    for m in &mut monitors {
+        // Attaches the listener; nothing is pending yet.
+        assert!(!m.wait_for_state(Duration::ZERO).unwrap());
+    }
+    // The first publishes connect the subscribers and the listeners.
+    for _ in 0..3 {
+        bus.publish_state(&state).unwrap();
+    }
+    for m in &mut monitors {
+        assert!(m.wait_for_state(Duration::from_millis(100)).unwrap());
+        m.states().unwrap();
+    }
+    let before = rt_alloc::stats();
+    rt_alloc::serve_this_thread();
+    let (_, steady) = count(|| {
+        for _ in 0..100 {
+            bus.publish_state(&state).unwrap();
+        }
+    });
+    rt_alloc::stop_serving_this_thread();
+    let after = rt_alloc::stats();
+    assert_eq!(
+        steady, 0,
+        "system allocations in 100 publishes that wake 3 monitors"
+    );
+    assert_eq!(
+        after.pool_allocs - before.pool_allocs,
+        100,
+        "one pool block per loan"
+    );
+    assert_eq!(after.blocks_in_use, 0, "every loan's block was freed");
+    for m in &mut monitors {
+        assert!(
+            m.wait_for_state(Duration::from_millis(100)).unwrap(),
+            "each monitor was woken"
+        );
+        let newest = m.states().unwrap().last().map(|s| s.sequence);
+        assert_eq!(newest, Some(bus.stats().states_published));
+        // The wake-ups coalesced: nothing is left pending.
+        assert!(!m.wait_for_state(Duration::ZERO).unwrap());
+    }
 }

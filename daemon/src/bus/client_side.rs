@@ -23,15 +23,19 @@ type CommandPending<S> =
 /// How often [`MonitorBus::send_command`] polls for the reply.
 const REPLY_POLL: Duration = Duration::from_micros(200);
 
+/// A wake-up listener and its event service, attached on first use.
+type WakeUp<S> = Option<(Listener<S>, EventFactory<S>)>;
+
 /// A monitor / operator tool on the bus. The command client (a [`CommandBus`] of its own) and
-/// the event wake-up listener are created on first use, so a pure monitor costs the daemon only
-/// two subscriber slots. A tool that only commands opens a [`CommandBus`] instead.
+/// the state and event wake-up listeners are created on first use, so a pure monitor costs the
+/// daemon only two subscriber slots. A tool that only commands opens a [`CommandBus`] instead.
 pub struct MonitorBus<S: Service> {
     names: ServiceNames,
     node_name: String,
     state: TopicSubscriber<S, VehicleState>,
+    state_listener: WakeUp<S>,
     events: TopicSubscriber<S, Event>,
-    events_listener: Option<(Listener<S>, EventFactory<S>)>,
+    events_listener: WakeUp<S>,
     commands: Option<CommandBus<S>>,
     node: Node<S>,
 }
@@ -47,6 +51,7 @@ impl<S: Service> MonitorBus<S> {
         let events = TopicSubscriber::open(&node, &names.events, &EVENTS_QOS)?;
         Ok(MonitorBus {
             state: TopicSubscriber::open(&node, &names.state, &STATE_QOS)?,
+            state_listener: None,
             events,
             events_listener: None,
             commands: None,
@@ -92,27 +97,24 @@ impl<S: Service> MonitorBus<S> {
     /// The listener attaches on the first call: events published before it do not wake it
     /// (they are still returned by [`Self::events`]).
     pub fn wait_for_events(&mut self, timeout: Duration) -> Result<bool, BusError> {
-        if self.events_listener.is_none() {
-            let service = node::open_event::<S>(&self.node, &self.names.events)?;
-            let listener = node::listener(&service, &self.names.events)?;
-            self.events_listener = Some((listener, service));
-        }
-        let Some((listener, _)) = &self.events_listener else {
-            return Ok(false);
-        };
-        let mut woken = false;
-        // (A zero timeout must not reach `timed_wait`: the underlying wait may treat it as
-        // "forever".)
-        let result = if timeout.is_zero() {
-            listener.try_wait(|_| woken = true)
-        } else {
-            listener.timed_wait(|_| woken = true, timeout)
-        };
-        result.map_err(|e| BusError::Receive {
-            service: self.names.events.clone(),
-            detail: format!("{e:?}"),
-        })?;
-        Ok(woken)
+        wait_on(
+            &mut self.events_listener,
+            &self.node,
+            &self.names.events,
+            timeout,
+        )
+    }
+
+    /// Sleeps until the daemon signals a new state or `timeout` passes; `true` if woken (then
+    /// [`Self::states`] has it). The listener attaches on the first call: states published
+    /// before it do not wake it. Wake-ups coalesce: one wake may stand for several states.
+    pub fn wait_for_state(&mut self, timeout: Duration) -> Result<bool, BusError> {
+        wait_on(
+            &mut self.state_listener,
+            &self.node,
+            &self.names.state,
+            timeout,
+        )
     }
 
     /// Whether a command server (scomberd) is attached.
@@ -134,6 +136,37 @@ impl<S: Service> MonitorBus<S> {
     ) -> Result<CommandReply, BusError> {
         self.commands()?.send_command(request, timeout)
     }
+}
+
+/// Waits on the wake-up listener of event service `name` (attached to `node` into `slot` on
+/// the first call) at most `timeout`, collecting every pending wake-up; `true` if woken.
+fn wait_on<S: Service>(
+    slot: &mut WakeUp<S>,
+    node: &Node<S>,
+    name: &str,
+    timeout: Duration,
+) -> Result<bool, BusError> {
+    if slot.is_none() {
+        let service = node::open_event::<S>(node, name)?;
+        let listener = node::listener(&service, name)?;
+        *slot = Some((listener, service));
+    }
+    let Some((listener, _)) = slot.as_ref() else {
+        return Ok(false);
+    };
+    let mut woken = false;
+    // (A zero timeout must not reach `timed_wait`: the underlying wait may treat it as
+    // "forever".)
+    let result = if timeout.is_zero() {
+        listener.try_wait(|_| woken = true)
+    } else {
+        listener.timed_wait(|_| woken = true, timeout)
+    };
+    result.map_err(|e| BusError::Receive {
+        service: name.to_string(),
+        detail: format!("{e:?}"),
+    })?;
+    Ok(woken)
 }
 
 /// An operator command's side of the bus: the command service only. A command never opens the

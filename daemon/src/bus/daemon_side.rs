@@ -1,5 +1,5 @@
-//! The daemon's bus endpoints: reads IMU samples, publishes state and events, serves commands.
-//! Nothing here blocks.
+//! The daemon's bus endpoints: reads IMU samples, publishes state and events (each followed by
+//! a wake-up on the event service of the same name), serves commands. Nothing here blocks.
 //!
 //! [`DaemonInputs`] (IMU subscriber, command server) and [`DaemonOutputs`] (state and event
 //! publishers) each have their own node. scomberd keeps both on its real-time control thread:
@@ -60,9 +60,11 @@ struct ImuListener<S: Service> {
     _service: EventFactory<S>,
 }
 
-/// The daemon's outputs: the state and event publishers and the event wake-up.
+/// The daemon's outputs: the state and event publishers and their wake-ups.
 pub struct DaemonOutputs<S: Service> {
     state: TopicPublisher<S, VehicleState>,
+    state_notifier: Notifier<S>,
+    _state_wakeup: EventFactory<S>,
     events: TopicPublisher<S, Event>,
     events_notifier: Notifier<S>,
     _events_wakeup: EventFactory<S>,
@@ -333,10 +335,13 @@ impl<S: Service> DaemonOutputs<S> {
         let names = ServiceNames::new(prefix)?;
         let node = node::create_node::<S>(node_name)?;
         let state = TopicPublisher::open(&node, &names.state, &STATE_QOS)?;
+        let state_wakeup = node::open_event::<S>(&node, &names.state)?;
         let events = TopicPublisher::open(&node, &names.events, &EVENTS_QOS)?;
         let events_wakeup = node::open_event::<S>(&node, &names.events)?;
         Ok(DaemonOutputs {
             state,
+            state_notifier: node::notifier(&state_wakeup, &names.state)?,
+            _state_wakeup: state_wakeup,
             events,
             events_notifier: node::notifier(&events_wakeup, &names.events)?,
             _events_wakeup: events_wakeup,
@@ -349,7 +354,9 @@ impl<S: Service> DaemonOutputs<S> {
         self.stats
     }
 
-    /// Publishes `state` with the next state sequence number (`state.sequence` is ignored).
+    /// Publishes `state` with the next state sequence number (`state.sequence` is ignored) and
+    /// wakes the state listeners (monitors that sleep until a state arrives; with none
+    /// attached the notification costs no system call).
     pub fn publish_state(&mut self, state: &VehicleState) -> Result<Published, BusError> {
         // First hand the event history to monitors that attached since the last event
         // (iceoryx2 delivers history when a publisher updates its connections; cheap if none),
@@ -359,6 +366,9 @@ impl<S: Service> DaemonOutputs<S> {
         }
         let published = self.state.publish(*state)?;
         self.stats.states_published = published.sequence;
+        if let Err(e) = self.state_notifier.notify() {
+            tracing::debug!(error = ?e, "state wake-up notification failed");
+        }
         Ok(published)
     }
 

@@ -21,7 +21,10 @@
 //! Besides the distribution over every (publish, monitor) pair, the note gives the first
 //! receiver of each publish (the transport and the publisher: with eight receivers, the others'
 //! extra wait is their turn on a CPU) and how long the publishing call itself took.
-//! `SCOMBER_BENCH_BUS_TRACE=<dir>` writes every sample to `<dir>/bus-<monitors>.csv`.
+//! Eight monitors are measured twice: spinning, and asleep until a message is there (iceoryx2:
+//! the state's wake-up, `MonitorBus::wait_for_state`, which the daemon's path notifies and the
+//! raw path then notifies too; UDP: a blocking `recv`).
+//! `SCOMBER_BENCH_BUS_TRACE=<dir>` writes every sample to `<dir>/bus-<monitors>[-wait].csv`.
 
 use std::collections::HashMap;
 use std::io::{BufRead, BufReader};
@@ -164,6 +167,8 @@ fn spawn_monitor(transport: Transport, prefix: &str, k: usize) -> Result<Monitor
     let t = match transport {
         Transport::Iox => "iox",
         Transport::Udp => "udp",
+        Transport::IoxWait => "iox-wait",
+        Transport::UdpWait => "udp-wait",
     };
     let mut child = Command::new(exe)
         .args(["--monitor-child", t, "--prefix", prefix])
@@ -260,11 +265,14 @@ fn publish_stamped(
 }
 
 /// The iceoryx2 publisher's thread: opens the state service and the publishing side, says so
-/// on `opened`, waits for `n_monitors` subscribers, publishes.
+/// on `opened`, waits for `n_monitors` subscribers, publishes. The daemon's path notifies the
+/// state's wake-up itself; the raw path notifies it after its `send_copy` when the monitors
+/// `sleep`.
 fn iox_publisher(
     path: Path3,
     prefix: &str,
     n_monitors: usize,
+    sleep: bool,
     messages: usize,
     opened: &mpsc::Sender<()>,
 ) -> Result<Vec<f64>, String> {
@@ -277,7 +285,15 @@ fn iox_publisher(
         .map_err(|e| e.to_string())?;
     let (raw, mut daemon) = if path == Path3::Raw {
         let raw = node::publisher(&service, &names.state).map_err(|e| e.to_string())?;
-        (Some(raw), None)
+        let wakeup = if sleep {
+            let events =
+                node::open_event::<Ipc>(&raw_node, &names.state).map_err(|e| e.to_string())?;
+            let notifier = node::notifier(&events, &names.state).map_err(|e| e.to_string())?;
+            Some((notifier, events))
+        } else {
+            None
+        };
+        (Some((raw, wakeup)), None)
     } else {
         let daemon =
             DaemonOutputs::<Ipc>::open(prefix, "bench-publisher").map_err(|e| e.to_string())?;
@@ -304,8 +320,11 @@ fn iox_publisher(
         if let Some(d) = daemon.as_mut() {
             d.publish_state(&state).map_err(|e| e.to_string())?;
         }
-        if let Some(r) = &raw {
+        if let Some((r, wakeup)) = &raw {
             r.send_copy(state).map_err(|e| format!("{e:?}"))?;
+            if let Some((notifier, _)) = wakeup {
+                notifier.notify().map_err(|e| format!("{e:?}"))?;
+            }
         }
         Ok(())
     });
@@ -316,6 +335,7 @@ fn iox_publisher(
 fn run_iox(
     path: Path3,
     n_monitors: usize,
+    sleep: bool,
     messages: usize,
 ) -> Result<(Vec<Received>, Vec<f64>), String> {
     let prefix = format!("scomber-bench-{}-bus-{}", std::process::id(), unique());
@@ -324,13 +344,20 @@ fn run_iox(
         let prefix = prefix.clone();
         std::thread::Builder::new()
             .name("bench-bus-publisher".into())
-            .spawn(move || iox_publisher(path, &prefix, n_monitors, messages, &opened_tx))
+            .spawn(move || iox_publisher(path, &prefix, n_monitors, sleep, messages, &opened_tx))
             .map_err(|e| e.to_string())?
     };
     let monitors = opened
         .recv()
         .map_err(|_| "the publisher thread ended before opening the service".to_string())
-        .and_then(|()| spawn_monitors(Transport::Iox, &prefix, n_monitors));
+        .and_then(|()| {
+            let t = if sleep {
+                Transport::IoxWait
+            } else {
+                Transport::Iox
+            };
+            spawn_monitors(t, &prefix, n_monitors)
+        });
     let took = publisher
         .join()
         .map_err(|_| "the publisher thread panicked".to_string())?;
@@ -339,8 +366,17 @@ fn run_iox(
     Ok((collect(monitors)?, took))
 }
 
-fn run_udp(n_monitors: usize, messages: usize) -> Result<(Vec<Received>, Vec<f64>), String> {
-    let monitors = spawn_monitors(Transport::Udp, "unused", n_monitors)?;
+fn run_udp(
+    n_monitors: usize,
+    sleep: bool,
+    messages: usize,
+) -> Result<(Vec<Received>, Vec<f64>), String> {
+    let t = if sleep {
+        Transport::UdpWait
+    } else {
+        Transport::Udp
+    };
+    let monitors = spawn_monitors(t, "unused", n_monitors)?;
     let ports: Vec<u16> = monitors.iter().map(|m| m.port).collect();
     let took = std::thread::Builder::new()
         .name("bench-udp-sender".into())
@@ -375,25 +411,26 @@ fn p50_p99(v: &[f64]) -> String {
     )
 }
 
-/// Rows: one monitor, eight monitors; the daemon's state path against UDP, and against raw
-/// iceoryx2.
+/// Rows: one monitor and eight spinning, eight asleep until a message is there; the daemon's
+/// state path against UDP, and against raw iceoryx2.
 pub fn run(_scomberd: &Path, messages: usize) -> Result<Vec<Row>, String> {
     let mut rows = Vec::new();
     let per_round = messages.div_ceil(ROUNDS).max(1);
-    for n in [1usize, 8] {
+    for (n, sleep) in [(1usize, false), (8, false), (8, true)] {
         let mut samples: [Samples; 3] = Default::default();
         for round in 0..ROUNDS {
             for k in 0..PATHS.len() {
                 let i = (k + round) % PATHS.len();
                 let (received, took) = match PATHS[i] {
-                    Path3::Udp => run_udp(n, per_round)?,
-                    path => run_iox(path, n, per_round)?,
+                    Path3::Udp => run_udp(n, sleep, per_round)?,
+                    path => run_iox(path, n, sleep, per_round)?,
                 };
                 samples[i].add(received, took);
             }
         }
         let [daemon, raw, udp] = &samples;
-        trace(n, &[("daemon", daemon), ("raw", raw), ("udp", udp)]);
+        let tag = format!("{n}{}", if sleep { "-wait" } else { "" });
+        trace(&tag, &[("daemon", daemon), ("raw", raw), ("udp", udp)]);
         let plural = |one: &str, many: &str| {
             if n > 1 {
                 many.to_string()
@@ -402,8 +439,13 @@ pub fn run(_scomberd: &Path, messages: usize) -> Result<Vec<Row>, String> {
             }
         };
         let figure = format!(
-            "VehicleState publish → receive, daemon's state path (DaemonOutputs::publish_state on the publishing thread), {n} monitor {}",
-            plural("process", "processes")
+            "VehicleState publish → receive, daemon's state path (DaemonOutputs::publish_state on the publishing thread), {n} monitor {}{}",
+            plural("process", "processes"),
+            if sleep {
+                " asleep until the state's iceoryx2 wake-up"
+            } else {
+                ""
+            }
         );
         let value = Value::dist(&daemon.all());
         let each = |f: &dyn Fn(&Samples) -> String| {
@@ -411,9 +453,14 @@ pub fn run(_scomberd: &Path, messages: usize) -> Result<Vec<Row>, String> {
         };
         let fewest = |s: &Samples| format!("≥ {}", s.min_per_monitor.unwrap_or(0));
         let mut note = format!(
-            "{} msgs at 500 Hz in {ROUNDS} rounds of the three; received per monitor {}; publisher thread SCHED_FIFO 40 (onboard.toml's control thread), receivers normal scheduler, spinning with sched_yield; publish call p50 / p99 {} µs",
+            "{} msgs at 500 Hz in {ROUNDS} rounds of the three; received per monitor {}; publisher thread SCHED_FIFO 40 (onboard.toml's control thread), receivers normal scheduler, {}; publish call p50 / p99 {} µs",
             per_round * ROUNDS,
             each(&fewest),
+            if sleep {
+                "asleep (iceoryx2: MonitorBus::wait_for_state, then drain; UDP: blocking recv)"
+            } else {
+                "spinning with sched_yield"
+            },
             each(&|s| p50_p99(&s.publish_us)),
         );
         if n > 1 {
@@ -422,12 +469,14 @@ pub fn run(_scomberd: &Path, messages: usize) -> Result<Vec<Row>, String> {
                 each(&|s| p50_p99(&s.first_receiver()))
             ));
         }
-        note.push_str(&format!(
-            "; samples at or above p99 that no empty poll after their publication missed (they waited for their monitor's CPU, not the transport) {}",
-            each(&|s| s
-                .tail_waiting_for_monitor()
-                .map_or_else(|| "n/a".into(), |p| format!("{p:.0} %")))
-        ));
+        if !sleep {
+            note.push_str(&format!(
+                "; samples at or above p99 that no empty poll after their publication missed (they waited for their monitor's CPU, not the transport) {}",
+                each(&|s| s
+                    .tail_waiting_for_monitor()
+                    .map_or_else(|| "n/a".into(), |p| format!("{p:.0} %")))
+            ));
+        }
         rows.push(Row {
             figure: figure.clone(),
             value,
@@ -443,8 +492,10 @@ pub fn run(_scomberd: &Path, messages: usize) -> Result<Vec<Row>, String> {
         rows.push(Row {
             figure,
             value,
-            baseline_name:
-                "raw iceoryx2 send_copy, same service and payload, no event-history update".into(),
+            baseline_name: format!(
+                "raw iceoryx2 send_copy{}, same service and payload, no event-history update",
+                if sleep { " + Notifier::notify" } else { "" }
+            ),
             baseline: Value::dist(&raw.all()),
             unit: "µs",
             note,
@@ -453,10 +504,10 @@ pub fn run(_scomberd: &Path, messages: usize) -> Result<Vec<Row>, String> {
     Ok(rows)
 }
 
-/// Writes every sample to `$SCOMBER_BENCH_BUS_TRACE/bus-<n>.csv` (path, monitor, round,
+/// Writes every sample to `$SCOMBER_BENCH_BUS_TRACE/bus-<tag>.csv` (path, monitor, round,
 /// sequence, latency µs, µs since the start of the monitor's last empty poll) when that
 /// variable names a directory.
-fn trace(n: usize, paths: &[(&str, &Samples)]) {
+fn trace(tag: &str, paths: &[(&str, &Samples)]) {
     let Some(dir) = std::env::var_os("SCOMBER_BENCH_BUS_TRACE") else {
         return;
     };
@@ -470,7 +521,7 @@ fn trace(n: usize, paths: &[(&str, &Samples)]) {
             }
         }
     }
-    let file = Path::new(&dir).join(format!("bus-{n}.csv"));
+    let file = Path::new(&dir).join(format!("bus-{tag}.csv"));
     if let Err(e) = std::fs::write(&file, text) {
         eprintln!("scomber-bench: cannot write {}: {e}", file.display());
     }

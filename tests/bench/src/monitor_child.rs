@@ -1,7 +1,9 @@
 //! The monitor process of the bus-latency scenario (`scomber-bench --monitor-child ...`): it
 //! attaches (iceoryx2 `MonitorBus` or a UDP socket on 127.0.0.1), prints `ready <udp port>`,
-//! receives until an end marker (stamp 0) or a deadline, spinning with `sched_yield` between
-//! empty polls (both transports alike), then prints one line per message received and `end`.
+//! receives until an end marker (stamp 0) or a deadline, then prints one line per message
+//! received and `end`. It either spins, with `sched_yield` between empty polls (`iox`, `udp`),
+//! or sleeps until a message is there (`iox-wait`: on the state's iceoryx2 wake-up, then
+//! drains the subscriber; `udp-wait`: in a blocking `recv`), both transports alike.
 //! A line is `<sequence> <latency ns> <since empty poll ns>`: the publish's sequence number,
 //! the `CLOCK_MONOTONIC` receive time minus the publisher's stamp, and the receive time minus
 //! the start of this loop's last poll that found nothing. A latency no longer than the latter
@@ -14,12 +16,21 @@ use std::time::{Duration, Instant};
 
 use scomber_daemon::bus::{Ipc, MonitorBus, monotonic_ns};
 
-/// Transport of one run.
+/// Transport of one run, and how the monitor waits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Transport {
+    /// iceoryx2, spinning on the subscriber.
     Iox,
+    /// UDP, spinning on a non-blocking socket.
     Udp,
+    /// iceoryx2, asleep until the state's wake-up (`MonitorBus::wait_for_state`).
+    IoxWait,
+    /// UDP, asleep in a blocking `recv`.
+    UdpWait,
 }
+
+/// Longest one wait of a sleeping monitor (it then looks at its deadline and waits again).
+const WAIT: Duration = Duration::from_millis(100);
 
 /// Longest a monitor child lives (it exits on its own if the bench died).
 pub const CHILD_DEADLINE: Duration = Duration::from_secs(60);
@@ -31,11 +42,20 @@ pub fn run(transport: Transport, prefix: &str, name: &str) -> Result<(), String>
     // Start of the last poll that found nothing, ns.
     let mut last_empty = monotonic_ns();
     let out = std::io::stdout();
+    let sleeps = matches!(transport, Transport::IoxWait | Transport::UdpWait);
     match transport {
-        Transport::Iox => {
+        Transport::Iox | Transport::IoxWait => {
             let mut bus = MonitorBus::<Ipc>::open(prefix, name).map_err(|e| e.to_string())?;
+            if sleeps {
+                // Attaches the listener before the publisher starts.
+                bus.wait_for_state(Duration::ZERO)
+                    .map_err(|e| e.to_string())?;
+            }
             writeln!(out.lock(), "ready 0").map_err(|e| e.to_string())?;
             'outer: while Instant::now() < end {
+                if sleeps {
+                    bus.wait_for_state(WAIT).map_err(|e| e.to_string())?;
+                }
                 let start = monotonic_ns();
                 let states = bus.states().map_err(|e| e.to_string())?;
                 let now = monotonic_ns();
@@ -53,9 +73,14 @@ pub fn run(transport: Transport, prefix: &str, name: &str) -> Result<(), String>
                 }
             }
         }
-        Transport::Udp => {
+        Transport::Udp | Transport::UdpWait => {
             let sock = UdpSocket::bind("127.0.0.1:0").map_err(|e| e.to_string())?;
-            sock.set_nonblocking(true).map_err(|e| e.to_string())?;
+            if sleeps {
+                sock.set_read_timeout(Some(WAIT))
+                    .map_err(|e| e.to_string())?;
+            } else {
+                sock.set_nonblocking(true).map_err(|e| e.to_string())?;
+            }
             let port = sock.local_addr().map_err(|e| e.to_string())?.port();
             writeln!(out.lock(), "ready {port}").map_err(|e| e.to_string())?;
             let mut buf = [0u8; 2048];
@@ -78,9 +103,16 @@ pub fn run(transport: Transport, prefix: &str, name: &str) -> Result<(), String>
                         latencies.push((word(1), now.saturating_sub(stamp), since_empty));
                     }
                     Ok(_) => {}
-                    Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                    Err(e)
+                        if matches!(
+                            e.kind(),
+                            std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                        ) =>
+                    {
                         last_empty = start;
-                        std::thread::yield_now()
+                        if !sleeps {
+                            std::thread::yield_now()
+                        }
                     }
                     Err(e) => return Err(e.to_string()),
                 }
