@@ -361,9 +361,11 @@ fn run_iox(
     let took = publisher
         .join()
         .map_err(|_| "the publisher thread panicked".to_string())?;
-    let monitors = monitors?;
-    let took = took?;
-    Ok((collect(monitors)?, took))
+    match (took, monitors) {
+        (Ok(took), Ok(monitors)) => Ok((collect(monitors)?, took)),
+        (Err(e), Ok(_)) | (Ok(_), Err(e)) => Err(e),
+        (Err(publisher), Err(monitors)) => Err(format!("{monitors}; publisher: {publisher}")),
+    }
 }
 
 fn run_udp(
