@@ -61,7 +61,9 @@ pub fn run(transport: Transport, prefix: &str, name: &str) -> Result<(), String>
                 let now = monotonic_ns();
                 if states.is_empty() {
                     last_empty = start;
-                    std::thread::yield_now();
+                    if !sleeps {
+                        std::thread::yield_now();
+                    }
                     continue;
                 }
                 for s in states {
