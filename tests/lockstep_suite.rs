@@ -117,7 +117,10 @@ fn a_mission_starting_away_from_the_origin_swims_from_its_start_pose_judged_on_t
 /// turn) and settling <= 1.2x `min_time_s` (measured 1.36x / 1.38x): `min_time_s` assumes the
 /// crank at a constant 3 Hz, and the gearmotor under the fins' pulsed load (its speed loop
 /// holding a 3 Hz mean) turns the fish at only 0.74x that rate (`scomber-plant calibrate`
-/// prints it). The test holds 1.5x, 2 deg and 6 engagements.
+/// prints it): the crank falls from 3.25 to 1.66 Hz in the power stroke, under a load that
+/// peaks above the motor's stall torque, whatever the duty (`cargo run -p scomber-plant
+/// --example crank_profile`; README "Missions, steps and the manoeuvring map"). The test holds
+/// 1.5x, 2 deg and 6 engagements.
 #[test]
 fn ninety_degree_step_at_quarter_body_length_settles_near_the_physical_limit_both_ways() {
     let setup = common::setup();
