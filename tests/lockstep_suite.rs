@@ -113,11 +113,11 @@ fn a_mission_starting_away_from_the_origin_swims_from_its_start_pose_judged_on_t
 }
 
 /// Issue #13's step at 0.25 BL/s, both ways: overshoot <= 2 deg (met: measured 1.34 / 1.38
-/// deg). Not met: at most 3 engagements (measured 3 / 5: re-engagements of the hold after the
-/// turn) and settling <= 1.2x `min_time_s` (measured 1.36x / 1.38x): `min_time_s` assumes the
-/// crank at a constant 3 Hz, and the gearmotor under the fins' pulsed load (its speed loop
-/// holding a 3 Hz mean) turns the fish at only 0.74x that rate (`scomber-plant calibrate`
-/// prints it): the crank falls from 3.25 to 1.66 Hz in the power stroke, under a load that
+/// deg). Not met: at most 3 engagements (measured 4 / 5: re-engagements of the hold after the
+/// turn, one of them the hold's trim stroke) and settling <= 1.2x `min_time_s` (measured
+/// 1.36x / 1.38x): `min_time_s` assumes the crank at a constant 3 Hz, and the gearmotor under
+/// the fins' pulsed load (its speed loop holding a 3 Hz mean) turns the fish at only 0.74x that
+/// rate (`scomber-plant calibrate` prints it): the crank falls from 3.25 to 1.66 Hz in the power stroke, under a load that
 /// peaks above the motor's stall torque, whatever the duty (`cargo run -p scomber-plant
 /// --example crank_profile`; README "Missions, steps and the manoeuvring map"). The test holds
 /// 1.5x, 2 deg and 6 engagements.
@@ -186,8 +186,8 @@ fn the_step_grid_settles_near_the_physical_limit_without_overshoot() {
 
 /// Issue #13's mission targets on the truth, both turn directions (the shipped square swims
 /// counter-clockwise, its mirror clockwise): complete by the truth, cross-track RMS <= 0.4 m
-/// and max <= 1.0 m (measured 0.18 / 0.58 m ccw, 0.14 / 0.52 m cw), final position error <= 2 %
-/// of the distance swum (measured 0.8 % / 1.1 %; 2.6 % / 3.0 % before the dead reckoning knew
+/// and max <= 1.0 m (measured 0.16 / 0.57 m ccw, 0.14 / 0.52 m cw), final position error <= 2 %
+/// of the distance swum (measured 0.9 % / 1.2 %; 2.6 % / 3.0 % before the dead reckoning knew
 /// the turns' sideslip, `[ngc.sideslip]`). The closed square cancels most of the cruise map's
 /// ~4 % speed error (README "Missions, steps and the manoeuvring map").
 #[test]
@@ -236,14 +236,13 @@ fn the_square_both_ways_stays_on_its_path_and_ends_at_its_last_waypoint_by_the_t
 const HOLD_SEEDS: std::ops::RangeInclusive<u64> = 1..=8;
 
 /// Issue #13's hold targets on the shipped `hold.toml` (120 s at 0.25 BL/s) and `hold-fast.toml`
-/// (the same at 1 BL/s), every seed of [`HOLD_SEEDS`]. Met: fins engaged <= 10 % of the time at
-/// 0.25 BL/s (measured 0-2 %) and at 1 BL/s at most 3 engagements a minute (measured 0,
-/// heading RMS 0.08-0.31 deg). Not in every run: heading RMS <= 1 deg at 0.25 BL/s — measured
-/// 0.42-2.21 deg, mean 0.77 (2.21 for seed 2, the others <= 0.90): a standing error under the 3 deg
-/// engage threshold, left by the warm-up's last release and never corrected, because the
-/// smallest correction the fin makes, one power stroke, turns the body ~4 deg at 0.25 BL/s
-/// (README "Missions, steps and the manoeuvring map"). The test holds the RMS at 2.5 deg
-/// (0.25 BL/s) and 1 deg (1 BL/s).
+/// (the same at 1 BL/s), every seed of [`HOLD_SEEDS`], all met: heading RMS <= 1 deg at 0.25 BL/s
+/// (measured 0.42-0.90 deg, mean 0.59; 0.42-2.21, mean 0.77, before the trim stroke,
+/// `heading_control.trim_fraction`: a standing error under the 3 deg engage threshold, left by
+/// the warm-up's last release, now gets one power stroke towards the setpoint), fins engaged
+/// <= 10 % of the time (measured 0-3.2 %), and at 1 BL/s at most 3 engagements a minute
+/// (measured 0, heading RMS 0.08-0.31 deg). The test holds the targets: 1 deg and 10 % at
+/// 0.25 BL/s, 3 a minute and 1 deg at 1 BL/s.
 #[test]
 fn the_heading_hold_leaves_the_fins_parked_and_does_not_chatter_at_speed() {
     let setup = common::setup();
@@ -265,7 +264,7 @@ fn the_heading_hold_leaves_the_fins_parked_and_does_not_chatter_at_speed() {
     for seed in HOLD_SEEDS {
         let (r, _) = run("hold.toml", seed);
         rms_sum += r.heading_rmse_deg;
-        if r.fin_duty > 0.10 || r.heading_rmse_deg > 2.5 {
+        if r.fin_duty > 0.10 || r.heading_rmse_deg > 1.0 {
             bad.push(format!("hold.toml seed {seed}: {r:?}"));
         }
         let (r, per_minute) = run("hold-fast.toml", seed);

@@ -183,13 +183,13 @@ fn robust_to_a_mismatched_plant() {
 }
 
 /// The toy plant's other three mismatches (fin moment x1.4; damping at the low end; both). On
-/// this plant they are not met today (speed-scheduled heading control, `cargo test --test
-/// ngc_lockstep -- --ignored`): at 0.125 BL/s the drive hunts around a heading it never brings
-/// into the band (x1.4: a -90° step stays 5.0° off, 36 reversals; x1.6 with less damping: 30°
-/// and -90° steps stay 6.3° / 6.1° off), and at 1 BL/s settling takes ~8x the physical minimum
-/// (x1.6 with less damping: a -90° step never settles, 17 engagements). A finding for the
-/// heading controller: its feed-forward is the manoeuvring map, so a fin 1.4-1.6x stronger than
-/// the map turns past every demand.
+/// this plant they are not all met today (speed-scheduled heading control, `cargo test --test
+/// ngc_lockstep -- --ignored`): x1.4 alone passes now; at 1 BL/s the weaker damping's -90° step
+/// settles in 21.3 s against a minimum of 5.45 s (3.9x; allowed 2x + 3 s), and with both a 30°
+/// step overshoots 5.6° and settles after 53.6 s (18 engagements, 109 reversals). Earlier
+/// builds also hunted at 0.125 BL/s (x1.4: a -90° step 5.0° off). A finding for the heading
+/// controller: its feed-forward is the manoeuvring map, so a fin stronger than the map, or a
+/// body that coasts further, turns past every demand: the end game has no model of either.
 #[test]
 #[ignore = "not met by today's controller on the physics plant: see the doc comment"]
 fn robust_to_a_stronger_fin_and_a_weaker_damping() {
@@ -267,12 +267,14 @@ fn heading_hold_under_a_steady_disturbance_rarely_engages() {
 }
 
 /// The toy plant's third speed. On this plant the fin drive, held against the steady
-/// disturbance at 0.125 BL/s, is engaged 34 % of the run (7 engagements, RMS 1.37°; 92 % before
-/// the heading filter ran at the tail's mean beat frequency): not met today (`cargo test --test
-/// ngc_lockstep -- --ignored`): the drive trims the steady drift at the low end of its range,
-/// where a beat turns the slow body least per second engaged.
+/// disturbance at 0.125 BL/s, is engaged 27 % of the run (8 engagements, RMS 1.27°; 34 % in an
+/// earlier build, 92 % before the heading filter ran at the tail's mean beat frequency): not
+/// met today (`cargo test --test ngc_lockstep -- --ignored`): the drive trims the steady drift
+/// at the low end of its range, where a beat turns the slow body least per second engaged
+/// (the hold's trim stroke does not fire at this speed: its threshold, 0.7 of the map's 4.6°
+/// stroke, is above `engage_deg`).
 #[test]
-#[ignore = "not met by today's controller on the physics plant: fin engaged 34 % at 0.125 BL/s"]
+#[ignore = "not met by today's controller on the physics plant: fin engaged 27 % at 0.125 BL/s"]
 fn heading_hold_under_a_steady_disturbance_rarely_engages_at_an_eighth_bl_s() {
     hold_rarely_engages(&[0.125]);
 }

@@ -194,6 +194,13 @@ pub struct HeadingControlConfig {
     pub release_rate_deg_s: f64,
     /// Minimum time between engage/release transitions, s.
     pub min_dwell_s: f64,
+    /// Trim stroke: parked on a setpoint that does not turn, `trim_wait_s` after the last
+    /// transition, with |heading error| above this fraction of one parking stroke's turn (and
+    /// below `engage_deg`), the drive engages for exactly one crank revolution at
+    /// `fin_drive.park_max_hz` towards the setpoint (one power stroke), then parks. 0: off.
+    pub trim_fraction: f64,
+    /// ... the wait, s (the coast after a release or a trim dies out first).
+    pub trim_wait_s: f64,
     /// Feedback gain from yaw-rate error to fin frequency, Hz per rad/s; one entry per row of
     /// `manoeuvring_map.speed_m_s` (linear between rows, clamped outside, as every entry of
     /// the speed schedule below).

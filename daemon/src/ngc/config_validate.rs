@@ -402,6 +402,20 @@ pub const PARAMS: &[Param<NgcConfig>] = ngc_params![
         get: Get::Num(|c| c.heading_control.min_dwell_s),
     },
     Param {
+        key: "heading_control.trim_fraction",
+        unit: "1",
+        allowed: &[Allowed::Closed(n(0.0), n(10.0))],
+        meaning: "one trim stroke for a standing error above this fraction of one parking stroke's turn (0: off)",
+        get: Get::Num(|c| c.heading_control.trim_fraction),
+    },
+    Param {
+        key: "heading_control.trim_wait_s",
+        unit: "s",
+        allowed: &[Allowed::Closed(n(0.0), n(600.0))],
+        meaning: "… after this long since the last release or trim",
+        get: Get::Num(|c| c.heading_control.trim_wait_s),
+    },
+    Param {
         key: "heading_control.rate_gain_hz_per_rad_s",
         unit: "Hz/(rad/s)",
         allowed: &[Allowed::Closed(n(0.0), n(1000.0))],

@@ -11,7 +11,7 @@
 use super::config::{ConfigError, EndOfMission, NgcConfig, Reaction};
 use super::encoder::Encoder;
 use super::failsafe::{self, Monitors, Observations, Reactions};
-use super::fin_scheduler::{FinCommand, FinScheduler, Tracking};
+use super::fin_scheduler::{FinCommand, FinScheduler, Stroke, Tracking};
 use super::guidance::{LosGuidance, TurnLead};
 use super::heading_control::{scheduled, turn_demand, turn_rate};
 use super::imu_plausibility::{ImuChecks, ImuPlausibility};
@@ -609,20 +609,22 @@ impl Core {
                     rate_rad_s: rate,
                     setpoint_rate_rad_s: sp_rate,
                 };
+                // The angle one power stroke at the parking frequency turns the body.
+                let f = cfg.fin_drive.park_max_hz;
+                let stroke = Stroke {
+                    crank_rad: crank,
+                    turn_rad: turn_rate(&cfg.heading_control.manoeuvring_map, f, speed) / f,
+                };
                 match self.fin.schedule(
                     &cfg.heading_control,
                     &cfg.fin_drive,
                     tracking,
+                    stroke,
                     d.fin_hz_signed,
                     dt,
                 ) {
                     Some(hz) => FinCommand::Run { hz_signed: hz },
-                    None => {
-                        // The angle one power stroke at the parking frequency turns the body.
-                        let f = cfg.fin_drive.park_max_hz;
-                        let stroke = turn_rate(&cfg.heading_control.manoeuvring_map, f, speed) / f;
-                        self.fin.park(&cfg.fin_drive, crank, err, stroke)
-                    }
+                    None => self.fin.park(&cfg.fin_drive, crank, err, stroke.turn_rad),
                 }
             }
             Mode::Manual if self.manual_fin_hz != 0.0 => FinCommand::Run {

@@ -21,6 +21,11 @@
 //!   of phase 3, the power stroke is the quarter revolution opposite it. A crank inside it
 //!   leaves by the end whose part of the stroke (its fraction of a whole stroke's angle, the
 //!   manoeuvring map's `r(f, V) / f` at the parking frequency) leaves the smaller error.
+//! - Trim: an error under `engage_deg` would stand, since the smallest correction the fin
+//!   makes is one power stroke. Parked, on a setpoint that does not turn, `trim_wait_s` after
+//!   the last transition (the coast has died out), an error above `trim_fraction` of one
+//!   parking stroke's turn gets exactly one stroke at `park_max_hz` towards the setpoint: it
+//!   leaves a smaller error the other way, and below the threshold nothing more is done.
 
 use super::config::{FinDriveConfig, HeadingControlConfig};
 use super::table::wrap_pi;
@@ -47,6 +52,27 @@ pub struct Tracking {
     pub setpoint_rate_rad_s: f64,
 }
 
+/// The crank and the smallest correction the fin makes, for the trim stroke.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stroke {
+    /// Crank angle from the encoder, rad (0 = start of the power stroke), `None` when unknown.
+    pub crank_rad: Option<f64>,
+    /// Heading one power stroke at `fin_drive.park_max_hz` turns the body, rad (> 0).
+    pub turn_rad: f64,
+}
+
+/// A trim stroke under way: its direction (+1 forwards, port) and the crank angle left.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Trim {
+    sign: f64,
+    left_rad: f64,
+    last_crank_rad: f64,
+}
+
+/// Crank travel of a trim stroke from the park angle, rad: past the power stroke (which
+/// ends 5 pi / 4 from it either way) with a margin; parking then finishes the revolution.
+const TRIM_TRAVEL_RAD: f64 = 0.75 * TAU;
+
 /// Engagement state of the fin drive.
 #[derive(Debug, Clone, Default)]
 pub struct FinScheduler {
@@ -55,6 +81,7 @@ pub struct FinScheduler {
     direction: FinDirection,
     parked: bool,
     engagements: u32,
+    trim: Option<Trim>,
 }
 
 impl FinScheduler {
@@ -87,6 +114,7 @@ impl FinScheduler {
 
     /// Release at once (mode change, failsafe): no dwell.
     pub fn force_release(&mut self) {
+        self.trim = None;
         if self.engaged {
             self.engaged = false;
             self.since_change_s = 0.0;
@@ -96,11 +124,18 @@ impl FinScheduler {
     /// Decide engagement from the tracking; `demand_hz_signed` is the heading controller's
     /// signed frequency. Returns the signed frequency to run at, or `None` when
     /// disengaged (the caller then parks with [`FinScheduler::park`]).
+    ///
+    /// Trim: parked on a setpoint that does not turn, `trim_wait_s` after the last transition,
+    /// with `trim_fraction` x `stroke.turn_rad` < |error| <= `engage_deg`, the drive engages
+    /// for one trim stroke: the crank runs at `park_max_hz` towards the setpoint until past the
+    /// power stroke (then [`FinScheduler::park`] finishes the revolution). A larger error or a
+    /// turning setpoint hands the engaged drive to the heading controller.
     pub fn schedule(
         &mut self,
         hc: &HeadingControlConfig,
         fd: &FinDriveConfig,
         tracking: Tracking,
+        stroke: Stroke,
         demand_hz_signed: f64,
         dt_s: f64,
     ) -> Option<f64> {
@@ -113,6 +148,27 @@ impl FinScheduler {
         let dwell_ok = self.since_change_s >= hc.min_dwell_s;
         let e = err_rad.abs();
         let setpoint_turns = setpoint_rate_rad_s.abs() > hc.release_rate_deg_s.to_radians();
+        let engage_rad = hc.engage_deg.to_radians();
+        if let Some(t) = self.trim.as_mut() {
+            match stroke.crank_rad {
+                Some(c) => {
+                    t.left_rad -= wrap_pi(c - t.last_crank_rad).abs();
+                    t.last_crank_rad = c;
+                }
+                None => t.left_rad = 0.0,
+            }
+            if e > engage_rad || setpoint_turns {
+                // The error grew: the heading controller takes over, engaged.
+                self.trim = None;
+            } else if t.left_rad > 0.0 {
+                return Some(t.sign * fd.park_max_hz);
+            } else {
+                self.trim = None;
+                self.engaged = false;
+                self.since_change_s = 0.0;
+                return None;
+            }
+        }
         if self.engaged {
             let settled = e < hc.release_deg.to_radians()
                 && rate_rad_s.abs() < hc.release_rate_deg_s.to_radians()
@@ -121,7 +177,33 @@ impl FinScheduler {
                 self.engaged = false;
                 self.since_change_s = 0.0;
             }
-        } else if (e > hc.engage_deg.to_radians() || setpoint_turns) && dwell_ok {
+        } else if let (true, Some(c)) = (
+            self.parked
+                && !setpoint_turns
+                && hc.trim_fraction > 0.0
+                && e > hc.trim_fraction * stroke.turn_rad.abs()
+                && e <= engage_rad
+                && self.since_change_s >= hc.trim_wait_s,
+            stroke.crank_rad,
+        ) {
+            // A standing error one stroke reduces: one revolution towards the setpoint.
+            let sign = if err_rad >= 0.0 { 1.0 } else { -1.0 };
+            self.engaged = true;
+            self.parked = false;
+            self.since_change_s = 0.0;
+            self.engagements = self.engagements.saturating_add(1);
+            self.direction = if sign > 0.0 {
+                FinDirection::Port
+            } else {
+                FinDirection::Starboard
+            };
+            self.trim = Some(Trim {
+                sign,
+                left_rad: TRIM_TRAVEL_RAD,
+                last_crank_rad: c,
+            });
+            return Some(sign * fd.park_max_hz);
+        } else if (e > engage_rad || setpoint_turns) && dwell_ok {
             self.engaged = true;
             self.parked = false;
             self.since_change_s = 0.0;
@@ -215,6 +297,8 @@ mod tests {
             release_deg: 1.0,
             release_rate_deg_s: 1.0,
             min_dwell_s: 1.0,
+            trim_fraction: 0.0,
+            trim_wait_s: 0.0,
             rate_gain_hz_per_rad_s: vec![20.0; 2],
             yaw_accel_max_rad_s2: 0.3,
             brake_accel_fraction: vec![0.8; 2],
@@ -255,16 +339,16 @@ mod tests {
         let dt = 0.01;
         // 2 deg: inside the engage threshold, stays released.
         assert_eq!(
-            s.schedule(&h, &f, trk(2f64.to_radians(), 0.0, 0.0), 1.0, dt),
+            s.schedule(&h, &f, trk(2f64.to_radians(), 0.0, 0.0), NO_STROKE, 1.0, dt),
             None
         );
         // 4 deg: engages, frequency clamped up to min_hz, direction from the demand.
         let hz = s
-            .schedule(&h, &f, trk(4f64.to_radians(), 0.0, 0.0), 0.3, dt)
+            .schedule(&h, &f, trk(4f64.to_radians(), 0.0, 0.0), NO_STROKE, 0.3, dt)
             .unwrap();
         assert_eq!(hz, 0.5);
         assert_eq!(
-            s.schedule(&h, &f, trk(4f64.to_radians(), 0.0, 0.0), 0.2, dt),
+            s.schedule(&h, &f, trk(4f64.to_radians(), 0.0, 0.0), NO_STROKE, 0.2, dt),
             Some(0.0)
         );
         assert_eq!(s.direction(), FinDirection::Port);
@@ -272,7 +356,9 @@ mod tests {
         // Settled at once, but the dwell holds it engaged for 1 s.
         let mut released_at = None;
         for k in 0..200 {
-            if s.schedule(&h, &f, trk(0.0, 0.0, 0.0), -5.0, dt).is_none() {
+            if s.schedule(&h, &f, trk(0.0, 0.0, 0.0), NO_STROKE, -5.0, dt)
+                .is_none()
+            {
                 released_at = Some(k);
                 break;
             }
@@ -283,7 +369,7 @@ mod tests {
         // Error jumps back: no re-engagement until the dwell has passed again.
         let mut engaged_at = None;
         for k in 0..200 {
-            if s.schedule(&h, &f, trk(5f64.to_radians(), 0.0, 0.0), 3.5, dt)
+            if s.schedule(&h, &f, trk(5f64.to_radians(), 0.0, 0.0), NO_STROKE, 3.5, dt)
                 .is_some()
             {
                 engaged_at = Some(k);
@@ -295,7 +381,7 @@ mod tests {
         // Between release and engage thresholds while engaged: stays engaged.
         for _ in 0..300 {
             assert_eq!(
-                s.schedule(&h, &f, trk(2f64.to_radians(), 0.0, 0.0), 4.0, dt),
+                s.schedule(&h, &f, trk(2f64.to_radians(), 0.0, 0.0), NO_STROKE, 4.0, dt),
                 Some(3.0)
             );
         }
@@ -309,20 +395,105 @@ mod tests {
         let turning = -2f64.to_radians();
         // No heading error yet, but the reference turns at 2 deg/s to starboard: engaged.
         assert_eq!(
-            s.schedule(&h, &f, trk(0.0, 0.0, turning), -1.0, dt),
+            s.schedule(&h, &f, trk(0.0, 0.0, turning), NO_STROKE, -1.0, dt),
             Some(-1.0)
         );
         assert_eq!(s.direction(), FinDirection::Starboard);
         // On the reference and past the dwell: held while the reference turns...
         for _ in 0..300 {
             assert!(
-                s.schedule(&h, &f, trk(0.0, 0.0, turning), 0.0, dt)
+                s.schedule(&h, &f, trk(0.0, 0.0, turning), NO_STROKE, 0.0, dt)
                     .is_some()
             );
         }
         // ... released once it stops.
-        assert_eq!(s.schedule(&h, &f, trk(0.0, 0.0, 0.0), 0.0, dt), None);
+        assert_eq!(
+            s.schedule(&h, &f, trk(0.0, 0.0, 0.0), NO_STROKE, 0.0, dt),
+            None
+        );
         assert_eq!(s.engagements(), 1);
+    }
+
+    /// Crank unknown: no trim.
+    const NO_STROKE: Stroke = Stroke {
+        crank_rad: None,
+        turn_rad: 0.0,
+    };
+
+    #[test]
+    fn a_standing_error_gets_one_trim_stroke_towards_the_setpoint_then_parks() {
+        let (mut h, f) = (hc(), fd());
+        h.trim_fraction = 0.5;
+        h.trim_wait_s = 5.0;
+        let dt = 0.01;
+        // One stroke turns the body 4 deg: trims above 2 deg, engages above 3 deg.
+        let turn_rad = 4f64.to_radians();
+        let at = |crank: f64| Stroke {
+            crank_rad: Some(crank),
+            turn_rad,
+        };
+        let park = f.park_crank_rad;
+        let mut s = FinScheduler::new();
+        assert_eq!(s.park(&f, Some(park), 0.0, turn_rad), FinCommand::Hold);
+        assert!(s.parked());
+        let err = -2.5f64.to_radians();
+        // At once: a new scheduler is long past any transition.
+        let hz = s.schedule(&h, &f, trk(err, 0.0, 0.0), at(park), 3.0, dt);
+        // Towards the setpoint (starboard: backwards), at the parking frequency, whatever the
+        // heading controller demands; it counts as an engagement.
+        assert_eq!(hz, Some(-0.5));
+        assert!(s.engaged());
+        assert_eq!(s.direction(), FinDirection::Starboard);
+        assert_eq!(s.engagements(), 1);
+        // Runs until the crank has gone 3/4 of a revolution backwards, through the stroke.
+        let mut crank = park;
+        let mut steps = 0;
+        while let Some(hz) = s.schedule(&h, &f, trk(err, 0.0, 0.0), at(crank), 3.0, dt) {
+            assert_eq!(hz, -0.5);
+            crank -= TAU * 0.5 * dt;
+            steps += 1;
+            assert!(steps < 200, "no end");
+        }
+        let travel = park - crank;
+        assert!((0.75 * TAU..0.76 * TAU).contains(&travel), "{travel}");
+        assert!(!s.engaged());
+        // Parking then goes on backwards (out of the stroke, the rest of the revolution).
+        assert!(matches!(
+            s.park(&f, Some(crank), err, turn_rad),
+            FinCommand::Run { hz_signed } if hz_signed < 0.0
+        ));
+        // Parked again: no second trim within the wait, nor for an error under the threshold.
+        assert_eq!(s.park(&f, Some(park), 0.0, turn_rad), FinCommand::Hold);
+        for _ in 0..400 {
+            assert_eq!(
+                s.schedule(&h, &f, trk(err, 0.0, 0.0), at(park), 3.0, dt),
+                None
+            );
+        }
+        let mut quiet = FinScheduler::new();
+        quiet.park(&f, Some(park), 0.0, turn_rad);
+        let small = 1.5f64.to_radians();
+        assert_eq!(
+            quiet.schedule(&h, &f, trk(small, 0.0, 0.0), at(park), 3.0, dt),
+            None
+        );
+        // Nor while the setpoint turns (the heading controller engages then), nor with
+        // trim_fraction 0.
+        let mut off = h.clone();
+        off.trim_fraction = 0.0;
+        assert_eq!(
+            quiet.schedule(&off, &f, trk(-err, 0.0, 0.0), at(park), 3.0, dt),
+            None
+        );
+        // A trim whose error grows past engage_deg is the heading controller's.
+        let hz = quiet.schedule(&h, &f, trk(-err, 0.0, 0.0), at(park), 3.0, dt);
+        assert_eq!(hz, Some(0.5));
+        let big = 4f64.to_radians();
+        assert_eq!(
+            quiet.schedule(&h, &f, trk(big, 0.0, 0.0), at(park + 0.1), 2.0, dt),
+            Some(2.0)
+        );
+        assert!(quiet.engaged());
     }
 
     fn park_hz(s: &mut FinScheduler, crank: f64, err_rad: f64) -> f64 {

@@ -206,6 +206,8 @@ mod tests {
             release_deg: 1.0,
             release_rate_deg_s: 1.0,
             min_dwell_s: 1.0,
+            trim_fraction: 0.0,
+            trim_wait_s: 0.0,
             rate_gain_hz_per_rad_s: vec![20.0; 2],
             yaw_accel_max_rad_s2: 0.3,
             brake_accel_fraction: vec![0.8; 2],
