@@ -30,8 +30,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     const BINS: usize = 16;
     let (mut rate, mut duty, mut n) = ([0.0; BINS], [0.0; BINS], [0usize; BINS]);
-    let (mut max_hz, mut stroke_sq, mut stroke_n, mut sum_hz, mut steps) =
-        (0.0f64, 0.0, 0usize, 0.0, 0usize);
+    let (mut max_hz, mut stroke_sq, mut stroke_n, mut sum_hz) = (0.0f64, 0.0, 0usize, 0.0);
     let h0 = sim.plant().heading_rad;
     let span = (6.0 / dt) as usize;
     for _ in 0..span {
@@ -44,7 +43,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         n[b] += 1;
         max_hz = max_hz.max(f);
         sum_hz += f;
-        steps += 1;
         if b < BINS / 4 {
             stroke_sq += f * f;
             stroke_n += 1;
@@ -65,7 +63,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let stroke_rms = (stroke_sq / stroke_n.max(1) as f64).sqrt();
     println!(
         "mean {:.3} Hz, max {:.3} Hz, power-stroke RMS {:.3} Hz (moment share {:.2}), yaw rate {:.4} rad/s",
-        sum_hz / steps as f64,
+        sum_hz / span as f64,
         max_hz,
         stroke_rms,
         (stroke_rms / hz).powi(2),
