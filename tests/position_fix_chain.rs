@@ -5,61 +5,35 @@
 // Integration tests may unwrap; clippy sees a test only under cfg(test).
 #![cfg(test)]
 
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use scomber_daemon::ahrs::line::sentence;
+use scomber_daemon::bus::CommandRequest;
 use scomber_daemon::bus::node::create_node;
 use scomber_daemon::bus::services::POSITION_FIX_QOS;
-use scomber_daemon::bus::{FixSource, Ipc, PositionFix, ServiceNames, TopicSubscriber};
+use scomber_daemon::bus::{
+    FixSource, Ipc, PositionFix, ServiceNames, TopicSubscriber, VehicleState,
+};
 use scomber_daemon::gnss::LocalFrame;
 use scomber_daemon::gnss::nmea_fix::encode_gga;
 use scomber_daemon::time::monotonic_ns;
 use scomber_plant::hil::pty::EmulatedPort;
-use scomber_rig::{Proc, Rig, bin_dir, configs_dir, fresh_dir};
+use scomber_rig::{Proc, Rig, SensorSetup, bin_dir};
 
 const ORIGIN: (f64, f64) = (54.3233, 10.1394);
 const UERE_M: f64 = 0.7;
 
-struct Setup {
-    dir: PathBuf,
-    config: PathBuf,
-    device: PathBuf,
-    prefix: String,
-}
-
-impl Setup {
-    fn new(tag: &str) -> Setup {
-        let unique = format!("{}-{tag}", std::process::id());
-        let dir = fresh_dir(&format!("scomber-gnss-{unique}"));
-        let device = dir.join("ttyGNSS");
-        let prefix = format!("gnsstest-{unique}");
-        let config = dir.join("onboard.toml");
-        std::fs::write(
-            &config,
-            format!(
-                "include = [{:?}]\n[bus]\nprefix = {prefix:?}\n[gnss]\ndevice_path = {:?}\n\
-                 origin_lat_deg = {}\norigin_lon_deg = {}\nuere_m = {UERE_M}\nreconnect_ms = 50\n",
-                configs_dir().join("onboard.toml").display().to_string(),
-                device.display().to_string(),
-                ORIGIN.0,
-                ORIGIN.1
-            ),
+/// A driver test's directory: `scomber-gnss` reading its device, origin [`ORIGIN`].
+fn setup(tag: &str) -> SensorSetup {
+    SensorSetup::new("gnss", tag, "ttyGNSS", |device| {
+        format!(
+            "[gnss]\ndevice_path = {:?}\norigin_lat_deg = {}\norigin_lon_deg = {}\n\
+             uere_m = {UERE_M}\nreconnect_ms = 50\n",
+            device.display().to_string(),
+            ORIGIN.0,
+            ORIGIN.1
         )
-        .unwrap();
-        Setup {
-            dir,
-            config,
-            device,
-            prefix,
-        }
-    }
-}
-
-impl Drop for Setup {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.dir);
-    }
+    })
 }
 
 /// Writes `lines` every 50 ms for `for_time`, collecting the fixes published meanwhile.
@@ -87,7 +61,7 @@ fn feed(
 
 #[test]
 fn scomber_gnss_publishes_gga_fixes_in_the_world_frame_and_nothing_without_a_fix() {
-    let setup = Setup::new("chain");
+    let setup = setup("chain");
     let mut port = EmulatedPort::create(&setup.device).unwrap();
     let mut gnss = Proc::spawn(
         "scomber-gnss",
@@ -155,7 +129,7 @@ fn scomber_gnss_publishes_gga_fixes_in_the_world_frame_and_nothing_without_a_fix
 
 #[test]
 fn a_missing_gnss_table_or_a_bad_origin_is_refused_by_check() {
-    let setup = Setup::new("config");
+    let setup = setup("config");
     let check = || {
         std::process::Command::new(bin_dir().join("scomber-gnss"))
             .args(["--check", "--config"])
@@ -197,11 +171,17 @@ fn the_plants_fixes_on_the_bus_are_fused_by_scomberd() {
         |s| s.position_fixes_accepted >= 3,
     );
     eprintln!("[fixes] {state:?}");
-    assert_eq!(state.position_fixes_rejected, 0, "{state:?}");
     // At rest at the start pose: fixes every second at 0.3 m pin the estimate near the truth,
     // with a σ well below what the dead reckoning alone would grow to.
+    assert_fused(&state, &rig, 0.3);
+}
+
+/// No fix gated out, the fused σ per axis below `fix_sigma_m` (the fixes were used), and the
+/// estimate within 1 m of the newest truth.
+fn assert_fused(state: &VehicleState, rig: &Rig, fix_sigma_m: f64) {
+    assert_eq!(state.position_fixes_rejected, 0, "{state:?}");
     assert!(
-        state.position_sigma_x_m < 0.3 && state.position_sigma_y_m < 0.3,
+        state.position_sigma_x_m < fix_sigma_m && state.position_sigma_y_m < fix_sigma_m,
         "{state:?}"
     );
     let truth = rig.last_truth.expect("truth seen");
@@ -213,4 +193,38 @@ fn the_plants_fixes_on_the_bus_are_fused_by_scomberd() {
         truth.x_m,
         truth.y_m
     );
+}
+
+/// The vehicle's whole fix chain as processes: `scomber-plant hil`'s emulated receiver writes
+/// `GGA` on a pty → `scomber-gnss` → `<prefix>/position_fix` → `scomberd`. The fish swims, so a
+/// fix in the wrong place (a swapped axis, a sign, the wrong frame) would be gated out against
+/// the dead reckoning: none is, and the fused σ shows the fixes were used.
+#[test]
+fn the_plants_nmea_receiver_through_scomber_gnss_is_fused_by_scomberd() {
+    let mut rig = Rig::with_config(
+        "nmea-fixes",
+        "bus",
+        "fix_output = \"nmea\"\n[plant.position_fix]\nenabled = true\nperiod_s = 1.0\n\
+         sigma_m = 0.5\nlatency_s = 0.1\n",
+    );
+    rig.start_plant();
+    rig.start_gnss();
+    rig.start_daemon();
+    rig.command(CommandRequest::set_speed(0.5), Duration::from_secs(5));
+    rig.command(CommandRequest::set_heading(0.0), Duration::from_secs(5));
+    let commanded_ns = monotonic_ns();
+    rig.wait_truth(
+        Duration::from_secs(40),
+        "the fish 3 m from the start",
+        |t| t.stamp_ns > commanded_ns && t.x_m.hypot(t.y_m) > 3.0,
+    );
+    let moved_ns = monotonic_ns();
+    let state = rig.wait_state(
+        Duration::from_secs(10),
+        "two fixes accepted after the fish moved",
+        |s| s.stamp_ns > moved_ns + 2_000_000_000,
+    );
+    eprintln!("[nmea fixes] {state:?}");
+    assert!(state.position_fixes_accepted >= 5, "{state:?}");
+    assert_fused(&state, &rig, 0.5);
 }

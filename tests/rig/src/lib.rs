@@ -6,7 +6,8 @@
 //! - [`hardware`]: the ideal-motor player (emulated driver behind a pty, counter files, IMU) for
 //!   a real `scomberd` without the physics;
 //! - [`procs`]: process guards, busy-loop load, temp dirs, `/proc` readings;
-//! - [`alloc`]: the counting allocator.
+//! - [`alloc`]: the counting allocator;
+//! - [`sensor_setup`]: the directory and config a sensor driver's test runs on.
 //!
 //! Binaries: the root package cannot use `CARGO_BIN_EXE_*` for other packages' binaries, so
 //! the first test runs `cargo build -p scomber-daemon -p scomber-plant --bins` once (same
@@ -20,6 +21,9 @@
 pub mod alloc;
 pub mod hardware;
 pub mod procs;
+pub mod sensor_setup;
+
+pub use sensor_setup::SensorSetup;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
@@ -87,7 +91,6 @@ pub fn bin_dir() -> &'static Path {
     })
 }
 
-/// The workspace's configs/ directory (absolute).
 /// A fresh, empty directory `name` for a test's files (its config, ptys, counter files, logs):
 /// on tmpfs when there is one (counter-file renames on a disk can block: ext4 + discard), else
 /// in the system temp dir. Whatever a previous run left there is removed first.
@@ -103,6 +106,7 @@ pub fn fresh_dir(name: &str) -> PathBuf {
     dir
 }
 
+/// The workspace's configs/ directory (absolute).
 pub fn configs_dir() -> PathBuf {
     repo().join("configs")
 }
@@ -186,6 +190,7 @@ pub struct Rig {
     // Processes before the bus handles: dropped (killed) first.
     pub daemon: Option<Proc>,
     pub ahrs: Option<Proc>,
+    pub gnss: Option<Proc>,
     pub plant: Option<Proc>,
     starts: u32,
     monitor: Option<MonitorBus<Ipc>>,
@@ -229,12 +234,13 @@ impl Rig {
         let text = format!(
             "include = [{sim:?}]\n\n[bus]\nprefix = {prefix:?}\n{bus_extra}\n\n[link]\ndevice_path = {device:?}\n\n\
              [encoder_files]\nfin_count_path = {fin:?}\ntail_count_path = {tail:?}\n\n\
-             [ahrs]\ndevice_path = {ahrs:?}\n\n[plant]\nimu_output = {imu_output:?}\n{extra}",
+             [ahrs]\ndevice_path = {ahrs:?}\n\n[gnss]\ndevice_path = {gnss:?}\n\n[plant]\nimu_output = {imu_output:?}\n{extra}",
             sim = configs_dir().join("sim.toml").display().to_string(),
             device = device.display().to_string(),
             fin = fin_count.display().to_string(),
             tail = tail_count.display().to_string(),
             ahrs = dir.join("ttyAHRS").display().to_string(),
+            gnss = dir.join("ttyGNSS").display().to_string(),
         );
         std::fs::write(&config, text).expect("write test config");
         // The timeouts the bounds below derive from, read back as the processes will.
@@ -252,6 +258,7 @@ impl Rig {
             tail_count,
             daemon: None,
             ahrs: None,
+            gnss: None,
             plant: None,
             starts: 0,
             monitor: None,
@@ -315,6 +322,14 @@ impl Rig {
         assert!(self.ahrs.is_none(), "scomber-ahrs already running");
         let a = self.spawn("scomber-ahrs", "scomber-ahrs", &[]);
         self.ahrs = Some(a);
+    }
+
+    /// Starts `scomber-gnss` (reading the plant's emulated receiver when `plant.fix_output` is
+    /// `nmea`).
+    pub fn start_gnss(&mut self) {
+        assert!(self.gnss.is_none(), "scomber-gnss already running");
+        let g = self.spawn("scomber-gnss", "scomber-gnss", &[]);
+        self.gnss = Some(g);
     }
 
     /// Starts `scomberd` and waits until it publishes a state with the link up.
@@ -462,6 +477,7 @@ impl Rig {
         for p in [
             self.plant.as_mut(),
             self.ahrs.as_mut(),
+            self.gnss.as_mut(),
             self.daemon.as_mut(),
         ]
         .into_iter()
@@ -480,6 +496,7 @@ impl Drop for Rig {
         // Children first (Proc::drop kills and reaps), then our bus ports, then the files.
         self.daemon.take();
         self.ahrs.take();
+        self.gnss.take();
         self.plant.take();
         self.monitor.take();
         self.truth.take();
