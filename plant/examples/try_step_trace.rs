@@ -22,7 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if k % 25 == 0 {
             let t = o.telemetry;
             println!(
-                "t={:.2} true={:.1} est={:.1} r={:.3} est_r={:.3} eng={} dir={:?} fcmd={:.2} fmeas={:.2} fduty={:.2} crank={:.2} u={:.3} tail={:.2}",
+                "t={:.2} true={:.1} est={:.1} r={:.3} est_r={:.3} eng={} dir={:?} fcmd={:.2} fmeas={:.2} fduty={:.2} crank_hz={:.2} u={:.3} tail={:.2}",
                 k as f64 * 0.01,
                 p.heading_rad.to_degrees(),
                 t.heading_est_rad.to_degrees(),
