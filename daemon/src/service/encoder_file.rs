@@ -13,7 +13,7 @@
 //! blocked in `open` or `read`. The caller turns an error into an encoder read fault.
 //!
 //! A count that differs from the previous one is read again and taken only when two reads in a
-//! row agree ([`agreed_count`]): a file written in place (the emulated counters,
+//! row agree (`agreed_count`): a file written in place (the emulated counters,
 //! [`CountFile`]) can be read half-way through a write, which would mix the digits of two
 //! counts; a sysfs read never is, and a second read there costs one system call per changed
 //! count.
@@ -33,7 +33,7 @@ use std::path::{Path, PathBuf};
 /// noticed at the next read, by its link count).
 pub const CHECK_EVERY: u32 = 10;
 
-/// Most reads [`agreed_count`] makes of a changing count before it gives up.
+/// Most reads `agreed_count` makes of a changing count before it gives up.
 pub const MAX_READS: usize = 4;
 
 /// Why a count could not be read.
