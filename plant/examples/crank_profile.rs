@@ -5,18 +5,14 @@
 //! the ideal constant crank's moment (mean of the rate squared over the stroke against
 //! `CRANK_HZ` squared, Eq. 14's `v²` with the swimming speed left out):
 //! `cargo run -p scomber-plant --example crank_profile`.
+mod common;
+
 use scomber_daemon::ngc::Command;
 use std::f64::consts::TAU;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let env = |k: &str, d: f64| {
-        std::env::var(k)
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(d)
-    };
-    let (hz, bl_s) = (env("CRANK_HZ", 3.0), env("CRANK_BL_S", 0.25));
-    let cfg = scomber_plant::sim_config::SimConfig::load(std::path::Path::new("configs/sim.toml"))?;
-    let setup = cfg.lockstep_setup();
+    let env = common::env_f64;
+    let (hz, bl_s) = (env("CRANK_HZ", 3.0)?, env("CRANK_BL_S", 0.25)?);
+    let setup = common::shipped_setup()?;
     let mut sim = scomber_plant::studies::mission_run::start_cruise(&setup, 0.0, 0.0, 0.0, bl_s)?;
     let tail_hz = sim.output().telemetry.tail_hz_commanded;
     sim.command(Command::Manual {

@@ -8,25 +8,21 @@
 //! The lag is the time shift `d` that best lines the estimate up with the truth
 //! (`est(t) ~ true(t - d)`, least squares over shifts 0-3 s in control periods), both
 //! beat-averaged with the same centred window so the average itself shifts neither.
+mod common;
+
 use scomber_daemon::mission_file::Mission;
 use scomber_daemon::ngc::table::wrap_pi;
 use scomber_plant::studies::mission_run::run_mission;
 use scomber_plant::studies::trace::{beat_average, beat_window};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let env = |k: &str, d: f64| {
-        std::env::var(k)
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(d)
-    };
+    let env = common::env_f64;
     let (bl_s, seed, every_s) = (
-        env("HOLD_BL_S", 0.25),
-        env("HOLD_SEED", 1.0) as u64,
-        env("HOLD_PRINT_S", 0.5),
+        env("HOLD_BL_S", 0.25)?,
+        env("HOLD_SEED", 1.0)? as u64,
+        env("HOLD_PRINT_S", 0.5)?,
     );
-    let cfg = scomber_plant::sim_config::SimConfig::load(std::path::Path::new("configs/sim.toml"))?;
-    let setup = cfg.lockstep_setup();
+    let setup = common::shipped_setup()?;
     let text = std::fs::read_to_string("configs/missions/hold.toml")?;
     let text = text.replace("speed_bl_s = 0.25", &format!("speed_bl_s = {bl_s}"));
     let mission = Mission::parse(&text, "hold")?;
