@@ -188,15 +188,7 @@ impl FinScheduler {
         ) {
             // A standing error one stroke reduces: one revolution towards the setpoint.
             let sign = if err_rad >= 0.0 { 1.0 } else { -1.0 };
-            self.engaged = true;
-            self.parked = false;
-            self.since_change_s = 0.0;
-            self.engagements = self.engagements.saturating_add(1);
-            self.direction = if sign > 0.0 {
-                FinDirection::Port
-            } else {
-                FinDirection::Starboard
-            };
+            self.engage(sign);
             self.trim = Some(Trim {
                 sign,
                 left_rad: TRIM_TRAVEL_RAD,
@@ -204,21 +196,12 @@ impl FinScheduler {
             });
             return Some(sign * fd.park_max_hz);
         } else if (e > engage_rad || setpoint_turns) && dwell_ok {
-            self.engaged = true;
-            self.parked = false;
-            self.since_change_s = 0.0;
-            self.engagements = self.engagements.saturating_add(1);
             // Seed the direction with the turn's sign for a zero demand.
-            let turn = if setpoint_turns {
+            self.engage(if setpoint_turns {
                 setpoint_rate_rad_s
             } else {
                 err_rad
-            };
-            self.direction = if turn >= 0.0 {
-                FinDirection::Port
-            } else {
-                FinDirection::Starboard
-            };
+            });
         }
         if !self.engaged {
             return None;
@@ -236,6 +219,20 @@ impl FinScheduler {
             return Some(0.0);
         }
         Some(sign * f.clamp(fd.min_hz, fd.max_hz))
+    }
+
+    /// Engages the drive (one engagement more), direction from the sign of `towards` (>= 0:
+    /// port).
+    fn engage(&mut self, towards: f64) {
+        self.engaged = true;
+        self.parked = false;
+        self.since_change_s = 0.0;
+        self.engagements = self.engagements.saturating_add(1);
+        self.direction = if towards >= 0.0 {
+            FinDirection::Port
+        } else {
+            FinDirection::Starboard
+        };
     }
 
     /// Parking command from the crank angle (rad), or `Hold` when the crank is unknown. Out
