@@ -8,9 +8,10 @@
 //! missing file is a read fault). Every [`CHECK_EVERY`]th read it also `stat`s the path, in case
 //! the path names another file while the held one keeps a name (a re-pointed symlink). Any read
 //! or parse failure also closes the handle, so the next read opens the path afresh. Two system
-//! calls per file and tick, where opening it each tick took five. The file is opened non-blocking and must be a regular file (sysfs attributes
-//! are): a FIFO or a device at the path is a read fault at once, never a control thread
-//! blocked in `open` or `read`. The caller turns an error into an encoder read fault.
+//! calls per file and tick, where opening it each tick took five. The file is opened
+//! non-blocking and must be a regular file (sysfs attributes are): a FIFO or a device at the
+//! path is a read fault at once, never a control thread blocked in `open` or `read`. The
+//! caller turns an error into an encoder read fault.
 //!
 //! A count that differs from the previous one is read again and taken only when two reads in a
 //! row agree (`agreed_count`): a file written in place (the emulated counters,
