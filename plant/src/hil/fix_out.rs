@@ -19,7 +19,7 @@ use scomber_daemon::gnss::nmea_fix::encode_gga;
 
 use super::pty::EmulatedPort;
 use crate::physics::fix_source::EmulatedFix;
-use crate::sim_config::{FixOutput, SimConfig};
+use crate::sim_config::{FixOutput, SimConfig, SimConfigError};
 
 pub enum FixOut {
     Bus {
@@ -39,13 +39,28 @@ impl FixOut {
     /// The publisher under the config's prefix, or the receiver's pty (`plant.fix_output`);
     /// plant time 0 is `start_ns`.
     pub fn open(cfg: &SimConfig, start_ns: u64) -> Result<FixOut, super::HilError> {
-        // Checked by SimConfig::load: `nmea` comes with a [gnss] table whose origin makes a frame.
-        let gnss = cfg.daemon.gnss.as_ref();
-        match (
-            cfg.plant.fix_output,
-            gnss.and_then(|g| Some((g, g.frame()?))),
-        ) {
-            (FixOutput::Nmea, Some((g, frame))) => {
+        match cfg.plant.fix_output {
+            FixOutput::Bus => Ok(FixOut::Bus {
+                bus: Box::new(FixPublisherBus::open(
+                    &cfg.daemon.bus.prefix,
+                    "scomber-plant-fix",
+                )?),
+                start_ns,
+            }),
+            FixOutput::Nmea => {
+                // SimConfig::load refuses `nmea` without such a table; a config made otherwise
+                // gets the same refusal here, never its fixes on the bus instead.
+                let (g, frame) = cfg
+                    .daemon
+                    .gnss
+                    .as_ref()
+                    .and_then(|g| Some((g, g.frame()?)))
+                    .ok_or_else(|| SimConfigError::Plant {
+                        path: cfg.path.clone(),
+                        message: "plant.fix_output = \"nmea\" needs a [gnss] table whose \
+                                  origin makes a local frame"
+                            .into(),
+                    })?;
                 let path = &g.device_path;
                 let port = EmulatedPort::create(path).map_err(|source| super::HilError::Io {
                     what: "create the GNSS receiver's pty at",
@@ -59,13 +74,6 @@ impl FixOut {
                     sent: 0,
                 })
             }
-            _ => Ok(FixOut::Bus {
-                bus: Box::new(FixPublisherBus::open(
-                    &cfg.daemon.bus.prefix,
-                    "scomber-plant-fix",
-                )?),
-                start_ns,
-            }),
         }
     }
 
@@ -132,6 +140,18 @@ mod tests {
     use scomber_daemon::gnss::decoder::{GnssDecoded, GnssDecoder};
 
     use super::*;
+
+    #[test]
+    fn nmea_without_a_gnss_table_is_refused_not_sent_on_the_bus() {
+        let sim = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/sim.toml");
+        let mut cfg = SimConfig::load(&sim).unwrap();
+        cfg.plant.fix_output = FixOutput::Nmea;
+        cfg.daemon.gnss = None;
+        let Err(e) = FixOut::open(&cfg, 0) else {
+            panic!("opened without a [gnss] table")
+        };
+        assert!(e.to_string().contains("needs a [gnss] table"), "{e}");
+    }
 
     #[test]
     fn a_fix_sent_as_gga_decodes_to_the_same_position_and_sigma() {

@@ -8,7 +8,7 @@ use scomber_daemon::bus::{BusError, ImuPublisherBus, ImuSample, Ipc};
 use super::ahrs_out::{ImuOutput, sentences};
 use super::pty::EmulatedPort;
 use crate::physics::imu::ImuReading;
-use crate::sim_config::SimConfig;
+use crate::sim_config::{SimConfig, SimConfigError};
 
 pub enum ImuSink {
     /// Boxed: the publisher (with its wake-up notifier) is ten times the serial variant.
@@ -23,13 +23,27 @@ pub enum ImuSink {
 impl ImuSink {
     /// Opens the bus publisher or creates the AHRS's pty, as `cfg` says.
     pub fn open(cfg: &SimConfig) -> Result<ImuSink, super::HilError> {
-        let ahrs_path = cfg.daemon.ahrs.as_ref().map(|a| a.device_path.as_path());
-        match (cfg.plant.imu_output, ahrs_path) {
-            (ImuOutput::Bus, _) | (_, None) => Ok(ImuSink::Bus(Box::new(ImuPublisherBus::open(
+        match cfg.plant.imu_output {
+            ImuOutput::Bus => Ok(ImuSink::Bus(Box::new(ImuPublisherBus::open(
                 &cfg.daemon.bus.prefix,
                 "scomber-plant-imu",
             )?))),
-            (output, Some(path)) => {
+            output => {
+                // SimConfig::load refuses a serial AHRS without an [ahrs] table; a config made
+                // otherwise gets the same refusal here, never its samples on the bus instead.
+                let path = cfg
+                    .daemon
+                    .ahrs
+                    .as_ref()
+                    .map(|a| a.device_path.as_path())
+                    .ok_or_else(|| SimConfigError::Plant {
+                        path: cfg.path.clone(),
+                        message: format!(
+                            "plant.imu_output = {:?} needs an [ahrs] table: the emulated AHRS's \
+                             pty goes to ahrs.device_path",
+                            output.name()
+                        ),
+                    })?;
                 let port = EmulatedPort::create(path).map_err(|source| super::HilError::Io {
                     what: "create the AHRS pty at",
                     path: path.display().to_string(),
@@ -86,5 +100,22 @@ impl ImuSink {
                 port.slave_path().display()
             ),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_serial_ahrs_without_an_ahrs_table_is_refused_not_sent_on_the_bus() {
+        let sim = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/sim.toml");
+        let mut cfg = SimConfig::load(&sim).unwrap();
+        cfg.plant.imu_output = ImuOutput::Nmea;
+        cfg.daemon.ahrs = None;
+        let Err(e) = ImuSink::open(&cfg) else {
+            panic!("opened without an [ahrs] table")
+        };
+        assert!(e.to_string().contains("needs an [ahrs] table"), "{e}");
     }
 }
